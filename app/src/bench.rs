@@ -1,0 +1,126 @@
+//! `spgcrack bench`: times whole explicit steps of a block of hexahedra in plastic
+//! flow (every Gauss point on the yield surface and loading), on one thread and on
+//! several, and prints element-cycles per second. Compare the two numbers of one
+//! run; absolute timings on a shared machine are noisy.
+
+use crate::cli::BenchArgs;
+use serde_json::json;
+use solver::Simulation;
+use std::time::Instant;
+
+/// One measurement.
+#[derive(Debug, Clone, Copy)]
+pub struct Measurement {
+    /// Threads used.
+    pub threads: usize,
+    /// Element-cycles (elements x steps) per second.
+    pub element_cycles_per_s: f64,
+    /// Fraction of Gauss points that flowed plastically in the last step.
+    pub plastic_fraction: f64,
+}
+
+/// A block of about `elements` hexahedra in uniaxial plastic flow along x.
+pub fn plastic_block(elements: u64, threads: usize) -> anyhow::Result<Simulation> {
+    let n = ((elements as f64).cbrt().round() as usize).max(1);
+    let text = format!(
+        r#"
+name = "bench block"
+units = "SI (m, kg, s, Pa)"
+[mesh]
+generator = "block"
+size = [{n}.0, {n}.0, {n}.0]
+cells = [{n}, {n}, {n}]
+[material]
+youngs_modulus = 190e9
+poisson_ratio = 0.3
+density = 7850.0
+yield_stress = 250e6
+hardening_modulus = 200e6
+[[boundary]]
+set = "xmin"
+kind = "fixed"
+components = ["x"]
+[time]
+end_time = 1.0
+"#
+    );
+    let loaded = solver::scenario::from_text(&text, "bench".into(), None, &[])?;
+    let mut sim = Simulation::new(&loaded, Some(threads))?;
+    // Stress on the yield surface and a stretching velocity field: every point flows.
+    sim.set_uniform_stress([250e6, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let rate = 1e-5 / sim.state.dt;
+    for (v, x) in sim.state.v.iter_mut().zip(&sim.model.mesh.nodes) {
+        *v = [rate * x[0], -0.5 * rate * x[1], -0.5 * rate * x[2]];
+    }
+    Ok(sim)
+}
+
+fn measure(elements: u64, steps: u64, threads: usize) -> anyhow::Result<(Measurement, usize)> {
+    let mut sim = plastic_block(elements, threads)?;
+    let ne = sim.model.mesh.elements.len();
+    sim.step()?; // warm-up
+    let before: Vec<f64> = (0..ne)
+        .flat_map(|e| (0..8).map(move |q| (e, q)))
+        .map(|(e, q)| sim.gauss_plastic_strain(e, q))
+        .collect();
+    let start = Instant::now();
+    for _ in 0..steps {
+        sim.step()?;
+    }
+    let secs = start.elapsed().as_secs_f64();
+    let flowed = (0..ne)
+        .flat_map(|e| (0..8).map(move |q| (e, q)))
+        .zip(&before)
+        .filter(|((e, q), b)| sim.gauss_plastic_strain(*e, *q) > **b)
+        .count();
+    let m = Measurement {
+        threads,
+        element_cycles_per_s: (ne as f64 * steps as f64) / secs,
+        plastic_fraction: flowed as f64 / (8 * ne) as f64,
+    };
+    Ok((m, ne))
+}
+
+/// Runs the benchmark and prints the result.
+pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
+    let threads = args.threads.map(usize::from).unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    let (one, ne) = measure(args.elements, args.steps, 1)?;
+    let (many, _) = if threads > 1 {
+        measure(args.elements, args.steps, threads)?
+    } else {
+        (one, ne)
+    };
+    let speedup = many.element_cycles_per_s / one.element_cycles_per_s;
+    if args.json {
+        let v = json!({
+            "kernel": "hex8 B-bar J2, 8 Gauss points, full explicit step",
+            "elements": ne,
+            "steps": args.steps,
+            "single_thread": { "element_cycles_per_s": one.element_cycles_per_s, "ns_per_element_cycle": 1e9 / one.element_cycles_per_s, "plastic_fraction": one.plastic_fraction },
+            "parallel": { "threads": many.threads, "element_cycles_per_s": many.element_cycles_per_s, "ns_per_element_cycle": 1e9 / many.element_cycles_per_s },
+            "speedup": speedup,
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        println!(
+            "hex8 B-bar J2 step, {ne} elements, {} steps, {:.0} % of Gauss points in plastic flow",
+            args.steps,
+            100.0 * one.plastic_fraction
+        );
+        println!(
+            "  1 thread : {:8.3} M element-cycles/s  ({:.0} ns per element-cycle)",
+            one.element_cycles_per_s / 1e6,
+            1e9 / one.element_cycles_per_s
+        );
+        println!(
+            "  {} threads: {:8.3} M element-cycles/s  (speed-up {speedup:.2}x)",
+            many.threads,
+            many.element_cycles_per_s / 1e6
+        );
+    }
+    Ok(())
+}

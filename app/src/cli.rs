@@ -1,0 +1,109 @@
+//! Command-line interface (clap). `spgcrack` with no command runs the default
+//! benchmark (the notched plate) headless.
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+/// Three-dimensional ductile crack propagation with h-adaptive meshfree-enriched FEM.
+#[derive(Debug, Parser)]
+#[command(name = "spgcrack", version, about)]
+pub struct Cli {
+    /// What to do; with none, runs the notched-plate benchmark headless into out/notched_plate.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run a scenario without a window and write history.csv, summary.json and VTK files.
+    Run(RunArgs),
+    /// Time the hex8 elasto-plastic step on a generated block in plastic flow.
+    Bench(BenchArgs),
+    /// List the built-in scenarios.
+    Scenarios,
+}
+
+/// Arguments of `spgcrack run`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RunArgs {
+    /// A scenario file (.toml) or the name of a built-in (see `spgcrack scenarios`).
+    pub scenario: String,
+    /// Override a scenario value, e.g. --set material.yield_stress=300e6 (repeatable).
+    #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+    pub overrides: Vec<String>,
+    /// Simulated end time (s), overriding time.end_time.
+    #[arg(long, value_name = "SECONDS")]
+    pub end_time: Option<f64>,
+    /// Output folder [default: out/<scenario name>].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Write a VTK frame every N output frames (0: none).
+    #[arg(long, default_value_t = 10, value_name = "N")]
+    pub vtk_every: usize,
+    /// Worker threads [default: all cores]. Results are identical for any count.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=1024))]
+    pub threads: Option<u16>,
+    /// No progress line.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Arguments of `spgcrack bench`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct BenchArgs {
+    /// Approximate number of elements (a cube of n^3).
+    #[arg(long, default_value_t = 8000, value_parser = clap::value_parser!(u64).range(1..=10_000_000))]
+    pub elements: u64,
+    /// Steps to time.
+    #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub steps: u64,
+    /// Threads of the parallel measurement [default: all cores]; 1 thread is always measured too.
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1024))]
+    pub threads: Option<u16>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs the program with the process's arguments.
+pub fn main() -> std::process::ExitCode {
+    match run_cli(Cli::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+/// Runs a parsed command line.
+pub fn run_cli(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        None => {
+            let args = RunArgs {
+                scenario: "notched_plate".into(),
+                overrides: Vec::new(),
+                end_time: None,
+                out: None,
+                vtk_every: 10,
+                threads: None,
+                quiet: false,
+            };
+            crate::run::run(&args).map(|_| ())
+        }
+        Some(Command::Run(args)) => crate::run::run(&args).map(|_| ()),
+        Some(Command::Bench(args)) => crate::bench::bench(&args),
+        Some(Command::Scenarios) => {
+            for (name, text) in solver::scenario::BUILTINS {
+                let title = text
+                    .lines()
+                    .find_map(|l| l.strip_prefix("name = "))
+                    .unwrap_or("")
+                    .trim_matches('"');
+                println!("{name:16} {title}");
+            }
+            Ok(())
+        }
+    }
+}

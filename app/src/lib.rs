@@ -1,0 +1,9 @@
+//! The spgcrack program: command line, headless runner, benchmark. The explorer and
+//! the Rerun output join this crate later; the numerics live in `solver`.
+
+pub mod bench;
+pub mod cli;
+mod progress;
+pub mod run;
+mod summary;
+mod vtk_frames;

@@ -1,0 +1,5 @@
+//! The `spgcrack` binary.
+
+fn main() -> std::process::ExitCode {
+    spgcrack::cli::main()
+}

@@ -1,0 +1,74 @@
+//! `summary.json`: the inputs echoed, the counts, the wall time and the final state.
+
+use serde_json::json;
+use solver::Simulation;
+use solver::scenario::LoadedScenario;
+use std::path::Path;
+
+pub(crate) fn write(
+    path: &Path,
+    loaded: &LoadedScenario,
+    sim: &Simulation,
+    frames: usize,
+    wall_secs: f64,
+    threads: Option<usize>,
+    status: &str,
+) -> anyhow::Result<()> {
+    let e = sim.state.energy;
+    let reactions: serde_json::Map<String, serde_json::Value> = sim
+        .model
+        .reaction_sets
+        .iter()
+        .map(|s| (s.clone(), json!(sim.reaction(s).unwrap_or([f64::NAN; 3]))))
+        .collect();
+    let max_eps = (0..sim.model.mesh.elements.len())
+        .map(|e| sim.element_plastic_strain(e))
+        .fold(0.0, f64::max);
+    let v = json!({
+        "status": status,
+        "scenario": {
+            "origin": loaded.origin,
+            "name": loaded.scenario.name,
+            "units": loaded.scenario.units,
+            "parameters": loaded.scenario,
+            "text": loaded.text,
+        },
+        "mesh": {
+            "nodes": sim.model.mesh.nodes.len(),
+            "elements": sim.model.mesh.elements.len(),
+            "total_mass": sim.model.total_mass(),
+        },
+        "run": {
+            "simulated_time": sim.state.time,
+            "steps": sim.state.step,
+            "frames": frames,
+            "last_dt": sim.state.dt_prev,
+            "wall_time_s": wall_secs,
+            "steps_per_second": sim.state.step as f64 / wall_secs.max(1e-9),
+            "threads": threads.unwrap_or_else(rayon_threads),
+        },
+        "final": {
+            "kinetic_energy": e.kinetic,
+            "internal_energy": e.internal,
+            "external_work": e.external,
+            "energy_balance_error": (e.kinetic + e.internal - e.external) / e.external.abs().max(f64::MIN_POSITIVE),
+            "reactions": reactions,
+            "max_element_plastic_strain": max_eps,
+        },
+        "enrichment": {
+            "first_enrichment_time": null,
+            "enriched_elements": 0,
+            "particles": 0,
+        },
+        "cracks": [],
+    });
+    let text = serde_json::to_string_pretty(&v)?;
+    solver::io::write_atomic(path, text.as_bytes())?;
+    Ok(())
+}
+
+fn rayon_threads() -> usize {
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+}

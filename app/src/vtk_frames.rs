@@ -1,0 +1,98 @@
+//! VTK frames of a run: `frame_NNNNN.vtu` every N-th output frame (and always the
+//! last one), indexed by `run.pvd` for ParaView.
+
+use solver::Simulation;
+use solver::io::{Cells, Field, PvdWriter, write_vtu};
+use std::path::{Path, PathBuf};
+
+pub(crate) struct VtkFrames {
+    dir: PathBuf,
+    every: usize,
+    seen: usize,
+    written_step: Option<u64>,
+    pvd: PvdWriter,
+}
+
+impl VtkFrames {
+    pub fn new(dir: &Path, every: usize) -> Self {
+        VtkFrames {
+            dir: dir.to_path_buf(),
+            every,
+            seen: 0,
+            written_step: None,
+            pvd: PvdWriter::new(dir.join("run.pvd")),
+        }
+    }
+
+    /// Called at every output frame; writes every `every`-th.
+    pub fn frame(&mut self, sim: &Simulation) -> std::io::Result<()> {
+        let due = self.every > 0 && self.seen % self.every == 0;
+        self.seen += 1;
+        if due { self.write(sim) } else { Ok(()) }
+    }
+
+    /// Writes the final state if it was not just written.
+    pub fn finish(&mut self, sim: &Simulation) -> std::io::Result<()> {
+        if self.every > 0 && self.written_step != Some(sim.state.step) {
+            self.write(sim)
+        } else {
+            Ok(())
+        }
+    }
+
+    fn write(&mut self, sim: &Simulation) -> std::io::Result<()> {
+        let name = format!("frame_{:05}.vtu", self.pvd_len());
+        let ne = sim.model.mesh.elements.len();
+        let mut eps = Vec::with_capacity(ne);
+        let mut vm = Vec::with_capacity(ne);
+        let mut stress = Vec::with_capacity(6 * ne);
+        for e in 0..ne {
+            let s = sim.element_stress(e);
+            eps.push(sim.element_plastic_strain(e));
+            vm.push(solver::math::von_mises(&s));
+            stress.extend_from_slice(&s);
+        }
+        let disp: Vec<f64> = sim.state.u.iter().flatten().copied().collect();
+        let vel: Vec<f64> = sim.state.v.iter().flatten().copied().collect();
+        write_vtu(
+            &self.dir.join(&name),
+            &sim.positions(),
+            Cells::Hex(&sim.model.mesh.elements),
+            &[
+                Field {
+                    name: "displacement",
+                    components: 3,
+                    values: &disp,
+                },
+                Field {
+                    name: "velocity",
+                    components: 3,
+                    values: &vel,
+                },
+            ],
+            &[
+                Field {
+                    name: "plastic_strain",
+                    components: 1,
+                    values: &eps,
+                },
+                Field {
+                    name: "von_mises",
+                    components: 1,
+                    values: &vm,
+                },
+                Field {
+                    name: "stress",
+                    components: 6,
+                    values: &stress,
+                },
+            ],
+        )?;
+        self.written_step = Some(sim.state.step);
+        self.pvd.add(sim.state.time, 0, &name)
+    }
+
+    fn pvd_len(&self) -> usize {
+        self.pvd.len()
+    }
+}

@@ -1,0 +1,375 @@
+//! The explicit hex8 kernel: one element's stress update and internal force for one
+//! step, with the 8 Gauss points as the lanes of every array so that the loops over
+//! them vectorise (structure of arrays inside the element).
+//!
+//! Kinematics (total Lagrangian, hypo-elastic rate form):
+//! - `F = I + sum_I u_I (x) dN_I/dX` at `t_{n+1}`, `Fdot = sum_I v_I (x) dN_I/dX`
+//!   with the mid-step velocity `v^{n+1/2}`;
+//! - the velocity gradient on the mid-step configuration `L = Fdot F_{n+1/2}^-1`,
+//!   `F_{n+1/2} = F - dt/2 Fdot`, strain increment `de = sym(L) dt`, spin `W = skew(L) dt`;
+//! - Hughes-Winget rotation `R = (I - W/2)^-1 (I + W/2)`: `sigma* = R sigma R^T`. For a
+//!   rigid rotation increment this is exactly that rotation and `de = 0` (incremental
+//!   objectivity), which the objectivity test checks to round-off.
+//!
+//! Mean dilatation (B-bar): the volumetric part of `de` is replaced by its volume
+//! average over the element and the pressure by its average, so that the internal
+//! force `f_I = sum_q dV0_q (dev sigma_q + pbar I) cof(F_q) dN_I/dX` stays
+//! work-conjugate to `de_bar` (`J F^-T = cof F`).
+
+use super::hex8::HEX_FACES;
+use crate::material::J2;
+use crate::math::{self, Vec3};
+
+/// One value per Gauss point of an element.
+pub type Lanes = [f64; 8];
+
+/// An element's reference data, precomputed once: `grad[a][i][q] = dN_a/dX_i` at
+/// Gauss point `q`, and the reference volume `dv0[q]` of each point.
+#[derive(Clone, Debug)]
+pub(crate) struct RefElement {
+    pub grad: [[Lanes; 3]; 8],
+    pub dv0: Lanes,
+}
+
+impl RefElement {
+    /// Builds the reference data from the element's reference coordinates.
+    pub fn new(x: &[Vec3; 8]) -> Option<Self> {
+        let (g, dv0) = super::hex8::reference_gradients(x)?;
+        let mut grad = [[[0.0; 8]; 3]; 8];
+        for (q, gq) in g.iter().enumerate() {
+            for a in 0..8 {
+                for i in 0..3 {
+                    grad[a][i][q] = gq[a][i];
+                }
+            }
+        }
+        Some(RefElement { grad, dv0 })
+    }
+}
+
+/// Material state at an element's Gauss points: Cauchy stress (Voigt) and effective
+/// plastic strain.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct GaussState {
+    pub stress: [Lanes; 6],
+    pub eps_p: Lanes,
+}
+
+/// What the kernel reports besides the new state.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct KernelOut {
+    /// Internal force on the 8 nodes (N).
+    pub force: [[f64; 3]; 8],
+    /// Stress work done in this step (J).
+    pub energy: f64,
+    /// Current volume over largest face area (m), for the stable step.
+    pub char_length: f64,
+    /// Smallest Jacobian `det F` over the Gauss points and the mid-step configuration.
+    pub min_jacobian: f64,
+}
+
+/// Volumetric treatment of the hexahedron.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Volumetric {
+    /// Mean dilatation (B-bar): no volumetric locking in plastic flow.
+    #[default]
+    MeanDilatation,
+    /// Plain 2x2x2 integration of everything; locks in near-incompressible flow.
+    Full,
+}
+
+/// Advances one element by a step of `dt`: `x` and `u` are the nodes' positions and
+/// displacements at `t_{n+1}`, `v` their velocities at `t_{n+1/2}`.
+#[allow(clippy::needless_range_loop)]
+pub(crate) fn hex8_step(
+    re: &RefElement,
+    x: &[Vec3; 8],
+    u: &[Vec3; 8],
+    v: &[Vec3; 8],
+    gs: &mut GaussState,
+    mat: &J2,
+    dt: f64,
+    volumetric: Volumetric,
+) -> KernelOut {
+    // 1. Displacement gradient H and its rate at every Gauss point.
+    let mut h = [[[0.0; 8]; 3]; 3];
+    let mut hd = [[[0.0; 8]; 3]; 3];
+    for a in 0..8 {
+        let ga = &re.grad[a];
+        for i in 0..3 {
+            let (ua, va) = (u[a][i], v[a][i]);
+            for j in 0..3 {
+                for q in 0..8 {
+                    h[i][j][q] += ua * ga[j][q];
+                    hd[i][j][q] += va * ga[j][q];
+                }
+            }
+        }
+    }
+
+    // 2. Mid-step velocity gradient -> strain increment and spin; cofactor of F.
+    let mut de = [[0.0; 8]; 6];
+    let mut om = [[0.0; 8]; 3];
+    let mut jm = [0.0; 8];
+    let mut jac = [0.0; 8];
+    let mut cof = [[[0.0; 8]; 3]; 3];
+    let half_dt = 0.5 * dt;
+    for q in 0..8 {
+        let mut f = [[0.0; 3]; 3];
+        let mut fm = [[0.0; 3]; 3];
+        let mut fd = [[0.0; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                let id = if i == j { 1.0 } else { 0.0 };
+                f[i][j] = id + h[i][j][q];
+                fd[i][j] = hd[i][j][q];
+                fm[i][j] = f[i][j] - half_dt * fd[i][j];
+            }
+        }
+        let cm = cofactor(&fm);
+        let det_m = fm[0][0] * cm[0][0] + fm[0][1] * cm[0][1] + fm[0][2] * cm[0][2];
+        let inv_det_m = 1.0 / det_m;
+        // L = Fdot Fm^-1, Fm^-1 = cof(Fm)^T / det.
+        let mut l = [[0.0; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                l[i][j] =
+                    (fd[i][0] * cm[j][0] + fd[i][1] * cm[j][1] + fd[i][2] * cm[j][2]) * inv_det_m;
+            }
+        }
+        de[0][q] = l[0][0] * dt;
+        de[1][q] = l[1][1] * dt;
+        de[2][q] = l[2][2] * dt;
+        de[3][q] = (l[0][1] + l[1][0]) * half_dt;
+        de[4][q] = (l[1][2] + l[2][1]) * half_dt;
+        de[5][q] = (l[2][0] + l[0][2]) * half_dt;
+        om[0][q] = (l[2][1] - l[1][2]) * half_dt;
+        om[1][q] = (l[0][2] - l[2][0]) * half_dt;
+        om[2][q] = (l[1][0] - l[0][1]) * half_dt;
+        jm[q] = det_m;
+        let c = cofactor(&f);
+        jac[q] = f[0][0] * c[0][0] + f[0][1] * c[0][1] + f[0][2] * c[0][2];
+        for i in 0..3 {
+            for j in 0..3 {
+                cof[i][j][q] = c[i][j];
+            }
+        }
+    }
+
+    // 3. Mean dilatation: the volume-averaged volumetric increment.
+    let mean_dilatation = volumetric == Volumetric::MeanDilatation;
+    let (mut vol_m, mut dil) = (0.0, 0.0);
+    for q in 0..8 {
+        let w = re.dv0[q] * jm[q];
+        vol_m += w;
+        dil += w * (de[0][q] + de[1][q] + de[2][q]);
+    }
+    let dil_avg = dil / vol_m;
+
+    // 4. Objective rotation, radial return, stress work.
+    let mut work = [0.0; 8];
+    for q in 0..8 {
+        let mut d = [de[0][q], de[1][q], de[2][q], de[3][q], de[4][q], de[5][q]];
+        if mean_dilatation {
+            let corr = (dil_avg - (d[0] + d[1] + d[2])) * (1.0 / 3.0);
+            d[0] += corr;
+            d[1] += corr;
+            d[2] += corr;
+        }
+        let s0 = [
+            gs.stress[0][q],
+            gs.stress[1][q],
+            gs.stress[2][q],
+            gs.stress[3][q],
+            gs.stress[4][q],
+            gs.stress[5][q],
+        ];
+        let mut s = rotate_hughes_winget(&s0, [om[0][q], om[1][q], om[2][q]]);
+        let s_rot = s;
+        mat.update(&mut s, &mut gs.eps_p[q], &d);
+        let mut p = 0.0;
+        for c in 0..3 {
+            p += (s_rot[c] + s[c]) * d[c];
+        }
+        for c in 3..6 {
+            p += 2.0 * (s_rot[c] + s[c]) * d[c];
+        }
+        work[q] = 0.5 * p * re.dv0[q] * jm[q];
+        for c in 0..6 {
+            gs.stress[c][q] = s[c];
+        }
+    }
+
+    // 5. Average pressure (B-bar) on the current configuration.
+    let (mut vol, mut pres) = (0.0, 0.0);
+    for q in 0..8 {
+        let w = re.dv0[q] * jac[q];
+        vol += w;
+        pres += w * (gs.stress[0][q] + gs.stress[1][q] + gs.stress[2][q]);
+    }
+    let p_avg = pres / (3.0 * vol);
+
+    // 6. Weighted nominal stress P = dV0 sigma~ cof(F), then f_a = sum_q P grad_a.
+    let mut pw = [[[0.0; 8]; 3]; 3];
+    for q in 0..8 {
+        let s = [
+            gs.stress[0][q],
+            gs.stress[1][q],
+            gs.stress[2][q],
+            gs.stress[3][q],
+            gs.stress[4][q],
+            gs.stress[5][q],
+        ];
+        let shift = if mean_dilatation {
+            p_avg - (s[0] + s[1] + s[2]) * (1.0 / 3.0)
+        } else {
+            0.0
+        };
+        let sm = [
+            [s[0] + shift, s[3], s[5]],
+            [s[3], s[1] + shift, s[4]],
+            [s[5], s[4], s[2] + shift],
+        ];
+        let w = re.dv0[q];
+        for i in 0..3 {
+            for j in 0..3 {
+                pw[i][j][q] = w
+                    * (sm[i][0] * cof[0][j][q] + sm[i][1] * cof[1][j][q] + sm[i][2] * cof[2][j][q]);
+            }
+        }
+    }
+    let mut out = KernelOut::default();
+    for a in 0..8 {
+        let ga = &re.grad[a];
+        for i in 0..3 {
+            let mut acc = [0.0; 8];
+            for j in 0..3 {
+                for q in 0..8 {
+                    acc[q] += pw[i][j][q] * ga[j][q];
+                }
+            }
+            out.force[a][i] = lane_sum(&acc);
+        }
+    }
+    out.energy = lane_sum(&work);
+    out.min_jacobian = jac
+        .iter()
+        .chain(jm.iter())
+        .fold(f64::INFINITY, |m, &j| m.min(j));
+    out.char_length = vol / max_face_area(x);
+    out
+}
+
+/// Sum of 8 lanes in a fixed order (pairwise), so results never depend on scheduling.
+#[inline(always)]
+fn lane_sum(a: &Lanes) -> f64 {
+    ((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7]))
+}
+
+/// Cofactor matrix `cof(A)_ij = d det(A) / d A_ij`, so `A^-1 = cof(A)^T / det A`.
+#[inline(always)]
+fn cofactor(m: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    [
+        [
+            m[1][1] * m[2][2] - m[1][2] * m[2][1],
+            m[1][2] * m[2][0] - m[1][0] * m[2][2],
+            m[1][0] * m[2][1] - m[1][1] * m[2][0],
+        ],
+        [
+            m[0][2] * m[2][1] - m[0][1] * m[2][2],
+            m[0][0] * m[2][2] - m[0][2] * m[2][0],
+            m[0][1] * m[2][0] - m[0][0] * m[2][1],
+        ],
+        [
+            m[0][1] * m[1][2] - m[0][2] * m[1][1],
+            m[0][2] * m[1][0] - m[0][0] * m[1][2],
+            m[0][0] * m[1][1] - m[0][1] * m[1][0],
+        ],
+    ]
+}
+
+/// `R s R^T` with the Cayley rotation of the half spin `a = omega / 2`:
+/// `R = I + 2 / (1 + a.a) ([a]x + [a]x^2)`, exactly `(I - W/2)^-1 (I + W/2)`.
+#[inline(always)]
+fn rotate_hughes_winget(s: &[f64; 6], omega: Vec3) -> [f64; 6] {
+    let a = [0.5 * omega[0], 0.5 * omega[1], 0.5 * omega[2]];
+    let aa = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
+    let k = 2.0 / (1.0 + aa);
+    // [a]x^2 = a a^T - (a.a) I.
+    let r = [
+        [
+            1.0 + k * (a[0] * a[0] - aa),
+            k * (-a[2] + a[0] * a[1]),
+            k * (a[1] + a[0] * a[2]),
+        ],
+        [
+            k * (a[2] + a[1] * a[0]),
+            1.0 + k * (a[1] * a[1] - aa),
+            k * (-a[0] + a[1] * a[2]),
+        ],
+        [
+            k * (-a[1] + a[2] * a[0]),
+            k * (a[0] + a[2] * a[1]),
+            1.0 + k * (a[2] * a[2] - aa),
+        ],
+    ];
+    let m = [[s[0], s[3], s[5]], [s[3], s[1], s[4]], [s[5], s[4], s[2]]];
+    let mut t = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            t[i][j] = r[i][0] * m[0][j] + r[i][1] * m[1][j] + r[i][2] * m[2][j];
+        }
+    }
+    let e = |i: usize, j: usize| t[i][0] * r[j][0] + t[i][1] * r[j][1] + t[i][2] * r[j][2];
+    [e(0, 0), e(1, 1), e(2, 2), e(0, 1), e(1, 2), e(2, 0)]
+}
+
+/// Largest face area of a hexahedron, each face measured as half the cross product of
+/// its diagonals (exact for planar faces).
+#[inline(always)]
+fn max_face_area(x: &[Vec3; 8]) -> f64 {
+    let mut m: f64 = 0.0;
+    for f in &HEX_FACES {
+        let d1 = math::sub(x[f[2]], x[f[0]]);
+        let d2 = math::sub(x[f[3]], x[f[1]]);
+        let c = math::cross(d1, d2);
+        m = m.max(math::dot(c, c));
+    }
+    0.5 * m.sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hughes_winget_rotation_matches_the_cayley_transform() {
+        let omega = [0.3, -0.2, 0.5];
+        // (I - W/2)^-1 (I + W/2), computed with the general inverse.
+        let w = [
+            [0.0, -omega[2], omega[1]],
+            [omega[2], 0.0, -omega[0]],
+            [-omega[1], omega[0], 0.0],
+        ];
+        let mut a = [[0.0; 3]; 3];
+        let mut b = [[0.0; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                let id = if i == j { 1.0 } else { 0.0 };
+                a[i][j] = id - 0.5 * w[i][j];
+                b[i][j] = id + 0.5 * w[i][j];
+            }
+        }
+        let r = math::mul(&math::inverse(&a).expect("invertible").0, &b);
+        let s = [1.0, 2.0, 3.0, 0.4, 0.5, 0.6];
+        let expect = math::mat_to_sym(&math::mul(
+            &math::mul(&r, &math::sym_to_mat(&s)),
+            &math::transpose(&r),
+        ));
+        let got = rotate_hughes_winget(&s, omega);
+        for c in 0..6 {
+            assert!((got[c] - expect[c]).abs() < 1e-14, "{got:?} vs {expect:?}");
+        }
+    }
+}

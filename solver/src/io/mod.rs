@@ -1,0 +1,49 @@
+//! Files in and out: mesh import (Abaqus/CalculiX `.inp`, LS-DYNA `.k`), VTK output
+//! and the history CSV. None of it runs inside the step loop.
+
+mod history;
+mod inp;
+mod kfile;
+mod raw_mesh;
+mod vtk;
+
+pub use history::HistoryWriter;
+pub use inp::read_inp;
+pub use kfile::read_kfile;
+pub use raw_mesh::MeshFileError;
+pub use vtk::{Cells, Field, PvdWriter, write_vtu};
+
+use crate::mesh::Mesh;
+use std::path::Path;
+
+/// Reads a mesh file, choosing the format by extension (`.inp`, `.k`, `.key`, `.dyn`).
+pub fn read_mesh_file(path: &Path) -> Result<Mesh, MeshFileError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| MeshFileError::new(path, None, format!("cannot read: {e}")))?;
+    match ext.as_str() {
+        "inp" => read_inp(&text, path),
+        "k" | "key" | "dyn" => read_kfile(&text, path),
+        _ => Err(MeshFileError::new(
+            path,
+            None,
+            format!(
+                "unknown mesh format '.{ext}': expected .inp (Abaqus/CalculiX) or .k/.key/.dyn (LS-DYNA)"
+            ),
+        )),
+    }
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a
+/// rename, so a reader never sees a half-written file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = std::path::PathBuf::from(tmp);
+    std::fs::write(&tmp, bytes)?;
+    std::fs::rename(&tmp, path)
+}

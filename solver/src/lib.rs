@@ -1,0 +1,23 @@
+//! # spgcrack solver
+//!
+//! Explicit dynamics of elasto-plastic solids on 8-node hexahedra, to be enriched
+//! h-adaptively with Smoothed Particle Galerkin particles where plastic strain builds
+//! up, with cracks grown as triangle surfaces (METHOD.md in the project's shared
+//! notes). This crate is the numerics only: no GUI, no rendering, no Rerun.
+//!
+//! Entry points: [`scenario::load`] a scenario, build a [`Simulation`], call
+//! [`Simulation::step`] or [`Simulation::advance_to`].
+
+pub mod element;
+pub mod io;
+pub mod material;
+pub mod math;
+pub mod mesh;
+mod model;
+mod output;
+pub mod scenario;
+mod simulation;
+
+pub use model::Model;
+pub use output::{history_header, history_values};
+pub use simulation::{Energies, Simulation, SolverError, State};

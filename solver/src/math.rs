@@ -1,0 +1,195 @@
+//! Small dense linear algebra on 3-vectors and 3x3 matrices, row-major `[[f64; 3]; 3]`.
+
+/// A 3-vector.
+pub type Vec3 = [f64; 3];
+/// A 3x3 matrix, row-major: `m[row][col]`.
+pub type Mat3 = [[f64; 3]; 3];
+
+/// The identity matrix.
+pub const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+
+/// `a - b`.
+#[inline]
+pub fn sub(a: Vec3, b: Vec3) -> Vec3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+/// `a + b`.
+#[inline]
+pub fn add(a: Vec3, b: Vec3) -> Vec3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+/// `s * a`.
+#[inline]
+pub fn scale(a: Vec3, s: f64) -> Vec3 {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+
+/// Dot product.
+#[inline]
+pub fn dot(a: Vec3, b: Vec3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// Cross product.
+#[inline]
+pub fn cross(a: Vec3, b: Vec3) -> Vec3 {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// Euclidean norm.
+#[inline]
+pub fn norm(a: Vec3) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// Determinant.
+#[inline]
+pub fn det(m: &Mat3) -> f64 {
+    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+}
+
+/// Inverse and determinant; `None` when the determinant is zero or not finite.
+pub fn inverse(m: &Mat3) -> Option<(Mat3, f64)> {
+    let d = det(m);
+    if d == 0.0 || !d.is_finite() {
+        return None;
+    }
+    let inv_d = 1.0 / d;
+    let c = [
+        [
+            m[1][1] * m[2][2] - m[1][2] * m[2][1],
+            m[0][2] * m[2][1] - m[0][1] * m[2][2],
+            m[0][1] * m[1][2] - m[0][2] * m[1][1],
+        ],
+        [
+            m[1][2] * m[2][0] - m[1][0] * m[2][2],
+            m[0][0] * m[2][2] - m[0][2] * m[2][0],
+            m[0][2] * m[1][0] - m[0][0] * m[1][2],
+        ],
+        [
+            m[1][0] * m[2][1] - m[1][1] * m[2][0],
+            m[0][1] * m[2][0] - m[0][0] * m[2][1],
+            m[0][0] * m[1][1] - m[0][1] * m[1][0],
+        ],
+    ];
+    let mut r = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            r[i][j] = c[i][j] * inv_d;
+        }
+    }
+    Some((r, d))
+}
+
+/// Matrix product `a b`.
+pub fn mul(a: &Mat3, b: &Mat3) -> Mat3 {
+    let mut r = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            r[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
+        }
+    }
+    r
+}
+
+/// Transpose.
+pub fn transpose(a: &Mat3) -> Mat3 {
+    let mut r = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            r[i][j] = a[j][i];
+        }
+    }
+    r
+}
+
+/// Matrix-vector product `a v`.
+pub fn mul_vec(a: &Mat3, v: Vec3) -> Vec3 {
+    [dot(a[0], v), dot(a[1], v), dot(a[2], v)]
+}
+
+/// Symmetric tensor in Voigt order `[xx, yy, zz, xy, yz, zx]` to a full matrix.
+pub fn sym_to_mat(s: &[f64; 6]) -> Mat3 {
+    [[s[0], s[3], s[5]], [s[3], s[1], s[4]], [s[5], s[4], s[2]]]
+}
+
+/// Full matrix to Voigt order `[xx, yy, zz, xy, yz, zx]` (symmetric part).
+pub fn mat_to_sym(m: &Mat3) -> [f64; 6] {
+    [
+        m[0][0],
+        m[1][1],
+        m[2][2],
+        0.5 * (m[0][1] + m[1][0]),
+        0.5 * (m[1][2] + m[2][1]),
+        0.5 * (m[2][0] + m[0][2]),
+    ]
+}
+
+/// Von Mises equivalent of a symmetric stress in Voigt order.
+pub fn von_mises(s: &[f64; 6]) -> f64 {
+    let p = (s[0] + s[1] + s[2]) / 3.0;
+    let (a, b, c) = (s[0] - p, s[1] - p, s[2] - p);
+    (1.5 * (a * a + b * b + c * c + 2.0 * (s[3] * s[3] + s[4] * s[4] + s[5] * s[5]))).sqrt()
+}
+
+/// Rotation matrix about a unit axis by an angle (radians), Rodrigues' formula.
+pub fn rotation(axis: Vec3, angle: f64) -> Mat3 {
+    let n = scale(axis, 1.0 / norm(axis));
+    let (s, c) = angle.sin_cos();
+    let k = [[0.0, -n[2], n[1]], [n[2], 0.0, -n[0]], [-n[1], n[0], 0.0]];
+    let k2 = mul(&k, &k);
+    let mut r = IDENTITY;
+    for i in 0..3 {
+        for j in 0..3 {
+            r[i][j] += s * k[i][j] + (1.0 - c) * k2[i][j];
+        }
+    }
+    r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inverse_times_matrix_is_identity() {
+        let m = [[2.0, 0.3, -0.1], [0.4, 1.5, 0.2], [-0.3, 0.1, 3.0]];
+        let (inv, d) = inverse(&m).expect("invertible");
+        assert!((d - det(&m)).abs() < 1e-15);
+        let p = mul(&m, &inv);
+        for i in 0..3 {
+            for j in 0..3 {
+                let e = if i == j { 1.0 } else { 0.0 };
+                assert!((p[i][j] - e).abs() < 1e-14, "{p:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn rotation_is_orthogonal_with_unit_determinant() {
+        let r = rotation([1.0, 2.0, 0.5], 0.7);
+        let p = mul(&r, &transpose(&r));
+        for i in 0..3 {
+            for j in 0..3 {
+                let e = if i == j { 1.0 } else { 0.0 };
+                assert!((p[i][j] - e).abs() < 1e-14);
+            }
+        }
+        assert!((det(&r) - 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn von_mises_of_uniaxial_stress_is_the_stress() {
+        assert!((von_mises(&[3.0, 0.0, 0.0, 0.0, 0.0, 0.0]) - 3.0).abs() < 1e-14);
+        // Pure shear tau: sqrt(3) tau.
+        assert!((von_mises(&[0.0, 0.0, 0.0, 2.0, 0.0, 0.0]) - 2.0 * 3f64.sqrt()).abs() < 1e-14);
+    }
+}

@@ -1,0 +1,434 @@
+//! Structured hexahedral meshes: a block, the offset double-notched plate and the
+//! lap-jointed bars of `shared/BENCHMARKS.md`, with every dimension a parameter.
+
+use super::Mesh;
+use serde::{Deserialize, Serialize};
+
+/// A box of `cells[0] x cells[1] x cells[2]` equal hexahedra.
+///
+/// Node sets: `xmin`, `xmax`, `ymin`, `ymax`, `zmin`, `zmax` (the six faces) and `all`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BlockParams {
+    /// Edge lengths (m).
+    pub size: [f64; 3],
+    /// Elements along each axis (>= 1).
+    pub cells: [usize; 3],
+    /// Corner with the smallest coordinates (m).
+    #[serde(default)]
+    pub origin: [f64; 3],
+}
+
+/// The offset double-notched plate (paper section 5.1). Defaults are BENCHMARKS.md's.
+///
+/// Node sets: `bottom` (y = 0), `top` (y = height), `all`. Each notch is a line of
+/// duplicated nodes on a grid row from the side of the plate to its tip node, which
+/// stays shared, so both notch faces are free surface.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlateParams {
+    /// Plate width along x (m). Default 135.
+    pub width: f64,
+    /// Plate height along y (m). Default 200.
+    pub height: f64,
+    /// Plate thickness along z (m). Default 15.
+    pub thickness: f64,
+    /// Elements along x, y, z. Default 23 x 34 x 2 (1564 elements).
+    pub cells: [usize; 3],
+    /// Depth of each notch in elements. Default 6.
+    pub notch_depth_cells: usize,
+    /// Grid row (counted from y = 0) of the notch entering from x = 0. Default 18.
+    pub left_notch_row: usize,
+    /// Grid row of the notch entering from x = width. Default 16.
+    pub right_notch_row: usize,
+}
+
+impl Default for PlateParams {
+    fn default() -> Self {
+        PlateParams {
+            width: 135.0,
+            height: 200.0,
+            thickness: 15.0,
+            cells: [23, 34, 2],
+            notch_depth_cells: 6,
+            left_notch_row: 18,
+            right_notch_row: 16,
+        }
+    }
+}
+
+/// Two lap-jointed bars (paper section 5.2) with `k` cubic elements across each
+/// bar's square section. Defaults are BENCHMARKS.md's (k = 4: 1920 elements).
+///
+/// Node sets: `left_end` (x = 0, top bar), `right_end` (x = total length, bottom bar),
+/// `all`; element sets `top_bar`, `bottom_bar`. The bars share their nodes on the
+/// overlap (the weld).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BarsParams {
+    /// Elements across each bar's section (>= 1). 4, 5, 6 are the paper's meshes.
+    pub k: usize,
+    /// Length of each bar (m). Default 7.5.
+    pub bar_length: f64,
+    /// Side of each bar's square section (m). Default 0.5.
+    pub section: f64,
+    /// Length of the overlap (m); must be a multiple of the element size. Default 0.5.
+    pub overlap: f64,
+}
+
+impl Default for BarsParams {
+    fn default() -> Self {
+        BarsParams {
+            k: 4,
+            bar_length: 7.5,
+            section: 0.5,
+            overlap: 0.5,
+        }
+    }
+}
+
+/// A structured grid of nodes `(i, j, k)`, from which generators pick cells.
+struct Grid {
+    n: [usize; 3],
+    origin: [f64; 3],
+    step: [f64; 3],
+}
+
+impl Grid {
+    fn node(&self, i: usize, j: usize, k: usize) -> usize {
+        i + (self.n[0] + 1) * (j + (self.n[1] + 1) * k)
+    }
+
+    fn coords(&self) -> Vec<[f64; 3]> {
+        let mut v = Vec::with_capacity((self.n[0] + 1) * (self.n[1] + 1) * (self.n[2] + 1));
+        for k in 0..=self.n[2] {
+            for j in 0..=self.n[1] {
+                for i in 0..=self.n[0] {
+                    v.push([
+                        self.origin[0] + i as f64 * self.step[0],
+                        self.origin[1] + j as f64 * self.step[1],
+                        self.origin[2] + k as f64 * self.step[2],
+                    ]);
+                }
+            }
+        }
+        v
+    }
+
+    fn cell(&self, i: usize, j: usize, k: usize) -> [u32; 8] {
+        [
+            self.node(i, j, k),
+            self.node(i + 1, j, k),
+            self.node(i + 1, j + 1, k),
+            self.node(i, j + 1, k),
+            self.node(i, j, k + 1),
+            self.node(i + 1, j, k + 1),
+            self.node(i + 1, j + 1, k + 1),
+            self.node(i, j + 1, k + 1),
+        ]
+        .map(|n| n as u32)
+    }
+}
+
+/// Drops nodes no element uses and renumbers the rest in order.
+fn compact(nodes: Vec<[f64; 3]>, mut elements: Vec<[u32; 8]>) -> (Vec<[f64; 3]>, Vec<[u32; 8]>) {
+    let mut used = vec![u32::MAX; nodes.len()];
+    for conn in &elements {
+        for &n in conn {
+            used[n as usize] = 0;
+        }
+    }
+    let mut kept = Vec::new();
+    for (n, u) in used.iter_mut().enumerate() {
+        if *u == 0 {
+            *u = kept.len() as u32;
+            kept.push(nodes[n]);
+        }
+    }
+    for conn in &mut elements {
+        for n in conn.iter_mut() {
+            *n = used[*n as usize];
+        }
+    }
+    (kept, elements)
+}
+
+/// Node indices whose coordinate `axis` equals `value` (to a relative 1e-9 of `scale`).
+fn nodes_at(nodes: &[[f64; 3]], axis: usize, value: f64, scale: f64) -> Vec<u32> {
+    let tol = 1e-9 * scale;
+    (0..nodes.len() as u32)
+        .filter(|&n| (nodes[n as usize][axis] - value).abs() <= tol)
+        .collect()
+}
+
+impl BlockParams {
+    /// Checks the parameters.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.size.iter().any(|s| !(*s > 0.0) || !s.is_finite()) {
+            return Err(format!(
+                "mesh.size = {:?}: every edge length must be > 0",
+                self.size
+            ));
+        }
+        if self.cells.contains(&0) {
+            return Err(format!(
+                "mesh.cells = {:?}: every count must be >= 1",
+                self.cells
+            ));
+        }
+        Ok(())
+    }
+
+    /// Builds the mesh.
+    pub fn build(&self) -> Mesh {
+        let step = [0, 1, 2].map(|i| self.size[i] / self.cells[i] as f64);
+        let g = Grid {
+            n: self.cells,
+            origin: self.origin,
+            step,
+        };
+        let mut elements = Vec::new();
+        for k in 0..self.cells[2] {
+            for j in 0..self.cells[1] {
+                for i in 0..self.cells[0] {
+                    elements.push(g.cell(i, j, k));
+                }
+            }
+        }
+        let mut mesh = Mesh {
+            nodes: g.coords(),
+            elements,
+            ..Default::default()
+        };
+        let scale = self.size.iter().cloned().fold(0.0, f64::max);
+        for (axis, name) in ["x", "y", "z"].iter().enumerate() {
+            let lo = nodes_at(&mesh.nodes, axis, self.origin[axis], scale);
+            let hi = nodes_at(
+                &mesh.nodes,
+                axis,
+                self.origin[axis] + self.size[axis],
+                scale,
+            );
+            mesh.insert_node_set(&format!("{name}min"), lo);
+            mesh.insert_node_set(&format!("{name}max"), hi);
+        }
+        mesh.insert_node_set("all", (0..mesh.nodes.len() as u32).collect());
+        mesh.insert_element_set("all", (0..mesh.elements.len() as u32).collect());
+        mesh
+    }
+}
+
+impl PlateParams {
+    /// Checks the parameters.
+    pub fn validate(&self) -> Result<(), String> {
+        let [nx, ny, nz] = self.cells;
+        if [self.width, self.height, self.thickness]
+            .iter()
+            .any(|s| !(*s > 0.0))
+        {
+            return Err("mesh.width, mesh.height and mesh.thickness must be > 0".into());
+        }
+        if nx < 2 || ny < 2 || nz < 1 {
+            return Err(format!(
+                "mesh.cells = {:?}: need at least 2 x 2 x 1",
+                self.cells
+            ));
+        }
+        if self.notch_depth_cells == 0 || 2 * self.notch_depth_cells >= nx {
+            return Err(format!(
+                "mesh.notch_depth_cells = {}: must be in [1, {}] so the notches do not meet",
+                self.notch_depth_cells,
+                (nx - 1) / 2
+            ));
+        }
+        for (name, row) in [
+            ("left_notch_row", self.left_notch_row),
+            ("right_notch_row", self.right_notch_row),
+        ] {
+            if row == 0 || row >= ny {
+                return Err(format!("mesh.{name} = {row}: must be in [1, {}]", ny - 1));
+            }
+        }
+        Ok(())
+    }
+
+    /// Builds the mesh.
+    pub fn build(&self) -> Mesh {
+        let [nx, ny, nz] = self.cells;
+        let step = [
+            self.width / nx as f64,
+            self.height / ny as f64,
+            self.thickness / nz as f64,
+        ];
+        let g = Grid {
+            n: self.cells,
+            origin: [0.0; 3],
+            step,
+        };
+        let mut nodes = g.coords();
+        // Duplicate the notch nodes: cells above a notch row use the copies.
+        let mut copy = std::collections::HashMap::new();
+        let d = self.notch_depth_cells;
+        let notched = |i: usize, j: usize| {
+            (j == self.left_notch_row && i < d) || (j == self.right_notch_row && i > nx - d)
+        };
+        for k in 0..=nz {
+            for j in [self.left_notch_row, self.right_notch_row] {
+                for i in 0..=nx {
+                    if notched(i, j) {
+                        copy.insert(g.node(i, j, k) as u32, nodes.len() as u32);
+                        nodes.push(nodes[g.node(i, j, k)]);
+                    }
+                }
+            }
+        }
+        let mut elements = Vec::with_capacity(nx * ny * nz);
+        for k in 0..nz {
+            for j in 0..ny {
+                for i in 0..nx {
+                    let mut c = g.cell(i, j, k);
+                    // The cell's bottom face (local nodes 0, 1, 4, 5) lies on row j.
+                    for a in [0, 1, 4, 5] {
+                        let ii = if a == 1 || a == 5 { i + 1 } else { i };
+                        if notched(ii, j) {
+                            c[a] = copy[&c[a]];
+                        }
+                    }
+                    elements.push(c);
+                }
+            }
+        }
+        let mut mesh = Mesh {
+            nodes,
+            elements,
+            ..Default::default()
+        };
+        let bottom = nodes_at(&mesh.nodes, 1, 0.0, self.height);
+        let top = nodes_at(&mesh.nodes, 1, self.height, self.height);
+        mesh.insert_node_set("bottom", bottom);
+        mesh.insert_node_set("top", top);
+        mesh.insert_node_set("all", (0..mesh.nodes.len() as u32).collect());
+        mesh.insert_element_set("all", (0..mesh.elements.len() as u32).collect());
+        mesh
+    }
+}
+
+impl BarsParams {
+    /// Checks the parameters.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.k == 0 {
+            return Err("mesh.k = 0: must be >= 1".into());
+        }
+        if !(self.bar_length > 0.0 && self.section > 0.0 && self.overlap > 0.0) {
+            return Err("mesh.bar_length, mesh.section and mesh.overlap must be > 0".into());
+        }
+        let h = self.section / self.k as f64;
+        for (name, len) in [("bar_length", self.bar_length), ("overlap", self.overlap)] {
+            let cells = len / h;
+            if (cells - cells.round()).abs() > 1e-9 * cells.max(1.0) {
+                return Err(format!(
+                    "mesh.{name} = {len} is not a multiple of the element size section / k = {h}"
+                ));
+            }
+        }
+        if self.overlap >= self.bar_length {
+            return Err(format!(
+                "mesh.overlap = {} must be shorter than mesh.bar_length",
+                self.overlap
+            ));
+        }
+        Ok(())
+    }
+
+    /// Builds the mesh.
+    pub fn build(&self) -> Mesh {
+        let k = self.k;
+        let h = self.section / k as f64;
+        let bar_cells = (self.bar_length / h).round() as usize;
+        let overlap_cells = (self.overlap / h).round() as usize;
+        let nx = 2 * bar_cells - overlap_cells;
+        let g = Grid {
+            n: [nx, 2 * k, k],
+            origin: [0.0; 3],
+            step: [h; 3],
+        };
+        let (mut top, mut bottom) = (Vec::new(), Vec::new());
+        let mut elements = Vec::new();
+        for kk in 0..k {
+            for j in 0..2 * k {
+                for i in 0..nx {
+                    let in_top = j >= k && i < bar_cells;
+                    let in_bottom = j < k && i >= nx - bar_cells;
+                    if in_top {
+                        top.push(elements.len() as u32);
+                    }
+                    if in_bottom {
+                        bottom.push(elements.len() as u32);
+                    }
+                    if in_top || in_bottom {
+                        elements.push(g.cell(i, j, kk));
+                    }
+                }
+            }
+        }
+        let (nodes, elements) = compact(g.coords(), elements);
+        let mut mesh = Mesh {
+            nodes,
+            elements,
+            ..Default::default()
+        };
+        let length = nx as f64 * h;
+        let left = nodes_at(&mesh.nodes, 0, 0.0, length);
+        let right = nodes_at(&mesh.nodes, 0, length, length);
+        mesh.insert_node_set("left_end", left);
+        mesh.insert_node_set("right_end", right);
+        mesh.insert_node_set("all", (0..mesh.nodes.len() as u32).collect());
+        mesh.insert_element_set("top_bar", top);
+        mesh.insert_element_set("bottom_bar", bottom);
+        mesh.insert_element_set("all", (0..mesh.elements.len() as u32).collect());
+        mesh
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plate_has_the_papers_element_count_and_two_open_notches() {
+        let p = PlateParams::default();
+        let m = p.build();
+        assert_eq!(m.elements.len(), 1564);
+        assert_eq!(m.check_elements(), Ok(()));
+        // Grid nodes 24 x 35 x 3, plus (6 + 6) duplicated nodes per z layer.
+        assert_eq!(m.nodes.len(), 24 * 35 * 3 + 12 * 3);
+        // Free faces: the outer box plus both faces of each 6-cell notch (x 2 layers).
+        let outer = 2 * (23 * 34) + 2 * (23 * 2) + 2 * (34 * 2);
+        assert_eq!(m.boundary_faces().len(), outer + 2 * 2 * 6 * 2);
+        assert_eq!(m.node_sets["bottom"].len(), 24 * 3);
+        assert_eq!(m.node_sets["top"].len(), 24 * 3);
+    }
+
+    #[test]
+    fn jointed_bars_have_the_papers_counts_and_a_welded_overlap() {
+        for (k, n) in [(4, 1920), (5, 3750), (6, 6480)] {
+            let b = BarsParams {
+                k,
+                ..Default::default()
+            };
+            let m = b.build();
+            assert_eq!(m.elements.len(), n, "k = {k}");
+            assert_eq!(m.element_sets["top_bar"].len(), n / 2);
+            assert_eq!(m.check_elements(), Ok(()));
+            // The weld: the overlap face is interior, so the two bars' surfaces lose
+            // 2 * (overlap cells * k) faces compared with two separate bars.
+            let bar_faces = 2 * (15 * k * k) * 2 + 2 * k * k;
+            assert_eq!(
+                m.boundary_faces().len(),
+                2 * bar_faces - 2 * (k * k),
+                "k = {k}"
+            );
+            assert_eq!(m.node_sets["left_end"].len(), (k + 1) * (k + 1));
+        }
+    }
+}

@@ -1,0 +1,186 @@
+//! The model: everything about a run that does not change while it runs (mesh,
+//! material, precomputed element data, lumped masses, boundary conditions).
+
+use crate::element::kernel::RefElement;
+use crate::element::{GAUSS_POINTS, Volumetric, shape_functions};
+use crate::material::J2;
+use crate::mesh::Mesh;
+use crate::scenario::{Axis, BoundarySpec, LoadedScenario, MeshSpec, ScenarioError};
+
+/// One prescribed degree of freedom.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Prescribed {
+    pub node: u32,
+    pub axis: u8,
+    /// Index into [`Model::boundaries`].
+    pub boundary: u16,
+}
+
+/// The run's fixed data.
+#[derive(Debug)]
+pub struct Model {
+    /// The mesh in the reference configuration.
+    pub mesh: Mesh,
+    /// The material.
+    pub material: J2,
+    /// Volumetric treatment of the hexahedra.
+    pub volumetric: Volumetric,
+    /// Courant number of the stable step.
+    pub cfl: f64,
+    /// Boundary conditions as the scenario states them.
+    pub boundaries: Vec<BoundarySpec>,
+    /// Node sets whose reaction force is reported: every set with a boundary
+    /// condition, once, in scenario order.
+    pub reaction_sets: Vec<String>,
+    /// Lumped (row-sum) nodal masses (kg).
+    pub mass: Vec<f64>,
+    pub(crate) inv_mass: Vec<f64>,
+    pub(crate) ref_elements: Vec<RefElement>,
+    pub(crate) prescribed: Vec<Prescribed>,
+    /// For node `n`, `node_entries[node_offsets[n]..node_offsets[n + 1]]` lists
+    /// `8 * element + local corner` of every element corner at that node.
+    pub(crate) node_offsets: Vec<u32>,
+    pub(crate) node_entries: Vec<u32>,
+}
+
+impl Model {
+    /// Builds the model of a loaded scenario: generates or reads the mesh, checks
+    /// elements and boundary sets.
+    pub fn new(loaded: &LoadedScenario) -> Result<Self, ScenarioError> {
+        let fail = |message: String| ScenarioError {
+            origin: loaded.origin.clone(),
+            message,
+        };
+        let s = &loaded.scenario;
+        let mesh = match &s.mesh {
+            MeshSpec::Block(p) => p.build(),
+            MeshSpec::NotchedPlate(p) => p.build(),
+            MeshSpec::JointedBars(p) => p.build(),
+            MeshSpec::File { path } => {
+                let p = match &loaded.base_dir {
+                    Some(dir) => dir.join(path),
+                    None => std::path::PathBuf::from(path),
+                };
+                crate::io::read_mesh_file(&p).map_err(|e| fail(format!("mesh.path: {e}")))?
+            }
+        };
+        Self::from_mesh(mesh, s, &fail)
+    }
+
+    fn from_mesh(
+        mesh: Mesh,
+        s: &crate::scenario::Scenario,
+        fail: &dyn Fn(String) -> ScenarioError,
+    ) -> Result<Self, ScenarioError> {
+        if let Err((e, why)) = mesh.check_elements() {
+            return Err(fail(format!("element {}: {why}", e + 1)));
+        }
+        let material = J2::new(&s.material);
+        let mut ref_elements = Vec::with_capacity(mesh.elements.len());
+        let mut mass = vec![0.0; mesh.nodes.len()];
+        let shape: Vec<[f64; 8]> = GAUSS_POINTS.iter().map(|xi| shape_functions(*xi)).collect();
+        for (e, conn) in mesh.elements.iter().enumerate() {
+            let re = RefElement::new(&mesh.element_coords(e))
+                .ok_or_else(|| fail(format!("element {}: singular Jacobian", e + 1)))?;
+            for (q, n) in shape.iter().enumerate() {
+                for a in 0..8 {
+                    mass[conn[a] as usize] += material.density * re.dv0[q] * n[a];
+                }
+            }
+            ref_elements.push(re);
+        }
+        let inv_mass = mass
+            .iter()
+            .map(|&m| if m > 0.0 { 1.0 / m } else { 0.0 })
+            .collect();
+
+        let mut owner: Vec<[u16; 3]> = vec![[u16::MAX; 3]; mesh.nodes.len()];
+        let mut prescribed = Vec::new();
+        let mut reaction_sets: Vec<String> = Vec::new();
+        if s.boundary.len() >= u16::MAX as usize {
+            return Err(fail(format!(
+                "{} boundary conditions: at most {}",
+                s.boundary.len(),
+                u16::MAX - 1
+            )));
+        }
+        for (b, bc) in s.boundary.iter().enumerate() {
+            let nodes = mesh.node_sets.get(&bc.set).ok_or_else(|| {
+                let known: Vec<&str> = mesh.node_sets.keys().map(String::as_str).collect();
+                fail(format!(
+                    "boundary.{b}.set = \"{}\": no such node set (the mesh has: {})",
+                    bc.set,
+                    known.join(", ")
+                ))
+            })?;
+            for &n in nodes {
+                for ax in &bc.components {
+                    let axis = match ax {
+                        Axis::X => 0,
+                        Axis::Y => 1,
+                        Axis::Z => 2,
+                    };
+                    let o = &mut owner[n as usize][axis];
+                    if *o != u16::MAX && *o != b as u16 {
+                        return Err(fail(format!(
+                            "boundary.{b} and boundary.{} both prescribe component {ax:?} of node {} (sets '{}' and '{}')",
+                            *o,
+                            n + 1,
+                            bc.set,
+                            s.boundary[*o as usize].set
+                        )));
+                    }
+                    if *o == u16::MAX {
+                        *o = b as u16;
+                        prescribed.push(Prescribed {
+                            node: n,
+                            axis: axis as u8,
+                            boundary: b as u16,
+                        });
+                    }
+                }
+            }
+            if !reaction_sets.contains(&bc.set) {
+                reaction_sets.push(bc.set.clone());
+            }
+        }
+        prescribed.sort_by_key(|p| (p.node, p.axis));
+
+        let mut node_offsets = vec![0u32; mesh.nodes.len() + 1];
+        for conn in &mesh.elements {
+            for &n in conn {
+                node_offsets[n as usize + 1] += 1;
+            }
+        }
+        for n in 0..mesh.nodes.len() {
+            node_offsets[n + 1] += node_offsets[n];
+        }
+        let mut fill = node_offsets.clone();
+        let mut node_entries = vec![0u32; mesh.elements.len() * 8];
+        for (e, conn) in mesh.elements.iter().enumerate() {
+            for (a, &n) in conn.iter().enumerate() {
+                node_entries[fill[n as usize] as usize] = (8 * e + a) as u32;
+                fill[n as usize] += 1;
+            }
+        }
+        Ok(Model {
+            mesh,
+            material,
+            volumetric: s.element.volumetric,
+            cfl: s.time.cfl,
+            boundaries: s.boundary.clone(),
+            reaction_sets,
+            mass,
+            inv_mass,
+            ref_elements,
+            prescribed,
+            node_offsets,
+            node_entries,
+        })
+    }
+
+    /// Total mass (kg).
+    pub fn total_mass(&self) -> f64 {
+        self.mass.iter().sum()
+    }
+}

@@ -1,0 +1,341 @@
+//! The scenario's parameter structs. Every physical field states its unit; the
+//! scenario's `units` note says which unit system its numbers are in (the solver
+//! assumes none, it only needs them consistent).
+
+use crate::material::MaterialParams;
+use crate::mesh::{BarsParams, BlockParams, PlateParams};
+use serde::{Deserialize, Serialize};
+
+/// Everything about a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Human-readable name.
+    pub name: String,
+    /// What the scenario models and where its numbers come from.
+    #[serde(default)]
+    pub description: String,
+    /// The unit system of every number, e.g. `"SI (m, kg, s, Pa)"`.
+    pub units: String,
+    /// The mesh: a generator with its parameters, or a file.
+    pub mesh: MeshSpec,
+    /// The material.
+    pub material: MaterialParams,
+    /// Boundary conditions on node sets.
+    #[serde(default)]
+    pub boundary: Vec<BoundarySpec>,
+    /// Time stepping.
+    pub time: TimeParams,
+    /// Output frames.
+    #[serde(default)]
+    pub output: OutputParams,
+    /// Element formulation.
+    #[serde(default)]
+    pub element: ElementParams,
+    /// h-adaptive SPG enrichment.
+    #[serde(default)]
+    pub enrichment: EnrichmentParams,
+    /// Crack initiation and growth.
+    #[serde(default)]
+    pub crack: CrackParams,
+}
+
+/// Where the mesh comes from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "generator", rename_all = "snake_case")]
+pub enum MeshSpec {
+    /// A box of equal hexahedra.
+    Block(BlockParams),
+    /// The offset double-notched plate benchmark.
+    NotchedPlate(PlateParams),
+    /// The lap-jointed bars benchmark.
+    JointedBars(BarsParams),
+    /// A mesh file (`.inp` or `.k`), relative to the scenario file.
+    File {
+        /// Path of the mesh file.
+        path: String,
+    },
+}
+
+/// A displacement direction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Axis {
+    /// x
+    X,
+    /// y
+    Y,
+    /// z
+    Z,
+}
+
+/// What a boundary condition prescribes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BoundaryKind {
+    /// Zero velocity (and so zero displacement) in the given components.
+    Fixed,
+    /// The given velocity, constant or ramped from zero.
+    #[default]
+    Velocity,
+}
+
+/// A boundary condition on the nodes of a named set.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoundarySpec {
+    /// Name of the node set.
+    pub set: String,
+    /// `fixed` or `velocity`.
+    #[serde(default)]
+    pub kind: BoundaryKind,
+    /// The components it prescribes, e.g. `["y"]`.
+    pub components: Vec<Axis>,
+    /// Prescribed velocity (m/s) for `velocity`; must be 0 or absent for `fixed`.
+    #[serde(default)]
+    pub velocity: f64,
+    /// Time (s) over which the velocity ramps linearly from zero; 0 applies it at once.
+    #[serde(default)]
+    pub ramp_time: f64,
+}
+
+impl BoundarySpec {
+    /// The prescribed velocity (m/s) at time `t` (s).
+    pub fn velocity_at(&self, t: f64) -> f64 {
+        match self.kind {
+            BoundaryKind::Fixed => 0.0,
+            BoundaryKind::Velocity if self.ramp_time > 0.0 => {
+                self.velocity * (t / self.ramp_time).clamp(0.0, 1.0)
+            }
+            BoundaryKind::Velocity => self.velocity,
+        }
+    }
+}
+
+/// Time stepping.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeParams {
+    /// Simulated end time (s). Must be > 0.
+    pub end_time: f64,
+    /// Courant number for the stable step `dt = cfl * L_e / c`, in (0, 1]. Default 0.9.
+    #[serde(default = "default_cfl")]
+    pub cfl: f64,
+}
+
+fn default_cfl() -> f64 {
+    0.9
+}
+
+/// Output frames: one `history.csv` row per frame, VTK every `--vtk-every` frames.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputParams {
+    /// Simulated time between frames (s); 0 means 100 frames over the run.
+    pub interval: f64,
+}
+
+impl Default for OutputParams {
+    fn default() -> Self {
+        OutputParams { interval: 0.0 }
+    }
+}
+
+/// Element formulation.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ElementParams {
+    /// Volumetric treatment: `mean_dilatation` (B-bar, default) or `full` (plain
+    /// 2x2x2 integration, which locks in plastic flow; for comparison only).
+    pub volumetric: crate::element::Volumetric,
+}
+
+/// h-adaptive SPG enrichment (section 4 of METHOD.md).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EnrichmentParams {
+    /// Whether elements are enriched at all.
+    pub enabled: bool,
+    /// Element damage (mean effective plastic strain, dimensionless) at which an
+    /// element is enriched. Paper: 0.0035. Must be > 0 and <= `crack.threshold`.
+    pub adapt_threshold: f64,
+    /// Particles per axis in an enriched element (n, giving n^3 particles): 2, 3 or 4.
+    /// Paper: 4.
+    pub particles_per_axis: usize,
+    /// Steps between adaptivity checks (>= 1).
+    pub check_interval: usize,
+    /// Kernel support as a multiple of the particle spacing, in [1, 4]. Default 2.
+    pub support_factor: f64,
+}
+
+impl Default for EnrichmentParams {
+    fn default() -> Self {
+        EnrichmentParams {
+            enabled: true,
+            adapt_threshold: 0.0035,
+            particles_per_axis: 4,
+            check_interval: 1,
+            support_factor: 2.0,
+        }
+    }
+}
+
+/// Crack initiation and propagation (section 5 of METHOD.md).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CrackParams {
+    /// Whether cracks initiate and grow.
+    pub enabled: bool,
+    /// Non-local damage (effective plastic strain) that initiates and advances a
+    /// crack. Paper: 0.004. Must be > 0.
+    pub threshold: f64,
+    /// Temperature of the damage-centre weights `exp(D / tau)` (Eq. 31), > 0. Paper: 1.
+    pub tau: f64,
+    /// Non-local averaging radius r_c as a fraction of the element size, in (0, 1].
+    pub nonlocal_radius: f64,
+    /// Opening angle of the front's search cone (degrees), in (0, 180]. Paper: 150.
+    pub cone_angle_deg: f64,
+    /// Radius of the search cone as a multiple of the element size, > 0. Default 1.
+    pub cone_radius: f64,
+}
+
+impl Default for CrackParams {
+    fn default() -> Self {
+        CrackParams {
+            enabled: true,
+            threshold: 0.004,
+            tau: 1.0,
+            nonlocal_radius: 0.5,
+            cone_angle_deg: 150.0,
+            cone_radius: 1.0,
+        }
+    }
+}
+
+fn check(ok: bool, name: &str, value: impl std::fmt::Display, range: &str) -> Result<(), String> {
+    if ok {
+        Ok(())
+    } else {
+        Err(format!("{name} = {value} is out of range: must be {range}"))
+    }
+}
+
+impl Scenario {
+    /// Checks every parameter's range; the error names the parameter, its value and
+    /// the allowed range. Node sets are checked when the mesh is built.
+    pub fn validate(&self) -> Result<(), String> {
+        self.material.validate()?;
+        match &self.mesh {
+            MeshSpec::Block(p) => p.validate()?,
+            MeshSpec::NotchedPlate(p) => p.validate()?,
+            MeshSpec::JointedBars(p) => p.validate()?,
+            MeshSpec::File { path } => check(!path.is_empty(), "mesh.path", "\"\"", "a file path")?,
+        }
+        let t = &self.time;
+        check(
+            t.end_time > 0.0 && t.end_time.is_finite(),
+            "time.end_time",
+            t.end_time,
+            "> 0",
+        )?;
+        check(t.cfl > 0.0 && t.cfl <= 1.0, "time.cfl", t.cfl, "in (0, 1]")?;
+        let o = &self.output;
+        check(
+            o.interval >= 0.0 && o.interval.is_finite(),
+            "output.interval",
+            o.interval,
+            ">= 0",
+        )?;
+        for (i, b) in self.boundary.iter().enumerate() {
+            let name = format!("boundary.{i}");
+            check(
+                !b.components.is_empty(),
+                &format!("{name}.components"),
+                "[]",
+                "a non-empty list of x, y, z",
+            )?;
+            check(
+                b.velocity.is_finite(),
+                &format!("{name}.velocity"),
+                b.velocity,
+                "finite",
+            )?;
+            check(
+                b.ramp_time >= 0.0,
+                &format!("{name}.ramp_time"),
+                b.ramp_time,
+                ">= 0",
+            )?;
+            if b.kind == BoundaryKind::Fixed {
+                check(
+                    b.velocity == 0.0,
+                    &format!("{name}.velocity"),
+                    b.velocity,
+                    "0 for a fixed boundary",
+                )?;
+            }
+        }
+        let e = &self.enrichment;
+        let c = &self.crack;
+        check(
+            e.adapt_threshold > 0.0,
+            "enrichment.adapt_threshold",
+            e.adapt_threshold,
+            "> 0",
+        )?;
+        check(c.threshold > 0.0, "crack.threshold", c.threshold, "> 0")?;
+        check(
+            e.adapt_threshold <= c.threshold,
+            "enrichment.adapt_threshold",
+            e.adapt_threshold,
+            &format!("<= crack.threshold ({})", c.threshold),
+        )?;
+        check(
+            (2..=4).contains(&e.particles_per_axis),
+            "enrichment.particles_per_axis",
+            e.particles_per_axis,
+            "2, 3 or 4",
+        )?;
+        check(
+            e.check_interval >= 1,
+            "enrichment.check_interval",
+            e.check_interval,
+            ">= 1",
+        )?;
+        check(
+            (1.0..=4.0).contains(&e.support_factor),
+            "enrichment.support_factor",
+            e.support_factor,
+            "in [1, 4]",
+        )?;
+        check(c.tau > 0.0, "crack.tau", c.tau, "> 0")?;
+        check(
+            c.nonlocal_radius > 0.0 && c.nonlocal_radius <= 1.0,
+            "crack.nonlocal_radius",
+            c.nonlocal_radius,
+            "in (0, 1]",
+        )?;
+        check(
+            c.cone_angle_deg > 0.0 && c.cone_angle_deg <= 180.0,
+            "crack.cone_angle_deg",
+            c.cone_angle_deg,
+            "in (0, 180]",
+        )?;
+        check(
+            c.cone_radius > 0.0,
+            "crack.cone_radius",
+            c.cone_radius,
+            "> 0",
+        )?;
+        Ok(())
+    }
+
+    /// The output interval (s) in effect: the stated one, or end time / 100.
+    pub fn frame_interval(&self) -> f64 {
+        if self.output.interval > 0.0 {
+            self.output.interval
+        } else {
+            self.time.end_time / 100.0
+        }
+    }
+}

@@ -1,0 +1,430 @@
+//! The running simulation: the model, the state it advances, and the scratch the
+//! step pipeline works in (state apart from scratch, so a frame is a plain copy).
+//!
+//! One step (METHOD.md section 6), central difference with a variable step:
+//! 1. velocities `v^{n+1/2} = v^{n-1/2} - dt_n M^-1 f_int^n` on free components,
+//!    the prescribed velocity at `t_{n+1/2}` on the others (their reaction does the
+//!    external work);
+//! 2. displacements `u^{n+1} = u^n + dt_{n+1/2} v^{n+1/2}`;
+//! 3. the element kernel at every element in parallel (stress update, internal
+//!    force, stress work, characteristic length), into per-element buffers;
+//! 4. assembly of nodal forces in a fixed order (per node, over its element
+//!    corners), so the result is bitwise the same on any number of threads;
+//! 5. the next stable step `dt = cfl * min L_e / c`.
+
+use crate::element::kernel::{GaussState, KernelOut, hex8_step};
+use crate::math::Vec3;
+use crate::model::Model;
+use crate::scenario::{LoadedScenario, ScenarioError};
+use rayon::prelude::*;
+
+/// Numerical trouble that stops a run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SolverError {
+    /// An element turned inside out.
+    #[error(
+        "element {element} inverted at t = {time:.6e} s (det F = {jacobian:.3e}): the mesh is too distorted; try a smaller time.cfl or a finer mesh"
+    )]
+    InvertedElement {
+        /// 1-based element number.
+        element: usize,
+        /// Simulated time (s).
+        time: f64,
+        /// The offending Jacobian.
+        jacobian: f64,
+    },
+    /// A NaN or infinity appeared.
+    #[error("{what} became {value} at t = {time:.6e} s (step {step})")]
+    NonFinite {
+        /// Which quantity.
+        what: &'static str,
+        /// Its value.
+        value: f64,
+        /// Simulated time (s).
+        time: f64,
+        /// Step number.
+        step: u64,
+    },
+    /// The thread pool could not be built.
+    #[error("cannot start {threads} worker threads: {reason}")]
+    Threads {
+        /// Requested count.
+        threads: usize,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// Energies (J) of the whole body.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Energies {
+    /// Kinetic energy at the last half step.
+    pub kinetic: f64,
+    /// Stress work: elastic energy plus plastic dissipation.
+    pub internal: f64,
+    /// Work done by the prescribed boundaries (their reactions).
+    pub external: f64,
+}
+
+/// What the solver advances.
+#[derive(Clone, Debug)]
+pub struct State {
+    /// Simulated time (s).
+    pub time: f64,
+    /// Steps taken.
+    pub step: u64,
+    /// Nodal displacements at `time` (m).
+    pub u: Vec<Vec3>,
+    /// Nodal velocities at the last half step (m/s).
+    pub v: Vec<Vec3>,
+    /// Nodal internal forces at `time` (N).
+    pub force: Vec<Vec3>,
+    /// Energies.
+    pub energy: Energies,
+    /// The step the next call will take (s), before any clamping.
+    pub dt: f64,
+    /// The last step taken (s); 0 before the first.
+    pub dt_prev: f64,
+    pub(crate) gauss: Vec<GaussState>,
+}
+
+/// Chunk of nodes for deterministic partial sums: fixed, not tied to thread count.
+const NODE_CHUNK: usize = 2048;
+
+/// A simulation: model, state and scratch.
+pub struct Simulation {
+    /// The fixed data.
+    pub model: Model,
+    /// The evolving data.
+    pub state: State,
+    elem_out: Vec<KernelOut>,
+    partial: Vec<f64>,
+    pool: Option<rayon::ThreadPool>,
+}
+
+impl Simulation {
+    /// Builds the simulation of a scenario. `threads`: worker threads for the element
+    /// loop (`None`: all cores; results are identical for any count).
+    pub fn new(loaded: &LoadedScenario, threads: Option<usize>) -> Result<Self, ScenarioError> {
+        let model = Model::new(loaded)?;
+        Self::from_model(model, threads).map_err(|e| ScenarioError {
+            origin: loaded.origin.clone(),
+            message: e.to_string(),
+        })
+    }
+
+    /// Builds a simulation around a model, at rest and stress-free.
+    pub fn from_model(model: Model, threads: Option<usize>) -> Result<Self, SolverError> {
+        let nn = model.mesh.nodes.len();
+        let ne = model.mesh.elements.len();
+        let pool = match threads {
+            Some(t) => Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(t)
+                    .thread_name(|i| format!("spgcrack-solver-{i}"))
+                    .build()
+                    .map_err(|e| SolverError::Threads {
+                        threads: t,
+                        reason: e.to_string(),
+                    })?,
+            ),
+            None => None,
+        };
+        let state = State {
+            time: 0.0,
+            step: 0,
+            u: vec![[0.0; 3]; nn],
+            v: vec![[0.0; 3]; nn],
+            force: vec![[0.0; 3]; nn],
+            energy: Energies::default(),
+            dt: 0.0,
+            dt_prev: 0.0,
+            gauss: vec![GaussState::default(); ne],
+        };
+        let mut sim = Simulation {
+            model,
+            state,
+            elem_out: vec![KernelOut::default(); ne],
+            partial: vec![0.0; nn.div_ceil(NODE_CHUNK)],
+            pool,
+        };
+        // Forces and stable step of the initial configuration.
+        sim.elements(0.0)?;
+        Ok(sim)
+    }
+
+    /// Takes one step, no longer than `max_dt` (s).
+    pub fn step_at_most(&mut self, max_dt: f64) -> Result<(), SolverError> {
+        let dt = self.state.dt.min(max_dt);
+        let dt_c = 0.5 * (self.state.dt_prev + dt);
+        let t_half = self.state.time + 0.5 * dt;
+        let model = &self.model;
+        let st = &mut self.state;
+
+        // 1-2. Free components: central difference. Then the prescribed ones.
+        let update_v = |v: &mut [Vec3], f: &[Vec3]| {
+            v.par_chunks_mut(NODE_CHUNK)
+                .zip(f.par_chunks(NODE_CHUNK))
+                .enumerate()
+                .for_each(|(c, (vc, fc))| {
+                    let inv_mass = &model.inv_mass[c * NODE_CHUNK..];
+                    for i in 0..vc.len() {
+                        for k in 0..3 {
+                            vc[i][k] -= dt_c * inv_mass[i] * fc[i][k];
+                        }
+                    }
+                });
+        };
+        match &self.pool {
+            Some(p) => p.install(|| update_v(&mut st.v, &st.force)),
+            None => update_v(&mut st.v, &st.force),
+        }
+        let mut w_ext = 0.0;
+        for p in &model.prescribed {
+            let (n, k) = (p.node as usize, p.axis as usize);
+            let m = model.mass[n];
+            // Undo the free update to recover v^{n-1/2}, then prescribe.
+            let v_old = st.v[n][k] + dt_c * model.inv_mass[n] * st.force[n][k];
+            let v_new = model.boundaries[p.boundary as usize].velocity_at(t_half);
+            st.v[n][k] = v_new;
+            // Reaction R = m (v_new - v_old) / dt_c + f; work R * mean velocity * dt_c.
+            w_ext += 0.5 * m * (v_new * v_new - v_old * v_old)
+                + st.force[n][k] * 0.5 * (v_new + v_old) * dt_c;
+        }
+        st.energy.external += w_ext;
+        let update_u = |u: &mut [Vec3], v: &[Vec3], partial: &mut [f64]| {
+            u.par_chunks_mut(NODE_CHUNK)
+                .zip(v.par_chunks(NODE_CHUNK))
+                .zip(partial.par_iter_mut())
+                .enumerate()
+                .for_each(|(c, ((uc, vc), ke))| {
+                    let base = c * NODE_CHUNK;
+                    let mut sum = 0.0;
+                    for i in 0..uc.len() {
+                        let m = model.mass[base + i];
+                        for k in 0..3 {
+                            uc[i][k] += dt * vc[i][k];
+                            sum += 0.5 * m * vc[i][k] * vc[i][k];
+                        }
+                    }
+                    *ke = sum;
+                });
+        };
+        match &self.pool {
+            Some(p) => p.install(|| update_u(&mut st.u, &st.v, &mut self.partial)),
+            None => update_u(&mut st.u, &st.v, &mut self.partial),
+        }
+        st.energy.kinetic = self.partial.iter().sum();
+        st.time += dt;
+        st.step += 1;
+        st.dt_prev = dt;
+
+        // 3-5.
+        self.elements(dt)
+    }
+
+    /// Takes one full stable step.
+    pub fn step(&mut self) -> Result<(), SolverError> {
+        self.step_at_most(f64::INFINITY)
+    }
+
+    /// Steps until `time` is reached exactly (the last step is shortened), calling
+    /// `each_step` after every step.
+    pub fn advance_to(
+        &mut self,
+        time: f64,
+        mut each_step: impl FnMut(&Simulation),
+    ) -> Result<(), SolverError> {
+        while self.state.time < time {
+            let left = time - self.state.time;
+            // Do not leave a sliver of a step behind.
+            let max = if left < 1.05 * self.state.dt {
+                left
+            } else {
+                f64::INFINITY
+            };
+            self.step_at_most(max)?;
+            if max == left {
+                self.state.time = time;
+            }
+            each_step(self);
+        }
+        Ok(())
+    }
+
+    /// Runs the element kernels with the current displacements and velocities over a
+    /// step of `dt`, assembles forces, and sets the next stable step.
+    fn elements(&mut self, dt: f64) -> Result<(), SolverError> {
+        let model = &self.model;
+        let st = &mut self.state;
+        let (u, v) = (&st.u, &st.v);
+        let kernel = |gauss: &mut [GaussState], out: &mut [KernelOut]| {
+            gauss
+                .par_iter_mut()
+                .zip(out.par_iter_mut())
+                .enumerate()
+                .with_min_len(64)
+                .for_each(|(e, (gs, o))| {
+                    let conn = &model.mesh.elements[e];
+                    let mut xe = [[0.0; 3]; 8];
+                    let mut ue = [[0.0; 3]; 8];
+                    let mut ve = [[0.0; 3]; 8];
+                    for a in 0..8 {
+                        let n = conn[a] as usize;
+                        ue[a] = u[n];
+                        ve[a] = v[n];
+                        let x0 = model.mesh.nodes[n];
+                        xe[a] = [x0[0] + ue[a][0], x0[1] + ue[a][1], x0[2] + ue[a][2]];
+                    }
+                    *o = hex8_step(
+                        &model.ref_elements[e],
+                        &xe,
+                        &ue,
+                        &ve,
+                        gs,
+                        &model.material,
+                        dt,
+                        model.volumetric,
+                    );
+                });
+        };
+        let elem_out = &mut self.elem_out;
+        let assemble = |force: &mut [Vec3], elem_out: &[KernelOut]| {
+            force
+                .par_iter_mut()
+                .enumerate()
+                .with_min_len(256)
+                .for_each(|(n, f)| {
+                    let mut s = [0.0; 3];
+                    let (a, b) = (
+                        model.node_offsets[n] as usize,
+                        model.node_offsets[n + 1] as usize,
+                    );
+                    for &entry in &model.node_entries[a..b] {
+                        let fe = &elem_out[(entry / 8) as usize].force[(entry % 8) as usize];
+                        s[0] += fe[0];
+                        s[1] += fe[1];
+                        s[2] += fe[2];
+                    }
+                    *f = s;
+                });
+        };
+        match &self.pool {
+            Some(p) => p.install(|| {
+                kernel(&mut st.gauss, elem_out);
+                assemble(&mut st.force, elem_out);
+            }),
+            None => {
+                kernel(&mut st.gauss, elem_out);
+                assemble(&mut st.force, elem_out);
+            }
+        }
+        let mut work = 0.0;
+        let mut len = f64::INFINITY;
+        for (e, o) in self.elem_out.iter().enumerate() {
+            work += o.energy;
+            len = len.min(o.char_length);
+            if !(o.min_jacobian > 0.0) {
+                return Err(SolverError::InvertedElement {
+                    element: e + 1,
+                    time: st.time,
+                    jacobian: o.min_jacobian,
+                });
+            }
+        }
+        st.energy.internal += work;
+        for (what, value) in [
+            ("internal energy", st.energy.internal),
+            ("kinetic energy", st.energy.kinetic),
+        ] {
+            if !value.is_finite() {
+                return Err(SolverError::NonFinite {
+                    what,
+                    value,
+                    time: st.time,
+                    step: st.step,
+                });
+            }
+        }
+        st.dt = model.cfl * len / model.material.wave_speed();
+        Ok(())
+    }
+
+    /// Sets displacements and velocities directly and runs the element kernels over
+    /// a step of `dt`, as if the body had moved that way: for tests that drive the
+    /// kinematics (patch tests, objectivity). Time advances by `dt`.
+    pub fn drive(&mut self, u: &[Vec3], v: &[Vec3], dt: f64) -> Result<(), SolverError> {
+        self.state.u.copy_from_slice(u);
+        self.state.v.copy_from_slice(v);
+        self.state.time += dt;
+        self.state.step += 1;
+        self.elements(dt)
+    }
+
+    /// Cauchy stress (Pa, Voigt `[xx, yy, zz, xy, yz, zx]`) at Gauss point `q` of
+    /// element `e`.
+    pub fn gauss_stress(&self, e: usize, q: usize) -> [f64; 6] {
+        let g = &self.state.gauss[e];
+        [0, 1, 2, 3, 4, 5].map(|c| g.stress[c][q])
+    }
+
+    /// Sets the stress of every Gauss point (an initial stress state).
+    pub fn set_uniform_stress(&mut self, s: [f64; 6]) {
+        for g in &mut self.state.gauss {
+            for c in 0..6 {
+                g.stress[c] = [s[c]; 8];
+            }
+        }
+    }
+
+    /// Effective plastic strain at Gauss point `q` of element `e`.
+    pub fn gauss_plastic_strain(&self, e: usize, q: usize) -> f64 {
+        self.state.gauss[e].eps_p[q]
+    }
+
+    /// Element damage: the mean effective plastic strain of its Gauss points (Eq. 28).
+    pub fn element_plastic_strain(&self, e: usize) -> f64 {
+        self.state.gauss[e].eps_p.iter().sum::<f64>() / 8.0
+    }
+
+    /// Mean Cauchy stress of an element's Gauss points (Pa, Voigt order).
+    pub fn element_stress(&self, e: usize) -> [f64; 6] {
+        let g = &self.state.gauss[e];
+        [0, 1, 2, 3, 4, 5].map(|c| g.stress[c].iter().sum::<f64>() / 8.0)
+    }
+
+    /// Sum of the internal forces on the nodes of a set (N): the reaction the
+    /// boundary exerts, METHOD.md section 1.
+    pub fn reaction(&self, set: &str) -> Option<Vec3> {
+        let nodes = self.model.mesh.node_sets.get(set)?;
+        let mut r = [0.0; 3];
+        for &n in nodes {
+            for k in 0..3 {
+                r[k] += self.state.force[n as usize][k];
+            }
+        }
+        Some(r)
+    }
+
+    /// Current node positions `X + u` (m).
+    pub fn positions(&self) -> Vec<Vec3> {
+        self.model
+            .mesh
+            .nodes
+            .iter()
+            .zip(&self.state.u)
+            .map(|(x, u)| [x[0] + u[0], x[1] + u[1], x[2] + u[2]])
+            .collect()
+    }
+
+    /// Total linear momentum (kg m/s).
+    pub fn momentum(&self) -> Vec3 {
+        let mut p = [0.0; 3];
+        for (m, v) in self.model.mass.iter().zip(&self.state.v) {
+            for k in 0..3 {
+                p[k] += m * v[k];
+            }
+        }
+        p
+    }
+}
