@@ -59,10 +59,8 @@ fn measure(elements: u64, steps: u64, threads: usize) -> anyhow::Result<(Measure
     let mut sim = plastic_block(elements, threads)?;
     let ne = sim.model.mesh.elements.len();
     sim.step()?; // warm-up
-    let before: Vec<f64> = (0..ne)
-        .flat_map(|e| (0..8).map(move |q| (e, q)))
-        .map(|(e, q)| sim.gauss_plastic_strain(e, q))
-        .collect();
+    let before: Vec<f64> =
+        (0..ne).flat_map(|e| (0..8).map(move |q| (e, q))).map(|(e, q)| sim.gauss_plastic_strain(e, q)).collect();
     let start = Instant::now();
     for _ in 0..steps {
         sim.step()?;
@@ -83,17 +81,12 @@ fn measure(elements: u64, steps: u64, threads: usize) -> anyhow::Result<(Measure
 
 /// Runs the benchmark and prints the result.
 pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
-    let threads = args.threads.map(usize::from).unwrap_or_else(|| {
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-    });
+    let threads = args
+        .threads
+        .map(usize::from)
+        .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
     let (one, ne) = measure(args.elements, args.steps, 1)?;
-    let (many, _) = if threads > 1 {
-        measure(args.elements, args.steps, threads)?
-    } else {
-        (one, ne)
-    };
+    let (many, _) = if threads > 1 { measure(args.elements, args.steps, threads)? } else { (one, ne) };
     let speedup = many.element_cycles_per_s / one.element_cycles_per_s;
     if args.json {
         let v = json!({

@@ -96,11 +96,7 @@ pub fn run_cli(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Bench(args)) => crate::bench::bench(&args),
         Some(Command::Scenarios) => {
             for (name, text) in solver::scenario::BUILTINS {
-                let title = text
-                    .lines()
-                    .find_map(|l| l.strip_prefix("name = "))
-                    .unwrap_or("")
-                    .trim_matches('"');
+                let title = text.lines().find_map(|l| l.strip_prefix("name = ")).unwrap_or("").trim_matches('"');
                 println!("{name:16} {title}");
             }
             Ok(())

@@ -32,11 +32,7 @@ impl Progress {
         }
         let frac = (time / self.end).clamp(0.0, 1.0);
         let decile = (frac * 10.0) as i32;
-        let due = if self.tty {
-            self.last_draw.elapsed().as_secs_f64() > 0.2
-        } else {
-            decile > self.last_decile
-        };
+        let due = if self.tty { self.last_draw.elapsed().as_secs_f64() > 0.2 } else { decile > self.last_decile };
         if !due && frac < 1.0 {
             return;
         }
@@ -44,14 +40,8 @@ impl Progress {
         self.last_decile = decile;
         let wall = self.start.elapsed().as_secs_f64();
         let rate = step as f64 / wall.max(1e-9);
-        let eta = if frac > 0.0 {
-            wall * (1.0 - frac) / frac
-        } else {
-            f64::NAN
-        };
-        let bar: String = (0..20)
-            .map(|i| if (i as f64) < frac * 20.0 { '#' } else { '-' })
-            .collect();
+        let eta = if frac > 0.0 { wall * (1.0 - frac) / frac } else { f64::NAN };
+        let bar: String = (0..20).map(|i| if (i as f64) < frac * 20.0 { '#' } else { '-' }).collect();
         let line = format!(
             "[{bar}] {:5.1}%  t = {:.4e} / {:.4e} s  step {step}  {rate:.0} steps/s  ETA {eta:.1} s",
             frac * 100.0,

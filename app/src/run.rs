@@ -29,13 +29,10 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
     }
     let loaded = solver::scenario::load(&args.scenario, &overrides)?;
     let out = args.out.clone().unwrap_or_else(|| {
-        let stem = std::path::Path::new(&args.scenario)
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned());
+        let stem = std::path::Path::new(&args.scenario).file_stem().map(|s| s.to_string_lossy().into_owned());
         PathBuf::from("out").join(stem.unwrap_or_else(|| "run".into()))
     });
-    std::fs::create_dir_all(&out)
-        .with_context(|| format!("cannot create output folder {}", out.display()))?;
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create output folder {}", out.display()))?;
     let threads = args.threads.map(usize::from);
     let mut sim = Simulation::new(&loaded, threads)?;
     let sc = &loaded.scenario;
@@ -83,22 +80,8 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
         Ok(()) => "completed".to_string(),
         Err(e) => format!("failed: {e}"),
     };
-    crate::summary::write(
-        &out.join("summary.json"),
-        &loaded,
-        &sim,
-        frames,
-        wall_secs,
-        threads,
-        &status,
-    )?;
-    result.with_context(|| {
-        format!(
-            "{} stopped; what it computed so far is in {}",
-            loaded.origin,
-            out.display()
-        )
-    })?;
+    crate::summary::write(&out.join("summary.json"), &loaded, &sim, frames, wall_secs, threads, &status)?;
+    result.with_context(|| format!("{} stopped; what it computed so far is in {}", loaded.origin, out.display()))?;
     if !args.quiet {
         eprintln!(
             "done: {} steps in {wall_secs:.2} s ({:.0} steps/s), {frames} frames in {}",
@@ -107,10 +90,5 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
             out.display()
         );
     }
-    Ok(RunReport {
-        out,
-        steps: sim.state.step,
-        frames,
-        wall_secs,
-    })
+    Ok(RunReport { out, steps: sim.state.step, frames, wall_secs })
 }

@@ -15,15 +15,9 @@ pub(crate) fn write(
     status: &str,
 ) -> anyhow::Result<()> {
     let e = sim.state.energy;
-    let reactions: serde_json::Map<String, serde_json::Value> = sim
-        .model
-        .reaction_sets
-        .iter()
-        .map(|s| (s.clone(), json!(sim.reaction(s).unwrap_or([f64::NAN; 3]))))
-        .collect();
-    let max_eps = (0..sim.model.mesh.elements.len())
-        .map(|e| sim.element_plastic_strain(e))
-        .fold(0.0, f64::max);
+    let reactions: serde_json::Map<String, serde_json::Value> =
+        sim.model.reaction_sets.iter().map(|s| (s.clone(), json!(sim.reaction(s).unwrap_or([f64::NAN; 3])))).collect();
+    let max_eps = (0..sim.model.mesh.elements.len()).map(|e| sim.element_plastic_strain(e)).fold(0.0, f64::max);
     let v = json!({
         "status": status,
         "scenario": {
@@ -68,7 +62,5 @@ pub(crate) fn write(
 }
 
 fn rayon_threads() -> usize {
-    std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1)
+    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
 }

@@ -26,18 +26,14 @@ impl VtkFrames {
 
     /// Called at every output frame; writes every `every`-th.
     pub fn frame(&mut self, sim: &Simulation) -> std::io::Result<()> {
-        let due = self.every > 0 && self.seen % self.every == 0;
+        let due = self.every > 0 && self.seen.is_multiple_of(self.every);
         self.seen += 1;
         if due { self.write(sim) } else { Ok(()) }
     }
 
     /// Writes the final state if it was not just written.
     pub fn finish(&mut self, sim: &Simulation) -> std::io::Result<()> {
-        if self.every > 0 && self.written_step != Some(sim.state.step) {
-            self.write(sim)
-        } else {
-            Ok(())
-        }
+        if self.every > 0 && self.written_step != Some(sim.state.step) { self.write(sim) } else { Ok(()) }
     }
 
     fn write(&mut self, sim: &Simulation) -> std::io::Result<()> {
@@ -59,33 +55,13 @@ impl VtkFrames {
             &sim.positions(),
             Cells::Hex(&sim.model.mesh.elements),
             &[
-                Field {
-                    name: "displacement",
-                    components: 3,
-                    values: &disp,
-                },
-                Field {
-                    name: "velocity",
-                    components: 3,
-                    values: &vel,
-                },
+                Field { name: "displacement", components: 3, values: &disp },
+                Field { name: "velocity", components: 3, values: &vel },
             ],
             &[
-                Field {
-                    name: "plastic_strain",
-                    components: 1,
-                    values: &eps,
-                },
-                Field {
-                    name: "von_mises",
-                    components: 1,
-                    values: &vm,
-                },
-                Field {
-                    name: "stress",
-                    components: 6,
-                    values: &stress,
-                },
+                Field { name: "plastic_strain", components: 1, values: &eps },
+                Field { name: "von_mises", components: 1, values: &vm },
+                Field { name: "stress", components: 6, values: &stress },
             ],
         )?;
         self.written_step = Some(sim.state.step);

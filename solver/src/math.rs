@@ -35,11 +35,7 @@ pub fn dot(a: Vec3, b: Vec3) -> f64 {
 /// Cross product.
 #[inline]
 pub fn cross(a: Vec3, b: Vec3) -> Vec3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
 /// Euclidean norm.
@@ -51,8 +47,7 @@ pub fn norm(a: Vec3) -> f64 {
 /// Determinant.
 #[inline]
 pub fn det(m: &Mat3) -> f64 {
-    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
-        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
         + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
 }
 
@@ -123,14 +118,7 @@ pub fn sym_to_mat(s: &[f64; 6]) -> Mat3 {
 
 /// Full matrix to Voigt order `[xx, yy, zz, xy, yz, zx]` (symmetric part).
 pub fn mat_to_sym(m: &Mat3) -> [f64; 6] {
-    [
-        m[0][0],
-        m[1][1],
-        m[2][2],
-        0.5 * (m[0][1] + m[1][0]),
-        0.5 * (m[1][2] + m[2][1]),
-        0.5 * (m[2][0] + m[0][2]),
-    ]
+    [m[0][0], m[1][1], m[2][2], 0.5 * (m[0][1] + m[1][0]), 0.5 * (m[1][2] + m[2][1]), 0.5 * (m[2][0] + m[0][2])]
 }
 
 /// Von Mises equivalent of a symmetric stress in Voigt order.

@@ -47,10 +47,7 @@ impl Model {
     /// Builds the model of a loaded scenario: generates or reads the mesh, checks
     /// elements and boundary sets.
     pub fn new(loaded: &LoadedScenario) -> Result<Self, ScenarioError> {
-        let fail = |message: String| ScenarioError {
-            origin: loaded.origin.clone(),
-            message,
-        };
+        let fail = |message: String| ScenarioError { origin: loaded.origin.clone(), message };
         let s = &loaded.scenario;
         let mesh = match &s.mesh {
             MeshSpec::Block(p) => p.build(),
@@ -64,10 +61,17 @@ impl Model {
                 crate::io::read_mesh_file(&p).map_err(|e| fail(format!("mesh.path: {e}")))?
             }
         };
-        Self::from_mesh(mesh, s, &fail)
+        Self::build(mesh, s, &fail)
     }
 
-    fn from_mesh(
+    /// Builds the model of a scenario on a given mesh (the scenario's own mesh
+    /// specification is ignored): for meshes made in code.
+    pub fn from_mesh(mesh: Mesh, scenario: &crate::scenario::Scenario) -> Result<Self, ScenarioError> {
+        let fail = |message: String| ScenarioError { origin: scenario.name.clone(), message };
+        Self::build(mesh, scenario, &fail)
+    }
+
+    fn build(
         mesh: Mesh,
         s: &crate::scenario::Scenario,
         fail: &dyn Fn(String) -> ScenarioError,
@@ -89,20 +93,13 @@ impl Model {
             }
             ref_elements.push(re);
         }
-        let inv_mass = mass
-            .iter()
-            .map(|&m| if m > 0.0 { 1.0 / m } else { 0.0 })
-            .collect();
+        let inv_mass = mass.iter().map(|&m| if m > 0.0 { 1.0 / m } else { 0.0 }).collect();
 
         let mut owner: Vec<[u16; 3]> = vec![[u16::MAX; 3]; mesh.nodes.len()];
         let mut prescribed = Vec::new();
         let mut reaction_sets: Vec<String> = Vec::new();
         if s.boundary.len() >= u16::MAX as usize {
-            return Err(fail(format!(
-                "{} boundary conditions: at most {}",
-                s.boundary.len(),
-                u16::MAX - 1
-            )));
+            return Err(fail(format!("{} boundary conditions: at most {}", s.boundary.len(), u16::MAX - 1)));
         }
         for (b, bc) in s.boundary.iter().enumerate() {
             let nodes = mesh.node_sets.get(&bc.set).ok_or_else(|| {
@@ -132,11 +129,7 @@ impl Model {
                     }
                     if *o == u16::MAX {
                         *o = b as u16;
-                        prescribed.push(Prescribed {
-                            node: n,
-                            axis: axis as u8,
-                            boundary: b as u16,
-                        });
+                        prescribed.push(Prescribed { node: n, axis: axis as u8, boundary: b as u16 });
                     }
                 }
             }

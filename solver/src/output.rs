@@ -37,14 +37,6 @@ pub fn history_values(sim: &Simulation) -> Vec<f64> {
         .flat_map(|e| (0..8).map(move |q| (e, q)))
         .map(|(e, q)| sim.gauss_plastic_strain(e, q))
         .fold(0.0, f64::max);
-    v.extend_from_slice(&[
-        st.energy.kinetic,
-        st.energy.internal,
-        st.energy.external,
-        max_eps,
-        0.0,
-        0.0,
-        0.0,
-    ]);
+    v.extend_from_slice(&[st.energy.kinetic, st.energy.internal, st.energy.external, max_eps, 0.0, 0.0, 0.0]);
     v
 }

@@ -107,10 +107,8 @@ impl Simulation {
     /// loop (`None`: all cores; results are identical for any count).
     pub fn new(loaded: &LoadedScenario, threads: Option<usize>) -> Result<Self, ScenarioError> {
         let model = Model::new(loaded)?;
-        Self::from_model(model, threads).map_err(|e| ScenarioError {
-            origin: loaded.origin.clone(),
-            message: e.to_string(),
-        })
+        Self::from_model(model, threads)
+            .map_err(|e| ScenarioError { origin: loaded.origin.clone(), message: e.to_string() })
     }
 
     /// Builds a simulation around a model, at rest and stress-free.
@@ -123,10 +121,7 @@ impl Simulation {
                     .num_threads(t)
                     .thread_name(|i| format!("spgcrack-solver-{i}"))
                     .build()
-                    .map_err(|e| SolverError::Threads {
-                        threads: t,
-                        reason: e.to_string(),
-                    })?,
+                    .map_err(|e| SolverError::Threads { threads: t, reason: e.to_string() })?,
             ),
             None => None,
         };
@@ -163,17 +158,14 @@ impl Simulation {
 
         // 1-2. Free components: central difference. Then the prescribed ones.
         let update_v = |v: &mut [Vec3], f: &[Vec3]| {
-            v.par_chunks_mut(NODE_CHUNK)
-                .zip(f.par_chunks(NODE_CHUNK))
-                .enumerate()
-                .for_each(|(c, (vc, fc))| {
-                    let inv_mass = &model.inv_mass[c * NODE_CHUNK..];
-                    for i in 0..vc.len() {
-                        for k in 0..3 {
-                            vc[i][k] -= dt_c * inv_mass[i] * fc[i][k];
-                        }
+            v.par_chunks_mut(NODE_CHUNK).zip(f.par_chunks(NODE_CHUNK)).enumerate().for_each(|(c, (vc, fc))| {
+                let inv_mass = &model.inv_mass[c * NODE_CHUNK..];
+                for i in 0..vc.len() {
+                    for k in 0..3 {
+                        vc[i][k] -= dt_c * inv_mass[i] * fc[i][k];
                     }
-                });
+                }
+            });
         };
         match &self.pool {
             Some(p) => p.install(|| update_v(&mut st.v, &st.force)),
@@ -188,8 +180,7 @@ impl Simulation {
             let v_new = model.boundaries[p.boundary as usize].velocity_at(t_half);
             st.v[n][k] = v_new;
             // Reaction R = m (v_new - v_old) / dt_c + f; work R * mean velocity * dt_c.
-            w_ext += 0.5 * m * (v_new * v_new - v_old * v_old)
-                + st.force[n][k] * 0.5 * (v_new + v_old) * dt_c;
+            w_ext += 0.5 * m * (v_new * v_new - v_old * v_old) + st.force[n][k] * 0.5 * (v_new + v_old) * dt_c;
         }
         st.energy.external += w_ext;
         let update_u = |u: &mut [Vec3], v: &[Vec3], partial: &mut [f64]| {
@@ -230,19 +221,11 @@ impl Simulation {
 
     /// Steps until `time` is reached exactly (the last step is shortened), calling
     /// `each_step` after every step.
-    pub fn advance_to(
-        &mut self,
-        time: f64,
-        mut each_step: impl FnMut(&Simulation),
-    ) -> Result<(), SolverError> {
+    pub fn advance_to(&mut self, time: f64, mut each_step: impl FnMut(&Simulation)) -> Result<(), SolverError> {
         while self.state.time < time {
             let left = time - self.state.time;
             // Do not leave a sliver of a step behind.
-            let max = if left < 1.05 * self.state.dt {
-                left
-            } else {
-                f64::INFINITY
-            };
+            let max = if left < 1.05 * self.state.dt { left } else { f64::INFINITY };
             self.step_at_most(max)?;
             if max == left {
                 self.state.time = time;
@@ -259,55 +242,34 @@ impl Simulation {
         let st = &mut self.state;
         let (u, v) = (&st.u, &st.v);
         let kernel = |gauss: &mut [GaussState], out: &mut [KernelOut]| {
-            gauss
-                .par_iter_mut()
-                .zip(out.par_iter_mut())
-                .enumerate()
-                .with_min_len(64)
-                .for_each(|(e, (gs, o))| {
-                    let conn = &model.mesh.elements[e];
-                    let mut xe = [[0.0; 3]; 8];
-                    let mut ue = [[0.0; 3]; 8];
-                    let mut ve = [[0.0; 3]; 8];
-                    for a in 0..8 {
-                        let n = conn[a] as usize;
-                        ue[a] = u[n];
-                        ve[a] = v[n];
-                        let x0 = model.mesh.nodes[n];
-                        xe[a] = [x0[0] + ue[a][0], x0[1] + ue[a][1], x0[2] + ue[a][2]];
-                    }
-                    *o = hex8_step(
-                        &model.ref_elements[e],
-                        &xe,
-                        &ue,
-                        &ve,
-                        gs,
-                        &model.material,
-                        dt,
-                        model.volumetric,
-                    );
-                });
+            gauss.par_iter_mut().zip(out.par_iter_mut()).enumerate().with_min_len(64).for_each(|(e, (gs, o))| {
+                let conn = &model.mesh.elements[e];
+                let mut xe = [[0.0; 3]; 8];
+                let mut ue = [[0.0; 3]; 8];
+                let mut ve = [[0.0; 3]; 8];
+                for a in 0..8 {
+                    let n = conn[a] as usize;
+                    ue[a] = u[n];
+                    ve[a] = v[n];
+                    let x0 = model.mesh.nodes[n];
+                    xe[a] = [x0[0] + ue[a][0], x0[1] + ue[a][1], x0[2] + ue[a][2]];
+                }
+                *o = hex8_step(&model.ref_elements[e], &xe, &ue, &ve, gs, &model.material, dt, model.volumetric);
+            });
         };
         let elem_out = &mut self.elem_out;
         let assemble = |force: &mut [Vec3], elem_out: &[KernelOut]| {
-            force
-                .par_iter_mut()
-                .enumerate()
-                .with_min_len(256)
-                .for_each(|(n, f)| {
-                    let mut s = [0.0; 3];
-                    let (a, b) = (
-                        model.node_offsets[n] as usize,
-                        model.node_offsets[n + 1] as usize,
-                    );
-                    for &entry in &model.node_entries[a..b] {
-                        let fe = &elem_out[(entry / 8) as usize].force[(entry % 8) as usize];
-                        s[0] += fe[0];
-                        s[1] += fe[1];
-                        s[2] += fe[2];
-                    }
-                    *f = s;
-                });
+            force.par_iter_mut().enumerate().with_min_len(256).for_each(|(n, f)| {
+                let mut s = [0.0; 3];
+                let (a, b) = (model.node_offsets[n] as usize, model.node_offsets[n + 1] as usize);
+                for &entry in &model.node_entries[a..b] {
+                    let fe = &elem_out[(entry / 8) as usize].force[(entry % 8) as usize];
+                    s[0] += fe[0];
+                    s[1] += fe[1];
+                    s[2] += fe[2];
+                }
+                *f = s;
+            });
         };
         match &self.pool {
             Some(p) => p.install(|| {
@@ -325,25 +287,13 @@ impl Simulation {
             work += o.energy;
             len = len.min(o.char_length);
             if !(o.min_jacobian > 0.0) {
-                return Err(SolverError::InvertedElement {
-                    element: e + 1,
-                    time: st.time,
-                    jacobian: o.min_jacobian,
-                });
+                return Err(SolverError::InvertedElement { element: e + 1, time: st.time, jacobian: o.min_jacobian });
             }
         }
         st.energy.internal += work;
-        for (what, value) in [
-            ("internal energy", st.energy.internal),
-            ("kinetic energy", st.energy.kinetic),
-        ] {
+        for (what, value) in [("internal energy", st.energy.internal), ("kinetic energy", st.energy.kinetic)] {
             if !value.is_finite() {
-                return Err(SolverError::NonFinite {
-                    what,
-                    value,
-                    time: st.time,
-                    step: st.step,
-                });
+                return Err(SolverError::NonFinite { what, value, time: st.time, step: st.step });
             }
         }
         st.dt = model.cfl * len / model.material.wave_speed();
@@ -408,13 +358,7 @@ impl Simulation {
 
     /// Current node positions `X + u` (m).
     pub fn positions(&self) -> Vec<Vec3> {
-        self.model
-            .mesh
-            .nodes
-            .iter()
-            .zip(&self.state.u)
-            .map(|(x, u)| [x[0] + u[0], x[1] + u[1], x[2] + u[2]])
-            .collect()
+        self.model.mesh.nodes.iter().zip(&self.state.u).map(|(x, u)| [x[0] + u[0], x[1] + u[1], x[2] + u[2]]).collect()
     }
 
     /// Total linear momentum (kg m/s).

@@ -1,1 +1,72 @@
-//! Helpers shared by the end-to-end and verification tests.
+//! Helpers shared by the end-to-end and verification tests: scenario texts for
+//! small blocks, a deterministic random generator, and history readers.
+
+use solver::Simulation;
+use solver::scenario::{LoadedScenario, from_text};
+
+/// Steel-like material block of a scenario, with the given Poisson ratio and hardening.
+pub fn material_toml(nu: f64, hardening: f64) -> String {
+    format!(
+        "[material]\nyoungs_modulus = 200e9\npoisson_ratio = {nu}\ndensity = 7800.0\nyield_stress = 250e6\nhardening_modulus = {hardening}\n"
+    )
+}
+
+/// A scenario for a block `size` with `cells`, the given material and boundary
+/// blocks (TOML `[[boundary]]` tables), ending at `end_time`.
+pub fn block_scenario(
+    size: [f64; 3],
+    cells: [usize; 3],
+    material: &str,
+    boundary: &str,
+    end_time: f64,
+) -> LoadedScenario {
+    let text = format!(
+        "name = \"test block\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = {size:?}\ncells = {cells:?}\n{material}\n{boundary}\n[time]\nend_time = {end_time:e}\n"
+    );
+    from_text(&text, "test".into(), None, &[]).unwrap_or_else(|e| panic!("test scenario invalid: {e}\n{text}"))
+}
+
+/// A `[[boundary]]` table.
+pub fn bc(set: &str, comps: &str, velocity: Option<f64>, ramp: f64) -> String {
+    match velocity {
+        None => format!("[[boundary]]\nset = \"{set}\"\nkind = \"fixed\"\ncomponents = {comps}\n"),
+        Some(v) => {
+            format!("[[boundary]]\nset = \"{set}\"\ncomponents = {comps}\nvelocity = {v:e}\nramp_time = {ramp:e}\n")
+        }
+    }
+}
+
+/// Builds a simulation or fails the test with the error.
+pub fn simulation(loaded: &LoadedScenario, threads: Option<usize>) -> Simulation {
+    Simulation::new(loaded, threads).unwrap_or_else(|e| panic!("cannot build simulation: {e}"))
+}
+
+/// A small deterministic generator (64-bit LCG), uniform in [-1, 1).
+pub struct Lcg(pub u64);
+
+impl Lcg {
+    /// Next value in [-1, 1).
+    pub fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+}
+
+/// Reads a CSV file written by the runner: header and rows of numbers.
+pub fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap_or("").split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap_or_else(|_| panic!("bad number {v}"))).collect())
+        .collect();
+    (header, rows)
+}
+
+/// A fresh, empty folder under the target directory's temporary space.
+pub fn temp_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("spgcrack-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+    dir
+}

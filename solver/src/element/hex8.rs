@@ -19,28 +19,14 @@ pub const NODE_XI: [[f64; 3]; 8] = [
 ];
 
 /// Local node indices of the 6 faces, ordered so the normal points out of the element.
-pub const HEX_FACES: [[usize; 4]; 6] = [
-    [0, 3, 2, 1],
-    [4, 5, 6, 7],
-    [0, 1, 5, 4],
-    [1, 2, 6, 5],
-    [2, 3, 7, 6],
-    [3, 0, 4, 7],
-];
+pub const HEX_FACES: [[usize; 4]; 6] =
+    [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]];
 
 const G: f64 = 0.577_350_269_189_625_8; // 1 / sqrt(3)
 
 /// The 2x2x2 Gauss points (all weights are 1), in the order of [`NODE_XI`].
-pub const GAUSS_POINTS: [[f64; 3]; 8] = [
-    [-G, -G, -G],
-    [G, -G, -G],
-    [G, G, -G],
-    [-G, G, -G],
-    [-G, -G, G],
-    [G, -G, G],
-    [G, G, G],
-    [-G, G, G],
-];
+pub const GAUSS_POINTS: [[f64; 3]; 8] =
+    [[-G, -G, -G], [G, -G, -G], [G, G, -G], [-G, G, -G], [-G, -G, G], [G, -G, G], [G, G, G], [-G, G, G]];
 
 /// Trilinear shape functions `N_I(xi) = (1 + xi xi_I)(1 + eta eta_I)(1 + zeta zeta_I) / 8`.
 pub fn shape_functions(xi: Vec3) -> [f64; 8] {
@@ -56,11 +42,7 @@ pub fn shape_gradients_xi(xi: Vec3) -> [Vec3; 8] {
     let mut g = [[0.0; 3]; 8];
     for (a, c) in NODE_XI.iter().enumerate() {
         let (p, q, r) = (1.0 + xi[0] * c[0], 1.0 + xi[1] * c[1], 1.0 + xi[2] * c[2]);
-        g[a] = [
-            0.125 * c[0] * q * r,
-            0.125 * p * c[1] * r,
-            0.125 * p * q * c[2],
-        ];
+        g[a] = [0.125 * c[0] * q * r, 0.125 * p * c[1] * r, 0.125 * p * q * c[2]];
     }
     g
 }
@@ -95,11 +77,7 @@ impl std::fmt::Display for BadElement {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             BadElement::RepeatedNode(a) => {
-                write!(
-                    f,
-                    "degenerate element: node {} appears twice in its connectivity",
-                    a + 1
-                )
+                write!(f, "degenerate element: node {} appears twice in its connectivity", a + 1)
             }
             BadElement::NonPositiveJacobian { min_det } => write!(
                 f,
@@ -146,8 +124,7 @@ pub fn reference_gradients(x: &[Vec3; 8]) -> Option<([[Vec3; 8]; 8], [f64; 8])> 
         for a in 0..8 {
             // dN/dX_i = sum_j dN/dxi_j dxi_j/dX_i, with dxi/dX = J^-1.
             for i in 0..3 {
-                grads[q][a][i] =
-                    dn[a][0] * jinv[0][i] + dn[a][1] * jinv[1][i] + dn[a][2] * jinv[2][i];
+                grads[q][a][i] = dn[a][0] * jinv[0][i] + dn[a][1] * jinv[1][i] + dn[a][2] * jinv[2][i];
             }
         }
         dv[q] = d;
@@ -200,13 +177,7 @@ mod tests {
         x.swap(5, 1);
         x.swap(6, 2);
         x.swap(7, 3);
-        assert!(matches!(
-            check_element(&conn, &x),
-            Err(BadElement::NonPositiveJacobian { .. })
-        ));
-        assert_eq!(
-            check_element(&[0, 1, 2, 3, 4, 5, 6, 4], &unit_cube()),
-            Err(BadElement::RepeatedNode(7))
-        );
+        assert!(matches!(check_element(&conn, &x), Err(BadElement::NonPositiveJacobian { .. })));
+        assert_eq!(check_element(&[0, 1, 2, 3, 4, 5, 6, 4], &unit_cube()), Err(BadElement::RepeatedNode(7)));
     }
 }

@@ -95,16 +95,21 @@ pub(crate) fn hex8_step(
     // 1. Displacement gradient H and its rate at every Gauss point.
     let mut h = [[[0.0; 8]; 3]; 3];
     let mut hd = [[[0.0; 8]; 3]; 3];
-    for a in 0..8 {
-        let ga = &re.grad[a];
-        for i in 0..3 {
-            let (ua, va) = (u[a][i], v[a][i]);
-            for j in 0..3 {
+    for i in 0..3 {
+        for j in 0..3 {
+            // Accumulators stay in registers across the 8 nodes.
+            let mut sh = [0.0; 8];
+            let mut sd = [0.0; 8];
+            for a in 0..8 {
+                let (ua, va) = (u[a][i], v[a][i]);
+                let g = &re.grad[a][j];
                 for q in 0..8 {
-                    h[i][j][q] += ua * ga[j][q];
-                    hd[i][j][q] += va * ga[j][q];
+                    sh[q] += ua * g[q];
+                    sd[q] += va * g[q];
                 }
             }
+            h[i][j] = sh;
+            hd[i][j] = sd;
         }
     }
 
@@ -134,8 +139,7 @@ pub(crate) fn hex8_step(
         let mut l = [[0.0; 3]; 3];
         for i in 0..3 {
             for j in 0..3 {
-                l[i][j] =
-                    (fd[i][0] * cm[j][0] + fd[i][1] * cm[j][1] + fd[i][2] * cm[j][2]) * inv_det_m;
+                l[i][j] = (fd[i][0] * cm[j][0] + fd[i][1] * cm[j][1] + fd[i][2] * cm[j][2]) * inv_det_m;
             }
         }
         de[0][q] = l[0][0] * dt;
@@ -177,14 +181,7 @@ pub(crate) fn hex8_step(
             d[1] += corr;
             d[2] += corr;
         }
-        let s0 = [
-            gs.stress[0][q],
-            gs.stress[1][q],
-            gs.stress[2][q],
-            gs.stress[3][q],
-            gs.stress[4][q],
-            gs.stress[5][q],
-        ];
+        let s0 = [gs.stress[0][q], gs.stress[1][q], gs.stress[2][q], gs.stress[3][q], gs.stress[4][q], gs.stress[5][q]];
         let mut s = rotate_hughes_winget(&s0, [om[0][q], om[1][q], om[2][q]]);
         let s_rot = s;
         mat.update(&mut s, &mut gs.eps_p[q], &d);
@@ -213,29 +210,13 @@ pub(crate) fn hex8_step(
     // 6. Weighted nominal stress P = dV0 sigma~ cof(F), then f_a = sum_q P grad_a.
     let mut pw = [[[0.0; 8]; 3]; 3];
     for q in 0..8 {
-        let s = [
-            gs.stress[0][q],
-            gs.stress[1][q],
-            gs.stress[2][q],
-            gs.stress[3][q],
-            gs.stress[4][q],
-            gs.stress[5][q],
-        ];
-        let shift = if mean_dilatation {
-            p_avg - (s[0] + s[1] + s[2]) * (1.0 / 3.0)
-        } else {
-            0.0
-        };
-        let sm = [
-            [s[0] + shift, s[3], s[5]],
-            [s[3], s[1] + shift, s[4]],
-            [s[5], s[4], s[2] + shift],
-        ];
+        let s = [gs.stress[0][q], gs.stress[1][q], gs.stress[2][q], gs.stress[3][q], gs.stress[4][q], gs.stress[5][q]];
+        let shift = if mean_dilatation { p_avg - (s[0] + s[1] + s[2]) * (1.0 / 3.0) } else { 0.0 };
+        let sm = [[s[0] + shift, s[3], s[5]], [s[3], s[1] + shift, s[4]], [s[5], s[4], s[2] + shift]];
         let w = re.dv0[q];
         for i in 0..3 {
             for j in 0..3 {
-                pw[i][j][q] = w
-                    * (sm[i][0] * cof[0][j][q] + sm[i][1] * cof[1][j][q] + sm[i][2] * cof[2][j][q]);
+                pw[i][j][q] = w * (sm[i][0] * cof[0][j][q] + sm[i][1] * cof[1][j][q] + sm[i][2] * cof[2][j][q]);
             }
         }
     }
@@ -253,10 +234,7 @@ pub(crate) fn hex8_step(
         }
     }
     out.energy = lane_sum(&work);
-    out.min_jacobian = jac
-        .iter()
-        .chain(jm.iter())
-        .fold(f64::INFINITY, |m, &j| m.min(j));
+    out.min_jacobian = jac.iter().chain(jm.iter()).fold(f64::INFINITY, |m, &j| m.min(j));
     out.char_length = vol / max_face_area(x);
     out
 }
@@ -298,21 +276,9 @@ fn rotate_hughes_winget(s: &[f64; 6], omega: Vec3) -> [f64; 6] {
     let k = 2.0 / (1.0 + aa);
     // [a]x^2 = a a^T - (a.a) I.
     let r = [
-        [
-            1.0 + k * (a[0] * a[0] - aa),
-            k * (-a[2] + a[0] * a[1]),
-            k * (a[1] + a[0] * a[2]),
-        ],
-        [
-            k * (a[2] + a[1] * a[0]),
-            1.0 + k * (a[1] * a[1] - aa),
-            k * (-a[0] + a[1] * a[2]),
-        ],
-        [
-            k * (-a[1] + a[2] * a[0]),
-            k * (a[0] + a[2] * a[1]),
-            1.0 + k * (a[2] * a[2] - aa),
-        ],
+        [1.0 + k * (a[0] * a[0] - aa), k * (-a[2] + a[0] * a[1]), k * (a[1] + a[0] * a[2])],
+        [k * (a[2] + a[1] * a[0]), 1.0 + k * (a[1] * a[1] - aa), k * (-a[0] + a[1] * a[2])],
+        [k * (-a[1] + a[2] * a[0]), k * (a[0] + a[2] * a[1]), 1.0 + k * (a[2] * a[2] - aa)],
     ];
     let m = [[s[0], s[3], s[5]], [s[3], s[1], s[4]], [s[5], s[4], s[2]]];
     let mut t = [[0.0; 3]; 3];
@@ -347,11 +313,7 @@ mod tests {
     fn hughes_winget_rotation_matches_the_cayley_transform() {
         let omega = [0.3, -0.2, 0.5];
         // (I - W/2)^-1 (I + W/2), computed with the general inverse.
-        let w = [
-            [0.0, -omega[2], omega[1]],
-            [omega[2], 0.0, -omega[0]],
-            [-omega[1], omega[0], 0.0],
-        ];
+        let w = [[0.0, -omega[2], omega[1]], [omega[2], 0.0, -omega[0]], [-omega[1], omega[0], 0.0]];
         let mut a = [[0.0; 3]; 3];
         let mut b = [[0.0; 3]; 3];
         for i in 0..3 {
@@ -363,10 +325,7 @@ mod tests {
         }
         let r = math::mul(&math::inverse(&a).expect("invertible").0, &b);
         let s = [1.0, 2.0, 3.0, 0.4, 0.5, 0.6];
-        let expect = math::mat_to_sym(&math::mul(
-            &math::mul(&r, &math::sym_to_mat(&s)),
-            &math::transpose(&r),
-        ));
+        let expect = math::mat_to_sym(&math::mul(&math::mul(&r, &math::sym_to_mat(&s)), &math::transpose(&r)));
         let got = rotate_hughes_winget(&s, omega);
         for c in 0..6 {
             assert!((got[c] - expect[c]).abs() < 1e-14, "{got:?} vs {expect:?}");

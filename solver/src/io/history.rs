@@ -20,12 +20,7 @@ impl HistoryWriter {
         let tmp = path.with_extension("csv.tmp");
         let mut out = BufWriter::new(File::create(&tmp)?);
         writeln!(out, "{}", header.join(","))?;
-        Ok(HistoryWriter {
-            out: Some(out),
-            tmp,
-            path: path.to_path_buf(),
-            columns: header.len(),
-        })
+        Ok(HistoryWriter { out: Some(out), tmp, path: path.to_path_buf(), columns: header.len() })
     }
 
     /// Appends a row (as many values as header columns), full precision.

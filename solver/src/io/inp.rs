@@ -7,19 +7,9 @@ use std::path::Path;
 
 enum Block {
     Skip,
-    Node {
-        nset: Option<String>,
-    },
-    Element {
-        elset: Option<String>,
-        pending: Vec<u64>,
-        first_line: usize,
-    },
-    Set {
-        name: String,
-        generate: bool,
-        nodes: bool,
-    },
+    Node { nset: Option<String> },
+    Element { elset: Option<String>, pending: Vec<u64>, first_line: usize },
+    Set { name: String, generate: bool, nodes: bool },
 }
 
 /// Parses an `.inp` text; `path` is used in error messages.
@@ -37,27 +27,17 @@ pub fn read_inp(text: &str, path: &Path) -> Result<Mesh, MeshFileError> {
             if let Block::Element { pending, .. } = &block
                 && !pending.is_empty()
             {
-                return Err(err(format!(
-                    "element data ended after {} of 9 values",
-                    pending.len()
-                )));
+                return Err(err(format!("element data ended after {} of 9 values", pending.len())));
             }
             block = keyword(kw).map_err(err)?;
             continue;
         }
-        let fields: Vec<&str> = t
-            .split(',')
-            .map(str::trim)
-            .filter(|f| !f.is_empty())
-            .collect();
+        let fields: Vec<&str> = t.split(',').map(str::trim).filter(|f| !f.is_empty()).collect();
         match &mut block {
             Block::Skip => {}
             Block::Node { nset } => {
                 if !(3..=4).contains(&fields.len()) {
-                    return Err(err(format!(
-                        "*NODE line needs 'id, x, y, z', found {} values",
-                        fields.len()
-                    )));
+                    return Err(err(format!("*NODE line needs 'id, x, y, z', found {} values", fields.len())));
                 }
                 let id = parse_id(fields[0], "node id").map_err(err)?;
                 let mut x = [0.0; 3];
@@ -66,18 +46,10 @@ pub fn read_inp(text: &str, path: &Path) -> Result<Mesh, MeshFileError> {
                 }
                 raw.nodes.push((id, x, n));
                 if let Some(s) = nset {
-                    raw.node_sets
-                        .entry(s.clone())
-                        .or_default()
-                        .ids
-                        .push((id, n));
+                    raw.node_sets.entry(s.clone()).or_default().ids.push((id, n));
                 }
             }
-            Block::Element {
-                elset,
-                pending,
-                first_line,
-            } => {
+            Block::Element { elset, pending, first_line } => {
                 if pending.is_empty() {
                     *first_line = n;
                 }
@@ -97,25 +69,13 @@ pub fn read_inp(text: &str, path: &Path) -> Result<Mesh, MeshFileError> {
                     conn.copy_from_slice(&pending[1..9]);
                     raw.elements.push((id, conn, *first_line));
                     if let Some(s) = elset {
-                        raw.element_sets
-                            .entry(s.clone())
-                            .or_default()
-                            .ids
-                            .push((id, n));
+                        raw.element_sets.entry(s.clone()).or_default().ids.push((id, n));
                     }
                     pending.clear();
                 }
             }
-            Block::Set {
-                name,
-                generate,
-                nodes,
-            } => {
-                let set = if *nodes {
-                    &mut raw.node_sets
-                } else {
-                    &mut raw.element_sets
-                };
+            Block::Set { name, generate, nodes } => {
+                let set = if *nodes { &mut raw.node_sets } else { &mut raw.element_sets };
                 let set = set.entry(name.clone()).or_default();
                 if *generate {
                     if !(2..=3).contains(&fields.len()) {
@@ -123,23 +83,15 @@ pub fn read_inp(text: &str, path: &Path) -> Result<Mesh, MeshFileError> {
                     }
                     let a = parse_id(fields[0], "GENERATE first").map_err(err)?;
                     let b = parse_id(fields[1], "GENERATE last").map_err(err)?;
-                    let s = if fields.len() == 3 {
-                        parse_id(fields[2], "GENERATE step").map_err(err)?
-                    } else {
-                        1
-                    };
+                    let s = if fields.len() == 3 { parse_id(fields[2], "GENERATE step").map_err(err)? } else { 1 };
                     if s == 0 || b < a {
-                        return Err(err(format!(
-                            "GENERATE {a}, {b}, {s}: need first <= last and step >= 1"
-                        )));
+                        return Err(err(format!("GENERATE {a}, {b}, {s}: need first <= last and step >= 1")));
                     }
-                    set.ids
-                        .extend((a..=b).step_by(s as usize).map(|id| (id, n)));
+                    set.ids.extend((a..=b).step_by(s as usize).map(|id| (id, n)));
                 } else {
                     for f in &fields {
                         set.ids.push((
-                            parse_id(f, "set member (set names inside sets are not supported)")
-                                .map_err(err)?,
+                            parse_id(f, "set member (set names inside sets are not supported)").map_err(err)?,
                             n,
                         ));
                     }
@@ -147,18 +99,10 @@ pub fn read_inp(text: &str, path: &Path) -> Result<Mesh, MeshFileError> {
             }
         }
     }
-    if let Block::Element {
-        pending,
-        first_line,
-        ..
-    } = &block
+    if let Block::Element { pending, first_line, .. } = &block
         && !pending.is_empty()
     {
-        return Err(MeshFileError::new(
-            path,
-            Some(*first_line),
-            "element data ended early: need id and 8 nodes",
-        ));
+        return Err(MeshFileError::new(path, Some(*first_line), "element data ended early: need id and 8 nodes"));
     }
     raw.finish(path)
 }
@@ -182,20 +126,12 @@ fn keyword(kw: &str) -> Result<Block, String> {
                     "unsupported element type '{ty}': only 8-node hexahedra (C3D8, C3D8R, ...) are supported"
                 ));
             }
-            Block::Element {
-                elset: get("ELSET"),
-                pending: Vec::new(),
-                first_line: 0,
-            }
+            Block::Element { elset: get("ELSET"), pending: Vec::new(), first_line: 0 }
         }
         "NSET" | "ELSET" => {
             let key = if name == "NSET" { "NSET" } else { "ELSET" };
             let set = get(key).ok_or_else(|| format!("*{name} without {key}="))?;
-            Block::Set {
-                name: set,
-                generate: params.contains_key("GENERATE"),
-                nodes: name == "NSET",
-            }
+            Block::Set { name: set, generate: params.contains_key("GENERATE"), nodes: name == "NSET" }
         }
         "INCLUDE" => return Err("*INCLUDE is not supported: paste the included file in".into()),
         _ => Block::Skip,

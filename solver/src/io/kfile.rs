@@ -20,11 +20,7 @@ enum Block {
 /// field does not parse.
 fn fields(line: &str, widths: &[usize]) -> Vec<String> {
     if line.contains(',') {
-        return line
-            .split(',')
-            .map(|f| f.trim().to_string())
-            .filter(|f| !f.is_empty())
-            .collect();
+        return line.split(',').map(|f| f.trim().to_string()).filter(|f| !f.is_empty()).collect();
     }
     let mut out = Vec::new();
     let mut pos = 0;
@@ -33,19 +29,11 @@ fn fields(line: &str, widths: &[usize]) -> Vec<String> {
     while pos < chars.len() {
         let width = widths[w.min(widths.len() - 1)];
         let end = (pos + width).min(chars.len());
-        out.push(
-            chars[pos..end]
-                .iter()
-                .collect::<String>()
-                .trim()
-                .to_string(),
-        );
+        out.push(chars[pos..end].iter().collect::<String>().trim().to_string());
         pos = end;
         w += 1;
     }
-    let fixed_ok = out
-        .iter()
-        .all(|f| f.is_empty() || f.replace(['d', 'D'], "e").parse::<f64>().is_ok());
+    let fixed_ok = out.iter().all(|f| f.is_empty() || f.replace(['d', 'D'], "e").parse::<f64>().is_ok());
     if fixed_ok {
         while out.last().is_some_and(|f| f.is_empty()) {
             out.pop();
@@ -74,14 +62,10 @@ pub fn read_kfile(text: &str, path: &Path) -> Result<Mesh, MeshFileError> {
                 "SET_NODE_LIST" | "SET_NODE" => Block::SetHeader { title: None },
                 "SET_NODE_LIST_TITLE" | "SET_NODE_TITLE" => Block::SetTitle,
                 "INCLUDE" => {
-                    return Err(err(
-                        "*INCLUDE is not supported: paste the included file in".into()
-                    ));
+                    return Err(err("*INCLUDE is not supported: paste the included file in".into()));
                 }
                 k if k.starts_with("ELEMENT_SOLID_") => {
-                    return Err(err(format!(
-                        "*{k} is not supported: use plain *ELEMENT_SOLID with 8 nodes"
-                    )));
+                    return Err(err(format!("*{k} is not supported: use plain *ELEMENT_SOLID with 8 nodes")));
                 }
                 _ => Block::Skip,
             };
@@ -92,10 +76,7 @@ pub fn read_kfile(text: &str, path: &Path) -> Result<Mesh, MeshFileError> {
             Block::Node => {
                 let f = fields(line, &[8, 16, 16, 16, 8, 8]);
                 if f.len() < 4 {
-                    return Err(err(format!(
-                        "*NODE card needs 'nid x y z', found {} fields",
-                        f.len()
-                    )));
+                    return Err(err(format!("*NODE card needs 'nid x y z', found {} fields", f.len())));
                 }
                 let id = parse_id(&f[0], "node id").map_err(err)?;
                 let mut x = [0.0; 3];
@@ -119,16 +100,10 @@ pub fn read_kfile(text: &str, path: &Path) -> Result<Mesh, MeshFileError> {
                 }
                 raw.elements.push((id, conn, n));
             }
-            Block::SetTitle => {
-                block = Block::SetHeader {
-                    title: Some(line.trim().to_string()),
-                }
-            }
+            Block::SetTitle => block = Block::SetHeader { title: Some(line.trim().to_string()) },
             Block::SetHeader { title } => {
                 let f = fields(line, &[10]);
-                let sid = f
-                    .first()
-                    .ok_or_else(|| err("set card needs a set id".into()))?;
+                let sid = f.first().ok_or_else(|| err("set card needs a set id".into()))?;
                 let sid = parse_id(sid, "set id").map_err(err)?;
                 let name = title.take().unwrap_or_else(|| sid.to_string());
                 raw.node_sets.entry(name.clone()).or_default();

@@ -18,22 +18,16 @@ use std::path::Path;
 
 /// Reads a mesh file, choosing the format by extension (`.inp`, `.k`, `.key`, `.dyn`).
 pub fn read_mesh_file(path: &Path) -> Result<Mesh, MeshFileError> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| MeshFileError::new(path, None, format!("cannot read: {e}")))?;
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let text =
+        std::fs::read_to_string(path).map_err(|e| MeshFileError::new(path, None, format!("cannot read: {e}")))?;
     match ext.as_str() {
         "inp" => read_inp(&text, path),
         "k" | "key" | "dyn" => read_kfile(&text, path),
         _ => Err(MeshFileError::new(
             path,
             None,
-            format!(
-                "unknown mesh format '.{ext}': expected .inp (Abaqus/CalculiX) or .k/.key/.dyn (LS-DYNA)"
-            ),
+            format!("unknown mesh format '.{ext}': expected .inp (Abaqus/CalculiX) or .k/.key/.dyn (LS-DYNA)"),
         )),
     }
 }

@@ -21,11 +21,7 @@ pub struct MeshFileError {
 impl MeshFileError {
     /// Builds an error.
     pub fn new(path: &Path, line: Option<usize>, reason: impl Into<String>) -> Self {
-        MeshFileError {
-            path: path.to_path_buf(),
-            line,
-            reason: reason.into(),
-        }
+        MeshFileError { path: path.to_path_buf(), line, reason: reason.into() }
     }
 }
 
@@ -48,13 +44,6 @@ impl RawMesh {
     /// Resolves ids to indices and checks every element.
     pub fn finish(self, path: &Path) -> Result<Mesh, MeshFileError> {
         let err = |line: usize, r: String| MeshFileError::new(path, Some(line), r);
-        if self.elements.is_empty() {
-            return Err(MeshFileError::new(
-                path,
-                None,
-                "no hexahedral elements found",
-            ));
-        }
         let mut node_index = HashMap::with_capacity(self.nodes.len());
         let mut mesh = Mesh::default();
         for (id, x, line) in &self.nodes {
@@ -63,6 +52,9 @@ impl RawMesh {
             }
             mesh.nodes.push(*x);
         }
+        if self.elements.is_empty() {
+            return Err(MeshFileError::new(path, None, "no hexahedral elements found"));
+        }
         let mut elem_index = HashMap::with_capacity(self.elements.len());
         for (id, conn, line) in &self.elements {
             if elem_index.insert(*id, mesh.elements.len() as u32).is_some() {
@@ -70,9 +62,8 @@ impl RawMesh {
             }
             let mut c = [0u32; 8];
             for (a, n) in conn.iter().enumerate() {
-                c[a] = *node_index.get(n).ok_or_else(|| {
-                    err(*line, format!("element {id} refers to unknown node {n}"))
-                })?;
+                c[a] =
+                    *node_index.get(n).ok_or_else(|| err(*line, format!("element {id} refers to unknown node {n}")))?;
             }
             let x = c.map(|n| mesh.nodes[n as usize]);
             check_element(&c, &x).map_err(|b| err(*line, format!("element {id}: {b}")))?;
@@ -81,22 +72,14 @@ impl RawMesh {
         for (name, set) in self.node_sets {
             let mut v = Vec::with_capacity(set.ids.len());
             for (id, line) in set.ids {
-                v.push(
-                    *node_index
-                        .get(&id)
-                        .ok_or_else(|| err(line, format!("set {name}: unknown node {id}")))?,
-                );
+                v.push(*node_index.get(&id).ok_or_else(|| err(line, format!("set {name}: unknown node {id}")))?);
             }
             mesh.insert_node_set(&name, v);
         }
         for (name, set) in self.element_sets {
             let mut v = Vec::with_capacity(set.ids.len());
             for (id, line) in set.ids {
-                v.push(
-                    *elem_index
-                        .get(&id)
-                        .ok_or_else(|| err(line, format!("set {name}: unknown element {id}")))?,
-                );
+                v.push(*elem_index.get(&id).ok_or_else(|| err(line, format!("set {name}: unknown element {id}")))?);
             }
             mesh.insert_element_set(&name, v);
         }
@@ -107,20 +90,12 @@ impl RawMesh {
 /// Parses an integer id field, naming it in the error.
 pub(crate) fn parse_id(field: &str, what: &str) -> Result<u64, String> {
     let t = field.trim();
-    t.parse::<u64>()
-        .map_err(|_| format!("{what}: expected a positive integer, found '{t}'"))
+    t.parse::<u64>().map_err(|_| format!("{what}: expected a positive integer, found '{t}'"))
 }
 
 /// Parses a real field (Fortran `d` exponents accepted), naming it in the error.
 pub(crate) fn parse_real(field: &str, what: &str) -> Result<f64, String> {
     let t = field.trim();
-    let v = t
-        .replace(['d', 'D'], "e")
-        .parse::<f64>()
-        .map_err(|_| format!("{what}: expected a number, found '{t}'"))?;
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(format!("{what}: '{t}' is not finite"))
-    }
+    let v = t.replace(['d', 'D'], "e").parse::<f64>().map_err(|_| format!("{what}: expected a number, found '{t}'"))?;
+    if v.is_finite() { Ok(v) } else { Err(format!("{what}: '{t}' is not finite")) }
 }

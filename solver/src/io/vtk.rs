@@ -54,25 +54,11 @@ pub fn write_vtu(
     };
     let mut s = String::with_capacity(64 * (points.len() + n_cells));
     s.push_str("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<UnstructuredGrid>\n");
-    let _ = writeln!(
-        s,
-        "<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">",
-        points.len(),
-        n_cells
-    );
+    let _ = writeln!(s, "<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">", points.len(), n_cells);
     s.push_str("<Points>\n");
     let flat: Vec<f64> = points.iter().flatten().copied().collect();
-    data_array(
-        &mut s,
-        &Field {
-            name: "Points",
-            components: 3,
-            values: &flat,
-        },
-    );
-    s.push_str(
-        "</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n",
-    );
+    data_array(&mut s, &Field { name: "Points", components: 3, values: &flat });
+    s.push_str("</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
     match cells {
         Cells::Hex(h) => {
             for c in h {
@@ -117,10 +103,7 @@ pub struct PvdWriter {
 impl PvdWriter {
     /// A collection at `path`; dataset file names are stored relative to its folder.
     pub fn new(path: PathBuf) -> Self {
-        PvdWriter {
-            path,
-            entries: Vec::new(),
-        }
+        PvdWriter { path, entries: Vec::new() }
     }
 
     /// Number of datasets added so far.
@@ -136,9 +119,8 @@ impl PvdWriter {
     /// Adds the dataset `file` (relative to the collection) as part `part` at `time`.
     pub fn add(&mut self, time: f64, part: usize, file: &str) -> std::io::Result<()> {
         self.entries.push((time, part, file.to_string()));
-        let mut s = String::from(
-            "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n",
-        );
+        let mut s =
+            String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
         for (t, p, f) in &self.entries {
             let _ = writeln!(s, "<DataSet timestep=\"{t:e}\" part=\"{p}\" file=\"{f}\"/>");
         }

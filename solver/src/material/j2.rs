@@ -33,32 +33,15 @@ impl MaterialParams {
     pub fn validate(&self) -> Result<(), String> {
         let p = self;
         let checks: [(&str, f64, bool, &str); 5] = [
-            (
-                "youngs_modulus",
-                p.youngs_modulus,
-                p.youngs_modulus > 0.0,
-                "> 0",
-            ),
-            (
-                "poisson_ratio",
-                p.poisson_ratio,
-                (0.0..0.5).contains(&p.poisson_ratio),
-                "in [0, 0.5)",
-            ),
+            ("youngs_modulus", p.youngs_modulus, p.youngs_modulus > 0.0, "> 0"),
+            ("poisson_ratio", p.poisson_ratio, (0.0..0.5).contains(&p.poisson_ratio), "in [0, 0.5)"),
             ("density", p.density, p.density > 0.0, "> 0"),
             ("yield_stress", p.yield_stress, p.yield_stress > 0.0, "> 0"),
-            (
-                "hardening_modulus",
-                p.hardening_modulus,
-                p.hardening_modulus >= 0.0,
-                ">= 0",
-            ),
+            ("hardening_modulus", p.hardening_modulus, p.hardening_modulus >= 0.0, ">= 0"),
         ];
         for (name, value, ok, range) in checks {
             if !ok || !value.is_finite() {
-                return Err(format!(
-                    "material.{name} = {value} is out of range: must be {range}"
-                ));
+                return Err(format!("material.{name} = {value} is out of range: must be {range}"));
             }
         }
         Ok(())
@@ -117,24 +100,13 @@ impl J2 {
         }
         let p = (t[0] + t[1] + t[2]) * (1.0 / 3.0);
         let d = [t[0] - p, t[1] - p, t[2] - p];
-        let ss = d[0] * d[0]
-            + d[1] * d[1]
-            + d[2] * d[2]
-            + 2.0 * (t[3] * t[3] + t[4] * t[4] + t[5] * t[5]);
+        let ss = d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + 2.0 * (t[3] * t[3] + t[4] * t[4] + t[5] * t[5]);
         let q = (1.5 * ss).sqrt();
         let flow = self.yield_stress + self.hardening * *eps_p;
         let over = q - flow;
         let plastic = over > 0.0;
-        let deps = if plastic {
-            over / (3.0 * self.mu + self.hardening)
-        } else {
-            0.0
-        };
-        let k = if plastic {
-            1.0 - 3.0 * self.mu * deps / q
-        } else {
-            1.0
-        };
+        let deps = if plastic { over / (3.0 * self.mu + self.hardening) } else { 0.0 };
+        let k = if plastic { 1.0 - 3.0 * self.mu * deps / q } else { 1.0 };
         for c in 0..3 {
             s[c] = p + k * d[c];
         }
@@ -192,16 +164,9 @@ mod tests {
             hardening_modulus: 0.0,
         };
         let e = p.validate().expect_err("nu = 0.5 is incompressible");
-        assert!(
-            e.contains("material.poisson_ratio = 0.5") && e.contains("[0, 0.5)"),
-            "{e}"
-        );
+        assert!(e.contains("material.poisson_ratio = 0.5") && e.contains("[0, 0.5)"), "{e}");
         p.poisson_ratio = 0.3;
         p.hardening_modulus = -1.0;
-        assert!(
-            p.validate()
-                .expect_err("negative H")
-                .contains("hardening_modulus")
-        );
+        assert!(p.validate().expect_err("negative H").contains("hardening_modulus"));
     }
 }

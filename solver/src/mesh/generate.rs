@@ -78,12 +78,7 @@ pub struct BarsParams {
 
 impl Default for BarsParams {
     fn default() -> Self {
-        BarsParams {
-            k: 4,
-            bar_length: 7.5,
-            section: 0.5,
-            overlap: 0.5,
-        }
+        BarsParams { k: 4, bar_length: 7.5, section: 0.5, overlap: 0.5 }
     }
 }
 
@@ -156,25 +151,17 @@ fn compact(nodes: Vec<[f64; 3]>, mut elements: Vec<[u32; 8]>) -> (Vec<[f64; 3]>,
 /// Node indices whose coordinate `axis` equals `value` (to a relative 1e-9 of `scale`).
 fn nodes_at(nodes: &[[f64; 3]], axis: usize, value: f64, scale: f64) -> Vec<u32> {
     let tol = 1e-9 * scale;
-    (0..nodes.len() as u32)
-        .filter(|&n| (nodes[n as usize][axis] - value).abs() <= tol)
-        .collect()
+    (0..nodes.len() as u32).filter(|&n| (nodes[n as usize][axis] - value).abs() <= tol).collect()
 }
 
 impl BlockParams {
     /// Checks the parameters.
     pub fn validate(&self) -> Result<(), String> {
         if self.size.iter().any(|s| !(*s > 0.0) || !s.is_finite()) {
-            return Err(format!(
-                "mesh.size = {:?}: every edge length must be > 0",
-                self.size
-            ));
+            return Err(format!("mesh.size = {:?}: every edge length must be > 0", self.size));
         }
         if self.cells.contains(&0) {
-            return Err(format!(
-                "mesh.cells = {:?}: every count must be >= 1",
-                self.cells
-            ));
+            return Err(format!("mesh.cells = {:?}: every count must be >= 1", self.cells));
         }
         Ok(())
     }
@@ -182,11 +169,7 @@ impl BlockParams {
     /// Builds the mesh.
     pub fn build(&self) -> Mesh {
         let step = [0, 1, 2].map(|i| self.size[i] / self.cells[i] as f64);
-        let g = Grid {
-            n: self.cells,
-            origin: self.origin,
-            step,
-        };
+        let g = Grid { n: self.cells, origin: self.origin, step };
         let mut elements = Vec::new();
         for k in 0..self.cells[2] {
             for j in 0..self.cells[1] {
@@ -195,20 +178,11 @@ impl BlockParams {
                 }
             }
         }
-        let mut mesh = Mesh {
-            nodes: g.coords(),
-            elements,
-            ..Default::default()
-        };
+        let mut mesh = Mesh { nodes: g.coords(), elements, ..Default::default() };
         let scale = self.size.iter().cloned().fold(0.0, f64::max);
         for (axis, name) in ["x", "y", "z"].iter().enumerate() {
             let lo = nodes_at(&mesh.nodes, axis, self.origin[axis], scale);
-            let hi = nodes_at(
-                &mesh.nodes,
-                axis,
-                self.origin[axis] + self.size[axis],
-                scale,
-            );
+            let hi = nodes_at(&mesh.nodes, axis, self.origin[axis] + self.size[axis], scale);
             mesh.insert_node_set(&format!("{name}min"), lo);
             mesh.insert_node_set(&format!("{name}max"), hi);
         }
@@ -222,17 +196,11 @@ impl PlateParams {
     /// Checks the parameters.
     pub fn validate(&self) -> Result<(), String> {
         let [nx, ny, nz] = self.cells;
-        if [self.width, self.height, self.thickness]
-            .iter()
-            .any(|s| !(*s > 0.0))
-        {
+        if [self.width, self.height, self.thickness].iter().any(|s| !(*s > 0.0)) {
             return Err("mesh.width, mesh.height and mesh.thickness must be > 0".into());
         }
         if nx < 2 || ny < 2 || nz < 1 {
-            return Err(format!(
-                "mesh.cells = {:?}: need at least 2 x 2 x 1",
-                self.cells
-            ));
+            return Err(format!("mesh.cells = {:?}: need at least 2 x 2 x 1", self.cells));
         }
         if self.notch_depth_cells == 0 || 2 * self.notch_depth_cells >= nx {
             return Err(format!(
@@ -241,10 +209,7 @@ impl PlateParams {
                 (nx - 1) / 2
             ));
         }
-        for (name, row) in [
-            ("left_notch_row", self.left_notch_row),
-            ("right_notch_row", self.right_notch_row),
-        ] {
+        for (name, row) in [("left_notch_row", self.left_notch_row), ("right_notch_row", self.right_notch_row)] {
             if row == 0 || row >= ny {
                 return Err(format!("mesh.{name} = {row}: must be in [1, {}]", ny - 1));
             }
@@ -255,23 +220,14 @@ impl PlateParams {
     /// Builds the mesh.
     pub fn build(&self) -> Mesh {
         let [nx, ny, nz] = self.cells;
-        let step = [
-            self.width / nx as f64,
-            self.height / ny as f64,
-            self.thickness / nz as f64,
-        ];
-        let g = Grid {
-            n: self.cells,
-            origin: [0.0; 3],
-            step,
-        };
+        let step = [self.width / nx as f64, self.height / ny as f64, self.thickness / nz as f64];
+        let g = Grid { n: self.cells, origin: [0.0; 3], step };
         let mut nodes = g.coords();
         // Duplicate the notch nodes: cells above a notch row use the copies.
         let mut copy = std::collections::HashMap::new();
         let d = self.notch_depth_cells;
-        let notched = |i: usize, j: usize| {
-            (j == self.left_notch_row && i < d) || (j == self.right_notch_row && i > nx - d)
-        };
+        let notched =
+            |i: usize, j: usize| (j == self.left_notch_row && i < d) || (j == self.right_notch_row && i > nx - d);
         for k in 0..=nz {
             for j in [self.left_notch_row, self.right_notch_row] {
                 for i in 0..=nx {
@@ -298,11 +254,7 @@ impl PlateParams {
                 }
             }
         }
-        let mut mesh = Mesh {
-            nodes,
-            elements,
-            ..Default::default()
-        };
+        let mut mesh = Mesh { nodes, elements, ..Default::default() };
         let bottom = nodes_at(&mesh.nodes, 1, 0.0, self.height);
         let top = nodes_at(&mesh.nodes, 1, self.height, self.height);
         mesh.insert_node_set("bottom", bottom);
@@ -326,16 +278,11 @@ impl BarsParams {
         for (name, len) in [("bar_length", self.bar_length), ("overlap", self.overlap)] {
             let cells = len / h;
             if (cells - cells.round()).abs() > 1e-9 * cells.max(1.0) {
-                return Err(format!(
-                    "mesh.{name} = {len} is not a multiple of the element size section / k = {h}"
-                ));
+                return Err(format!("mesh.{name} = {len} is not a multiple of the element size section / k = {h}"));
             }
         }
         if self.overlap >= self.bar_length {
-            return Err(format!(
-                "mesh.overlap = {} must be shorter than mesh.bar_length",
-                self.overlap
-            ));
+            return Err(format!("mesh.overlap = {} must be shorter than mesh.bar_length", self.overlap));
         }
         Ok(())
     }
@@ -347,11 +294,7 @@ impl BarsParams {
         let bar_cells = (self.bar_length / h).round() as usize;
         let overlap_cells = (self.overlap / h).round() as usize;
         let nx = 2 * bar_cells - overlap_cells;
-        let g = Grid {
-            n: [nx, 2 * k, k],
-            origin: [0.0; 3],
-            step: [h; 3],
-        };
+        let g = Grid { n: [nx, 2 * k, k], origin: [0.0; 3], step: [h; 3] };
         let (mut top, mut bottom) = (Vec::new(), Vec::new());
         let mut elements = Vec::new();
         for kk in 0..k {
@@ -372,11 +315,7 @@ impl BarsParams {
             }
         }
         let (nodes, elements) = compact(g.coords(), elements);
-        let mut mesh = Mesh {
-            nodes,
-            elements,
-            ..Default::default()
-        };
+        let mut mesh = Mesh { nodes, elements, ..Default::default() };
         let length = nx as f64 * h;
         let left = nodes_at(&mesh.nodes, 0, 0.0, length);
         let right = nodes_at(&mesh.nodes, 0, length, length);
@@ -412,10 +351,7 @@ mod tests {
     #[test]
     fn jointed_bars_have_the_papers_counts_and_a_welded_overlap() {
         for (k, n) in [(4, 1920), (5, 3750), (6, 6480)] {
-            let b = BarsParams {
-                k,
-                ..Default::default()
-            };
+            let b = BarsParams { k, ..Default::default() };
             let m = b.build();
             assert_eq!(m.elements.len(), n, "k = {k}");
             assert_eq!(m.element_sets["top_bar"].len(), n / 2);
@@ -423,11 +359,7 @@ mod tests {
             // The weld: the overlap face is interior, so the two bars' surfaces lose
             // 2 * (overlap cells * k) faces compared with two separate bars.
             let bar_faces = 2 * (15 * k * k) * 2 + 2 * k * k;
-            assert_eq!(
-                m.boundary_faces().len(),
-                2 * bar_faces - 2 * (k * k),
-                "k = {k}"
-            );
+            assert_eq!(m.boundary_faces().len(), 2 * bar_faces - 2 * (k * k), "k = {k}");
             assert_eq!(m.node_sets["left_end"].len(), (k + 1) * (k + 1));
         }
     }

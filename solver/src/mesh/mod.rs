@@ -96,12 +96,7 @@ mod tests {
 
     #[test]
     fn a_block_has_the_surface_faces_of_a_box() {
-        let m = BlockParams {
-            size: [3.0, 2.0, 1.0],
-            cells: [3, 2, 1],
-            origin: [0.0; 3],
-        }
-        .build();
+        let m = BlockParams { size: [3.0, 2.0, 1.0], cells: [3, 2, 1], origin: [0.0; 3] }.build();
         assert_eq!(m.elements.len(), 6);
         // 2 (3*2) + 2 (3*1) + 2 (2*1) faces.
         assert_eq!(m.boundary_faces().len(), 12 + 6 + 4);

@@ -3,18 +3,9 @@
 
 /// `(name, TOML text)` of every built-in scenario; the first is the default.
 pub const BUILTINS: &[(&str, &str)] = &[
-    (
-        "notched_plate",
-        include_str!("../../../assets/scenarios/notched_plate.toml"),
-    ),
-    (
-        "jointed_bars",
-        include_str!("../../../assets/scenarios/jointed_bars.toml"),
-    ),
-    (
-        "tension_bar",
-        include_str!("../../../assets/scenarios/tension_bar.toml"),
-    ),
+    ("notched_plate", include_str!("../../../assets/scenarios/notched_plate.toml")),
+    ("jointed_bars", include_str!("../../../assets/scenarios/jointed_bars.toml")),
+    ("tension_bar", include_str!("../../../assets/scenarios/tension_bar.toml")),
 ];
 
 /// The text of a built-in scenario.

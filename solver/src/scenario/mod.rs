@@ -9,8 +9,8 @@ mod params;
 pub use builtin::{BUILTINS, builtin_text};
 pub use overrides::apply_override;
 pub use params::{
-    Axis, BoundaryKind, BoundarySpec, CrackParams, ElementParams, EnrichmentParams, MeshSpec,
-    OutputParams, Scenario, TimeParams,
+    Axis, BoundaryKind, BoundarySpec, CrackParams, ElementParams, EnrichmentParams, MeshSpec, OutputParams, Scenario,
+    TimeParams,
 };
 
 use std::path::{Path, PathBuf};
@@ -43,15 +43,9 @@ pub struct LoadedScenario {
 pub fn load(name_or_path: &str, overrides: &[String]) -> Result<LoadedScenario, ScenarioError> {
     let path = Path::new(name_or_path);
     let (text, origin, base_dir) = if path.is_file() {
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
-            origin: path.display().to_string(),
-            message: format!("cannot read: {e}"),
-        })?;
-        (
-            text,
-            path.display().to_string(),
-            path.parent().map(Path::to_path_buf),
-        )
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ScenarioError { origin: path.display().to_string(), message: format!("cannot read: {e}") })?;
+        (text, path.display().to_string(), path.parent().map(Path::to_path_buf))
     } else {
         let name = name_or_path.trim_end_matches(".toml");
         match builtin_text(name) {
@@ -78,10 +72,7 @@ pub fn from_text(
     base_dir: Option<PathBuf>,
     overrides: &[String],
 ) -> Result<LoadedScenario, ScenarioError> {
-    let fail = |message: String| ScenarioError {
-        origin: origin.clone(),
-        message,
-    };
+    let fail = |message: String| ScenarioError { origin: origin.clone(), message };
     let (scenario, text) = if overrides.is_empty() {
         // Straight from the text, so parse errors carry line and column.
         let s: Scenario = toml::from_str(text).map_err(|e| fail(e.to_string()))?;
@@ -91,19 +82,11 @@ pub fn from_text(
         for o in overrides {
             apply_override(&mut table, o).map_err(|m| fail(format!("--set {o}: {m}")))?;
         }
-        let s: Scenario =
-            toml::Value::Table(table.clone())
-                .try_into()
-                .map_err(|e: toml::de::Error| {
-                    fail(format!("after --set overrides: {}", e.message()))
-                })?;
+        let s: Scenario = toml::Value::Table(table.clone())
+            .try_into()
+            .map_err(|e: toml::de::Error| fail(format!("after --set overrides: {}", e.message())))?;
         (s, toml::to_string(&table).unwrap_or_default())
     };
     scenario.validate().map_err(fail)?;
-    Ok(LoadedScenario {
-        scenario,
-        origin,
-        base_dir,
-        text,
-    })
+    Ok(LoadedScenario { scenario, origin, base_dir, text })
 }

@@ -104,9 +104,7 @@ impl BoundarySpec {
     pub fn velocity_at(&self, t: f64) -> f64 {
         match self.kind {
             BoundaryKind::Fixed => 0.0,
-            BoundaryKind::Velocity if self.ramp_time > 0.0 => {
-                self.velocity * (t / self.ramp_time).clamp(0.0, 1.0)
-            }
+            BoundaryKind::Velocity if self.ramp_time > 0.0 => self.velocity * (t / self.ramp_time).clamp(0.0, 1.0),
             BoundaryKind::Velocity => self.velocity,
         }
     }
@@ -213,11 +211,7 @@ impl Default for CrackParams {
 }
 
 fn check(ok: bool, name: &str, value: impl std::fmt::Display, range: &str) -> Result<(), String> {
-    if ok {
-        Ok(())
-    } else {
-        Err(format!("{name} = {value} is out of range: must be {range}"))
-    }
+    if ok { Ok(()) } else { Err(format!("{name} = {value} is out of range: must be {range}")) }
 }
 
 impl Scenario {
@@ -232,57 +226,22 @@ impl Scenario {
             MeshSpec::File { path } => check(!path.is_empty(), "mesh.path", "\"\"", "a file path")?,
         }
         let t = &self.time;
-        check(
-            t.end_time > 0.0 && t.end_time.is_finite(),
-            "time.end_time",
-            t.end_time,
-            "> 0",
-        )?;
+        check(t.end_time > 0.0 && t.end_time.is_finite(), "time.end_time", t.end_time, "> 0")?;
         check(t.cfl > 0.0 && t.cfl <= 1.0, "time.cfl", t.cfl, "in (0, 1]")?;
         let o = &self.output;
-        check(
-            o.interval >= 0.0 && o.interval.is_finite(),
-            "output.interval",
-            o.interval,
-            ">= 0",
-        )?;
+        check(o.interval >= 0.0 && o.interval.is_finite(), "output.interval", o.interval, ">= 0")?;
         for (i, b) in self.boundary.iter().enumerate() {
             let name = format!("boundary.{i}");
-            check(
-                !b.components.is_empty(),
-                &format!("{name}.components"),
-                "[]",
-                "a non-empty list of x, y, z",
-            )?;
-            check(
-                b.velocity.is_finite(),
-                &format!("{name}.velocity"),
-                b.velocity,
-                "finite",
-            )?;
-            check(
-                b.ramp_time >= 0.0,
-                &format!("{name}.ramp_time"),
-                b.ramp_time,
-                ">= 0",
-            )?;
+            check(!b.components.is_empty(), &format!("{name}.components"), "[]", "a non-empty list of x, y, z")?;
+            check(b.velocity.is_finite(), &format!("{name}.velocity"), b.velocity, "finite")?;
+            check(b.ramp_time >= 0.0, &format!("{name}.ramp_time"), b.ramp_time, ">= 0")?;
             if b.kind == BoundaryKind::Fixed {
-                check(
-                    b.velocity == 0.0,
-                    &format!("{name}.velocity"),
-                    b.velocity,
-                    "0 for a fixed boundary",
-                )?;
+                check(b.velocity == 0.0, &format!("{name}.velocity"), b.velocity, "0 for a fixed boundary")?;
             }
         }
         let e = &self.enrichment;
         let c = &self.crack;
-        check(
-            e.adapt_threshold > 0.0,
-            "enrichment.adapt_threshold",
-            e.adapt_threshold,
-            "> 0",
-        )?;
+        check(e.adapt_threshold > 0.0, "enrichment.adapt_threshold", e.adapt_threshold, "> 0")?;
         check(c.threshold > 0.0, "crack.threshold", c.threshold, "> 0")?;
         check(
             e.adapt_threshold <= c.threshold,
@@ -296,18 +255,8 @@ impl Scenario {
             e.particles_per_axis,
             "2, 3 or 4",
         )?;
-        check(
-            e.check_interval >= 1,
-            "enrichment.check_interval",
-            e.check_interval,
-            ">= 1",
-        )?;
-        check(
-            (1.0..=4.0).contains(&e.support_factor),
-            "enrichment.support_factor",
-            e.support_factor,
-            "in [1, 4]",
-        )?;
+        check(e.check_interval >= 1, "enrichment.check_interval", e.check_interval, ">= 1")?;
+        check((1.0..=4.0).contains(&e.support_factor), "enrichment.support_factor", e.support_factor, "in [1, 4]")?;
         check(c.tau > 0.0, "crack.tau", c.tau, "> 0")?;
         check(
             c.nonlocal_radius > 0.0 && c.nonlocal_radius <= 1.0,
@@ -321,21 +270,12 @@ impl Scenario {
             c.cone_angle_deg,
             "in (0, 180]",
         )?;
-        check(
-            c.cone_radius > 0.0,
-            "crack.cone_radius",
-            c.cone_radius,
-            "> 0",
-        )?;
+        check(c.cone_radius > 0.0, "crack.cone_radius", c.cone_radius, "> 0")?;
         Ok(())
     }
 
     /// The output interval (s) in effect: the stated one, or end time / 100.
     pub fn frame_interval(&self) -> f64 {
-        if self.output.interval > 0.0 {
-            self.output.interval
-        } else {
-            self.time.end_time / 100.0
-        }
+        if self.output.interval > 0.0 { self.output.interval } else { self.time.end_time / 100.0 }
     }
 }

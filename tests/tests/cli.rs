@@ -1,0 +1,98 @@
+//! The `spgcrack` command line, end to end (in-process): a headless run writes a
+//! complete, consistent output folder; bad input fails with a clear message and
+//! leaves no half-written files.
+
+use clap::Parser;
+use spgcrack::cli::{Cli, run_cli};
+use tests::{read_csv, temp_dir};
+
+fn cli(args: &[&str]) -> anyhow::Result<()> {
+    let mut all = vec!["spgcrack"];
+    all.extend_from_slice(args);
+    run_cli(Cli::try_parse_from(all)?)
+}
+
+#[test]
+fn headless_run_writes_history_summary_and_vtk() {
+    let out = temp_dir("cli-run");
+    let out_s = out.to_str().expect("utf8");
+    cli(&["run", "tension_bar", "--end-time", "2e-3", "--out", out_s, "--vtk-every", "5", "--threads", "2", "--quiet"])
+        .expect("run succeeds");
+    let (header, rows) = read_csv(&out.join("history.csv"));
+    assert_eq!(&header[..3], ["time", "step", "dt"]);
+    assert!(header.contains(&"reaction_xmax_x".to_string()) && header.contains(&"crack_triangles".to_string()));
+    // One row at t = 0 and one per 1e-4 s frame.
+    assert_eq!(rows.len(), 21);
+    let last = rows.last().expect("rows");
+    assert!((last[0] - 2e-3).abs() < 1e-12, "ends at the requested time: {}", last[0]);
+    let col = |name: &str| header.iter().position(|h| h == name).expect("column");
+    // The pulled end carries a tensile load; energies balance.
+    assert!(last[col("reaction_xmax_x")] > 0.0);
+    let (k, i, w) = (last[col("kinetic_energy")], last[col("internal_energy")], last[col("external_work")]);
+    assert!(((k + i - w) / w).abs() < 0.01, "energy balance {k} + {i} vs {w}");
+
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary")).expect("json");
+    assert_eq!(summary["status"], "completed");
+    assert_eq!(summary["mesh"]["elements"], 80);
+    assert_eq!(summary["run"]["steps"].as_f64(), Some(last[col("step")]));
+    assert_eq!(summary["scenario"]["parameters"]["material"]["yield_stress"], 250e6);
+
+    let pvd = std::fs::read_to_string(out.join("run.pvd")).expect("pvd");
+    let files: Vec<&str> = pvd.split("file=\"").skip(1).map(|s| s.split('"').next().unwrap_or("")).collect();
+    assert_eq!(files.len(), 5, "frames 0, 5, 10, 15, 20: {files:?}");
+    for f in &files {
+        let vtu = std::fs::read_to_string(out.join(f)).expect("vtu");
+        assert!(vtu.contains("NumberOfPoints=\"189\" NumberOfCells=\"80\"") && vtu.contains("Name=\"plastic_strain\""));
+    }
+    let leftovers: Vec<_> = std::fs::read_dir(&out)
+        .expect("dir")
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+}
+
+#[test]
+fn bad_parameters_fail_with_a_message_and_write_nothing() {
+    let out = temp_dir("cli-bad");
+    let target = out.join("never");
+    let err = cli(&["run", "tension_bar", "--set", "material.poisson_ratio=0.6", "--out", target.to_str().expect("utf8")])
+        .expect_err("invalid");
+    assert!(format!("{err:#}").contains("material.poisson_ratio = 0.6 is out of range"), "{err:#}");
+    assert!(!target.exists(), "no output folder for a rejected scenario");
+    let err = cli(&["run", "tension_bar", "--threads", "0"]).expect_err("zero threads");
+    assert!(err.to_string().contains("--threads"), "{err}");
+}
+
+#[test]
+fn an_inverted_element_stops_the_run_with_a_readable_error_and_keeps_the_history() {
+    let out = temp_dir("cli-inverted");
+    // A wildly unstable step (cfl far above 1 is refused, so use a huge velocity).
+    let err = cli(&[
+        "run",
+        "tension_bar",
+        "--set",
+        "boundary.3.velocity=2e5",
+        "--set",
+        "boundary.3.ramp_time=0",
+        "--out",
+        out.to_str().expect("utf8"),
+        "--quiet",
+    ])
+    .expect_err("inverts");
+    let msg = format!("{err:#}");
+    assert!(msg.contains("inverted at t ="), "{msg}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary")).expect("json");
+    assert!(summary["status"].as_str().expect("status").starts_with("failed: element"), "{}", summary["status"]);
+    let (_, rows) = read_csv(&out.join("history.csv"));
+    assert!(!rows.is_empty());
+}
+
+#[test]
+fn bench_reports_element_cycles() {
+    cli(&["bench", "--elements", "64", "--steps", "3", "--threads", "2", "--json"]).expect("bench");
+    let sim = spgcrack::bench::plastic_block(64, 1).expect("block");
+    assert_eq!(sim.model.mesh.elements.len(), 64);
+}

@@ -1,0 +1,33 @@
+//! Reproducibility: the same scenario gives bitwise the same history on 1 and 2
+//! threads, and twice on the same thread count.
+
+use solver::{Simulation, history_values};
+use tests::simulation;
+
+fn run(threads: usize) -> (Vec<Vec<u64>>, Vec<u64>) {
+    let loaded = solver::scenario::load("notched_plate", &["time.end_time=0.02".into()]).expect("built-in");
+    let mut sim: Simulation = simulation(&loaded, Some(threads));
+    let mut rows = Vec::new();
+    for k in 1..=20 {
+        sim.advance_to(k as f64 * 1e-3, |_| {}).expect("run");
+        rows.push(history_values(&sim).iter().map(|v| v.to_bits()).collect());
+    }
+    let u = sim.state.u.iter().flatten().map(|v| v.to_bits()).collect();
+    (rows, u)
+}
+
+#[test]
+fn one_and_two_threads_give_bitwise_identical_results() {
+    let (h1, u1) = run(1);
+    let (h2, u2) = run(2);
+    let (h1b, _) = run(1);
+    assert_eq!(h1, h1b, "two runs on one thread differ");
+    assert_eq!(h1.len(), h2.len());
+    for (k, (a, b)) in h1.iter().zip(&h2).enumerate() {
+        assert_eq!(a, b, "history row {k} differs between 1 and 2 threads");
+    }
+    assert_eq!(u1, u2, "final displacements differ between 1 and 2 threads");
+    // And the run did something: the plate is loaded.
+    let reaction = f64::from_bits(h1.last().expect("rows")[7]);
+    assert!(reaction.abs() > 1e9, "reaction_top_y = {reaction}");
+}
