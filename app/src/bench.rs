@@ -55,17 +55,23 @@ end_time = 1.0
     Ok(sim)
 }
 
-fn measure(elements: u64, steps: u64, threads: usize) -> anyhow::Result<(Measurement, usize)> {
+/// Times `steps` steps `repeat` times and keeps the fastest (the least disturbed
+/// by other work on a shared machine).
+fn measure(elements: u64, steps: u64, repeat: u32, threads: usize) -> anyhow::Result<(Measurement, usize)> {
     let mut sim = plastic_block(elements, threads)?;
     let ne = sim.model.mesh.elements.len();
     sim.step()?; // warm-up
-    let before: Vec<f64> =
-        (0..ne).flat_map(|e| (0..8).map(move |q| (e, q))).map(|(e, q)| sim.gauss_plastic_strain(e, q)).collect();
-    let start = Instant::now();
-    for _ in 0..steps {
-        sim.step()?;
+    let mut secs = f64::INFINITY;
+    let mut before = Vec::new();
+    for _ in 0..repeat {
+        before =
+            (0..ne).flat_map(|e| (0..8).map(move |q| (e, q))).map(|(e, q)| sim.gauss_plastic_strain(e, q)).collect();
+        let start = Instant::now();
+        for _ in 0..steps {
+            sim.step()?;
+        }
+        secs = secs.min(start.elapsed().as_secs_f64());
     }
-    let secs = start.elapsed().as_secs_f64();
     let flowed = (0..ne)
         .flat_map(|e| (0..8).map(move |q| (e, q)))
         .zip(&before)
@@ -85,14 +91,15 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         .threads
         .map(usize::from)
         .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
-    let (one, ne) = measure(args.elements, args.steps, 1)?;
-    let (many, _) = if threads > 1 { measure(args.elements, args.steps, threads)? } else { (one, ne) };
+    let (one, ne) = measure(args.elements, args.steps, args.repeat, 1)?;
+    let (many, _) = if threads > 1 { measure(args.elements, args.steps, args.repeat, threads)? } else { (one, ne) };
     let speedup = many.element_cycles_per_s / one.element_cycles_per_s;
     if args.json {
         let v = json!({
             "kernel": "hex8 B-bar J2, 8 Gauss points, full explicit step",
             "elements": ne,
             "steps": args.steps,
+            "repeat": args.repeat,
             "single_thread": { "element_cycles_per_s": one.element_cycles_per_s, "ns_per_element_cycle": 1e9 / one.element_cycles_per_s, "plastic_fraction": one.plastic_fraction },
             "parallel": { "threads": many.threads, "element_cycles_per_s": many.element_cycles_per_s, "ns_per_element_cycle": 1e9 / many.element_cycles_per_s },
             "speedup": speedup,

@@ -224,10 +224,12 @@ impl Simulation {
     pub fn advance_to(&mut self, time: f64, mut each_step: impl FnMut(&Simulation)) -> Result<(), SolverError> {
         while self.state.time < time {
             let left = time - self.state.time;
-            // Do not leave a sliver of a step behind.
-            let max = if left < 1.05 * self.state.dt { left } else { f64::INFINITY };
-            self.step_at_most(max)?;
-            if max == left {
+            // Split what is left into equal steps no longer than the stable one,
+            // so no sliver of a step is left at the end.
+            let steps = (left / self.state.dt).ceil().max(1.0);
+            let last = steps == 1.0;
+            self.step_at_most(if last { left } else { left / steps })?;
+            if last {
                 self.state.time = time;
             }
             each_step(self);

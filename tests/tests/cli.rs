@@ -57,8 +57,9 @@ fn headless_run_writes_history_summary_and_vtk() {
 fn bad_parameters_fail_with_a_message_and_write_nothing() {
     let out = temp_dir("cli-bad");
     let target = out.join("never");
-    let err = cli(&["run", "tension_bar", "--set", "material.poisson_ratio=0.6", "--out", target.to_str().expect("utf8")])
-        .expect_err("invalid");
+    let err =
+        cli(&["run", "tension_bar", "--set", "material.poisson_ratio=0.6", "--out", target.to_str().expect("utf8")])
+            .expect_err("invalid");
     assert!(format!("{err:#}").contains("material.poisson_ratio = 0.6 is out of range"), "{err:#}");
     assert!(!target.exists(), "no output folder for a rejected scenario");
     let err = cli(&["run", "tension_bar", "--threads", "0"]).expect_err("zero threads");

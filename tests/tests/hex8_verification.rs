@@ -249,3 +249,35 @@ fn energy_balance_of_the_tension_bar_closes_within_one_percent() {
     eprintln!("tension bar energy balance error {:.3} % of external work {:.4e} J", 100.0 * err, e.external);
     assert!(err.abs() < 0.01, "energy balance error {err:e}: {e:?}");
 }
+
+#[test]
+fn jointed_bars_bend_plastically_with_energy_balanced_and_no_step_slivers() {
+    // Large local plastic strain and bending at the weld; the regression here was
+    // an instability from a sliver step at the end of each output frame.
+    let loaded = solver::scenario::load("jointed_bars", &[]).expect("built-in");
+    let mut sim = simulation(&loaded, None);
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    let interval = loaded.scenario.frame_interval();
+    let end = loaded.scenario.time.end_time;
+    let mut k = 1;
+    while sim.state.time < end {
+        sim.advance_to((k as f64 * interval).min(end), |s| {
+            // The step just taken against the stable step of the configuration it started from.
+            let ratio = s.state.dt_prev / s.state.dt;
+            lo = lo.min(ratio);
+            hi = hi.max(ratio);
+        })
+        .expect("run");
+        k += 1;
+    }
+    let e = sim.state.energy;
+    let err = (e.kinetic + e.internal - e.external) / e.external;
+    let eps = (0..sim.model.mesh.elements.len()).map(|i| sim.element_plastic_strain(i)).fold(0.0, f64::max);
+    eprintln!(
+        "jointed bars: energy balance error {:.3} %, max element eps_p {eps:.4}, step ratio [{lo:.3}, {hi:.3}]",
+        100.0 * err
+    );
+    assert!(eps > 0.01, "the joint should yield: max eps_p = {eps}");
+    assert!(err.abs() < 0.01, "energy balance error {err:e}: {e:?}");
+    assert!(lo > 0.5 && hi < 1.01, "steps between {lo} and {hi} of the stable step");
+}

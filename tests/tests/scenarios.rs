@@ -36,7 +36,10 @@ fn each_bad_value_gets_an_error_naming_the_parameter_and_range() {
         ("material.hardening_modulus=-5", "material.hardening_modulus = -5 is out of range: must be >= 0"),
         ("time.end_time=0", "time.end_time = 0 is out of range: must be > 0"),
         ("time.cfl=1.5", "time.cfl = 1.5 is out of range: must be in (0, 1]"),
-        ("enrichment.adapt_threshold=0.005", "enrichment.adapt_threshold = 0.005 is out of range: must be <= crack.threshold (0.004)"),
+        (
+            "enrichment.adapt_threshold=0.005",
+            "enrichment.adapt_threshold = 0.005 is out of range: must be <= crack.threshold (0.004)",
+        ),
         ("crack.threshold=-1", "crack.threshold = -1 is out of range: must be > 0"),
         ("enrichment.particles_per_axis=5", "enrichment.particles_per_axis = 5 is out of range: must be 2, 3 or 4"),
         ("material.yeild_stress=1", "unknown field `yeild_stress`"),
@@ -53,7 +56,10 @@ fn each_bad_value_gets_an_error_naming_the_parameter_and_range() {
     // A set that the mesh does not have is caught when the model is built.
     let loaded = load("notched_plate", &["boundary.0.set=middle".into()]).expect("parses");
     let err = solver::Simulation::new(&loaded, Some(1)).err().expect("no such set");
-    assert!(err.to_string().contains("boundary.0.set = \"middle\": no such node set (the mesh has: all, bottom, top)"), "{err}");
+    assert!(
+        err.to_string().contains("boundary.0.set = \"middle\": no such node set (the mesh has: all, bottom, top)"),
+        "{err}"
+    );
 }
 
 #[test]

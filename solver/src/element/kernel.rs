@@ -18,7 +18,7 @@
 
 use super::hex8::HEX_FACES;
 use crate::material::J2;
-use crate::math::{self, Vec3};
+use crate::math::{self, Vec3, fmadd};
 
 /// One value per Gauss point of an element.
 pub type Lanes = [f64; 8];
@@ -104,8 +104,8 @@ pub(crate) fn hex8_step(
                 let (ua, va) = (u[a][i], v[a][i]);
                 let g = &re.grad[a][j];
                 for q in 0..8 {
-                    sh[q] += ua * g[q];
-                    sd[q] += va * g[q];
+                    sh[q] = fmadd(ua, g[q], sh[q]);
+                    sd[q] = fmadd(va, g[q], sd[q]);
                 }
             }
             h[i][j] = sh;
@@ -220,23 +220,25 @@ pub(crate) fn hex8_step(
             }
         }
     }
-    let mut out = KernelOut::default();
+    let mut force = [[0.0; 3]; 8];
     for a in 0..8 {
         let ga = &re.grad[a];
         for i in 0..3 {
             let mut acc = [0.0; 8];
             for j in 0..3 {
                 for q in 0..8 {
-                    acc[q] += pw[i][j][q] * ga[j][q];
+                    acc[q] = fmadd(pw[i][j][q], ga[j][q], acc[q]);
                 }
             }
-            out.force[a][i] = lane_sum(&acc);
+            force[a][i] = lane_sum(&acc);
         }
     }
-    out.energy = lane_sum(&work);
-    out.min_jacobian = jac.iter().chain(jm.iter()).fold(f64::INFINITY, |m, &j| m.min(j));
-    out.char_length = vol / max_face_area(x);
-    out
+    KernelOut {
+        force,
+        energy: lane_sum(&work),
+        char_length: vol / max_face_area(x),
+        min_jacobian: jac.iter().chain(jm.iter()).fold(f64::INFINITY, |m, &j| m.min(j)),
+    }
 }
 
 /// Sum of 8 lanes in a fixed order (pairwise), so results never depend on scheduling.
