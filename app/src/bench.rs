@@ -22,6 +22,12 @@ pub struct Measurement {
 /// A block of about `elements` hexahedra in uniaxial plastic flow along x.
 pub fn plastic_block(elements: u64, threads: usize) -> anyhow::Result<Simulation> {
     let n = ((elements as f64).cbrt().round() as usize).max(1);
+    // Stable step of unit cubes, and a stretching rate of 1e-5 strain per step,
+    // kept up by pulling the far face so the flow never stops.
+    let (e, nu, rho): (f64, f64, f64) = (190e9, 0.3, 7850.0);
+    let c = (e * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu)) / rho).sqrt();
+    let rate = 1e-5 / (0.9 / c);
+    let pull = rate * n as f64;
     let text = format!(
         r#"
 name = "bench block"
@@ -40,6 +46,10 @@ hardening_modulus = 200e6
 set = "xmin"
 kind = "fixed"
 components = ["x"]
+[[boundary]]
+set = "xmax"
+components = ["x"]
+velocity = {pull:e}
 [time]
 end_time = 1.0
 "#
@@ -48,7 +58,6 @@ end_time = 1.0
     let mut sim = Simulation::new(&loaded, Some(threads))?;
     // Stress on the yield surface and a stretching velocity field: every point flows.
     sim.set_uniform_stress([250e6, 0.0, 0.0, 0.0, 0.0, 0.0]);
-    let rate = 1e-5 / sim.state.dt;
     for (v, x) in sim.state.v.iter_mut().zip(&sim.model.mesh.nodes) {
         *v = [rate * x[0], -0.5 * rate * x[1], -0.5 * rate * x[2]];
     }

@@ -99,6 +99,7 @@ pub struct Simulation {
     pub state: State,
     elem_out: Vec<KernelOut>,
     partial: Vec<f64>,
+    /// Always `Some` between calls; an `Option` so `in_pool` can lend it out.
     pool: Option<rayon::ThreadPool>,
 }
 
@@ -115,16 +116,13 @@ impl Simulation {
     pub fn from_model(model: Model, threads: Option<usize>) -> Result<Self, SolverError> {
         let nn = model.mesh.nodes.len();
         let ne = model.mesh.elements.len();
-        let pool = match threads {
-            Some(t) => Some(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(t)
-                    .thread_name(|i| format!("spgcrack-solver-{i}"))
-                    .build()
-                    .map_err(|e| SolverError::Threads { threads: t, reason: e.to_string() })?,
-            ),
-            None => None,
-        };
+        let t = threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .thread_name(|i| format!("spgcrack-solver-{i}"))
+            .build()
+            .map_err(|e| SolverError::Threads { threads: t, reason: e.to_string() })?;
+        let pool = Some(pool);
         let state = State {
             time: 0.0,
             step: 0,
@@ -144,12 +142,30 @@ impl Simulation {
             pool,
         };
         // Forces and stable step of the initial configuration.
-        sim.elements(0.0)?;
+        sim.in_pool(|s| s.elements(0.0))?;
         Ok(sim)
+    }
+
+    /// Runs `f` inside the simulation's thread pool. Entering a pool from outside
+    /// queues a job (and the queue allocates a block every 63 entries), so the public
+    /// stepping calls enter once and everything inside runs on the workers.
+    fn in_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
+        match self.pool.take() {
+            Some(pool) => {
+                let r = pool.install(|| f(self));
+                self.pool = Some(pool);
+                r
+            }
+            None => f(self),
+        }
     }
 
     /// Takes one step, no longer than `max_dt` (s).
     pub fn step_at_most(&mut self, max_dt: f64) -> Result<(), SolverError> {
+        self.in_pool(|s| s.step_inner(max_dt))
+    }
+
+    fn step_inner(&mut self, max_dt: f64) -> Result<(), SolverError> {
         let dt = self.state.dt.min(max_dt);
         let dt_c = 0.5 * (self.state.dt_prev + dt);
         let t_half = self.state.time + 0.5 * dt;
@@ -167,10 +183,7 @@ impl Simulation {
                 }
             });
         };
-        match &self.pool {
-            Some(p) => p.install(|| update_v(&mut st.v, &st.force)),
-            None => update_v(&mut st.v, &st.force),
-        }
+        update_v(&mut st.v, &st.force);
         let mut w_ext = 0.0;
         for p in &model.prescribed {
             let (n, k) = (p.node as usize, p.axis as usize);
@@ -201,10 +214,7 @@ impl Simulation {
                     *ke = sum;
                 });
         };
-        match &self.pool {
-            Some(p) => p.install(|| update_u(&mut st.u, &st.v, &mut self.partial)),
-            None => update_u(&mut st.u, &st.v, &mut self.partial),
-        }
+        update_u(&mut st.u, &st.v, &mut self.partial);
         st.energy.kinetic = self.partial.iter().sum();
         st.time += dt;
         st.step += 1;
@@ -221,14 +231,18 @@ impl Simulation {
 
     /// Steps until `time` is reached exactly (the last step is shortened), calling
     /// `each_step` after every step.
-    pub fn advance_to(&mut self, time: f64, mut each_step: impl FnMut(&Simulation)) -> Result<(), SolverError> {
+    pub fn advance_to(&mut self, time: f64, each_step: impl FnMut(&Simulation) + Send) -> Result<(), SolverError> {
+        self.in_pool(|s| s.advance_inner(time, each_step))
+    }
+
+    fn advance_inner(&mut self, time: f64, mut each_step: impl FnMut(&Simulation)) -> Result<(), SolverError> {
         while self.state.time < time {
             let left = time - self.state.time;
             // Split what is left into equal steps no longer than the stable one,
             // so no sliver of a step is left at the end.
             let steps = (left / self.state.dt).ceil().max(1.0);
             let last = steps == 1.0;
-            self.step_at_most(if last { left } else { left / steps })?;
+            self.step_inner(if last { left } else { left / steps })?;
             if last {
                 self.state.time = time;
             }
@@ -273,16 +287,8 @@ impl Simulation {
                 *f = s;
             });
         };
-        match &self.pool {
-            Some(p) => p.install(|| {
-                kernel(&mut st.gauss, elem_out);
-                assemble(&mut st.force, elem_out);
-            }),
-            None => {
-                kernel(&mut st.gauss, elem_out);
-                assemble(&mut st.force, elem_out);
-            }
-        }
+        kernel(&mut st.gauss, elem_out);
+        assemble(&mut st.force, elem_out);
         let mut work = 0.0;
         let mut len = f64::INFINITY;
         for (e, o) in self.elem_out.iter().enumerate() {
@@ -310,7 +316,7 @@ impl Simulation {
         self.state.v.copy_from_slice(v);
         self.state.time += dt;
         self.state.step += 1;
-        self.elements(dt)
+        self.in_pool(|s| s.elements(dt))
     }
 
     /// Cauchy stress (Pa, Voigt `[xx, yy, zz, xy, yz, zx]`) at Gauss point `q` of

@@ -1,0 +1,44 @@
+//! The step loop allocates nothing (ARCHITECTURE.md invariant): a counting global
+//! allocator sees no allocation while the solver steps.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: forwards to the system allocator; only counts calls.
+#[allow(unsafe_code)] // a test allocator; no unsafe anywhere else
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn stepping_allocates_nothing() {
+    for threads in [1, 2] {
+        let loaded = solver::scenario::load("jointed_bars", &[]).expect("built-in");
+        let mut sim = tests::simulation(&loaded, Some(threads));
+        // Warm up: the worker threads start and park.
+        sim.advance_to(2e-4, |_| {}).expect("advance");
+        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        let mut steps = 0;
+        sim.advance_to(5e-3, |_| steps += 1).expect("advance");
+        let during = ALLOCATIONS.load(Ordering::Relaxed) - before;
+        // One entry into the pool per call: rayon's job queue allocates a block per
+        // 63 entries, so at most one allocation can be rayon's, never the solver's.
+        assert!(steps > 200, "{steps} steps");
+        assert!(during <= 1, "{during} allocations in {steps} steps on {threads} threads");
+    }
+}
