@@ -12,7 +12,7 @@
 //!    corners), so the result is bitwise the same on any number of threads;
 //! 5. the next stable step `dt = cfl * min L_e / c`.
 
-use crate::element::kernel::{GaussState, KernelOut, hex8_step};
+use crate::element::kernel::{GaussState, KernelOut, KernelScratch, hex8_step};
 use crate::math::Vec3;
 use crate::model::Model;
 use crate::scenario::{LoadedScenario, ScenarioError};
@@ -90,6 +90,16 @@ pub struct State {
 
 /// Chunk of nodes for deterministic partial sums: fixed, not tied to thread count.
 const NODE_CHUNK: usize = 2048;
+/// Chunk of elements for deterministic partial reductions.
+const ELEM_CHUNK: usize = 1024;
+
+/// One chunk's share of the element reductions.
+#[derive(Clone, Copy, Debug, Default)]
+struct ElemPartial {
+    work: f64,
+    len: f64,
+    bad: Option<(usize, f64)>,
+}
 
 /// A simulation: model, state and scratch.
 pub struct Simulation {
@@ -98,6 +108,7 @@ pub struct Simulation {
     /// The evolving data.
     pub state: State,
     elem_out: Vec<KernelOut>,
+    elem_partial: Vec<ElemPartial>,
     partial: Vec<f64>,
     /// Always `Some` between calls; an `Option` so `in_pool` can lend it out.
     pool: Option<rayon::ThreadPool>,
@@ -138,6 +149,7 @@ impl Simulation {
             model,
             state,
             elem_out: vec![KernelOut::default(); ne],
+            elem_partial: vec![ElemPartial::default(); ne.div_ceil(ELEM_CHUNK)],
             partial: vec![0.0; nn.div_ceil(NODE_CHUNK)],
             pool,
         };
@@ -258,20 +270,33 @@ impl Simulation {
         let st = &mut self.state;
         let (u, v) = (&st.u, &st.v);
         let kernel = |gauss: &mut [GaussState], out: &mut [KernelOut]| {
-            gauss.par_iter_mut().zip(out.par_iter_mut()).enumerate().with_min_len(64).for_each(|(e, (gs, o))| {
-                let conn = &model.mesh.elements[e];
-                let mut xe = [[0.0; 3]; 8];
-                let mut ue = [[0.0; 3]; 8];
-                let mut ve = [[0.0; 3]; 8];
-                for a in 0..8 {
-                    let n = conn[a] as usize;
-                    ue[a] = u[n];
-                    ve[a] = v[n];
-                    let x0 = model.mesh.nodes[n];
-                    xe[a] = [x0[0] + ue[a][0], x0[1] + ue[a][1], x0[2] + ue[a][2]];
-                }
-                *o = hex8_step(&model.ref_elements[e], &xe, &ue, &ve, gs, &model.material, dt, model.volumetric);
-            });
+            gauss.par_iter_mut().zip(out.par_iter_mut()).enumerate().with_min_len(64).for_each_init(
+                KernelScratch::default,
+                |scratch, (e, (gs, o))| {
+                    let conn = &model.mesh.elements[e];
+                    let mut xe = [[0.0; 3]; 8];
+                    let mut ue = [[0.0; 3]; 8];
+                    let mut ve = [[0.0; 3]; 8];
+                    for a in 0..8 {
+                        let n = conn[a] as usize;
+                        ue[a] = u[n];
+                        ve[a] = v[n];
+                        let x0 = model.mesh.nodes[n];
+                        xe[a] = [x0[0] + ue[a][0], x0[1] + ue[a][1], x0[2] + ue[a][2]];
+                    }
+                    *o = hex8_step(
+                        &model.ref_elements[e],
+                        &xe,
+                        &ue,
+                        &ve,
+                        gs,
+                        &model.material,
+                        dt,
+                        model.volumetric,
+                        scratch,
+                    );
+                },
+            );
         };
         let elem_out = &mut self.elem_out;
         let assemble = |force: &mut [Vec3], elem_out: &[KernelOut]| {
@@ -289,13 +314,28 @@ impl Simulation {
         };
         kernel(&mut st.gauss, elem_out);
         assemble(&mut st.force, elem_out);
+        // Per-chunk reductions in parallel, combined in chunk order: the same sums
+        // on any number of threads.
+        self.elem_partial.par_iter_mut().zip(self.elem_out.par_chunks(ELEM_CHUNK)).enumerate().for_each(
+            |(c, (p, chunk))| {
+                let mut r = ElemPartial { work: 0.0, len: f64::INFINITY, bad: None };
+                for (i, o) in chunk.iter().enumerate() {
+                    r.work += o.energy;
+                    r.len = r.len.min(o.char_length);
+                    if !(o.min_jacobian > 0.0) && r.bad.is_none() {
+                        r.bad = Some((c * ELEM_CHUNK + i, o.min_jacobian));
+                    }
+                }
+                *p = r;
+            },
+        );
         let mut work = 0.0;
         let mut len = f64::INFINITY;
-        for (e, o) in self.elem_out.iter().enumerate() {
-            work += o.energy;
-            len = len.min(o.char_length);
-            if !(o.min_jacobian > 0.0) {
-                return Err(SolverError::InvertedElement { element: e + 1, time: st.time, jacobian: o.min_jacobian });
+        for p in &self.elem_partial {
+            work += p.work;
+            len = len.min(p.len);
+            if let Some((e, jacobian)) = p.bad {
+                return Err(SolverError::InvertedElement { element: e + 1, time: st.time, jacobian });
             }
         }
         st.energy.internal += work;

@@ -55,6 +55,18 @@ pub(crate) struct GaussState {
     pub eps_p: Lanes,
 }
 
+/// Working arrays of the kernel, reused from element to element (every entry is
+/// overwritten before it is read), so no call spends time zeroing them.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct KernelScratch {
+    h: [[Lanes; 3]; 3],
+    hd: [[Lanes; 3]; 3],
+    de: [Lanes; 6],
+    om: [Lanes; 3],
+    cof: [[Lanes; 3]; 3],
+    pw: [[Lanes; 3]; 3],
+}
+
 /// What the kernel reports besides the new state.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct KernelOut {
@@ -91,10 +103,10 @@ pub(crate) fn hex8_step(
     mat: &J2,
     dt: f64,
     volumetric: Volumetric,
+    scratch: &mut KernelScratch,
 ) -> KernelOut {
+    let KernelScratch { h, hd, de, om, cof, pw } = scratch;
     // 1. Displacement gradient H and its rate at every Gauss point.
-    let mut h = [[[0.0; 8]; 3]; 3];
-    let mut hd = [[[0.0; 8]; 3]; 3];
     for i in 0..3 {
         for j in 0..3 {
             // Accumulators stay in registers across the 8 nodes.
@@ -114,11 +126,8 @@ pub(crate) fn hex8_step(
     }
 
     // 2. Mid-step velocity gradient -> strain increment and spin; cofactor of F.
-    let mut de = [[0.0; 8]; 6];
-    let mut om = [[0.0; 8]; 3];
     let mut jm = [0.0; 8];
     let mut jac = [0.0; 8];
-    let mut cof = [[[0.0; 8]; 3]; 3];
     let half_dt = 0.5 * dt;
     for q in 0..8 {
         let mut f = [[0.0; 3]; 3];
@@ -208,7 +217,6 @@ pub(crate) fn hex8_step(
     let p_avg = pres / (3.0 * vol);
 
     // 6. Weighted nominal stress P = dV0 sigma~ cof(F), then f_a = sum_q P grad_a.
-    let mut pw = [[[0.0; 8]; 3]; 3];
     for q in 0..8 {
         let s = [gs.stress[0][q], gs.stress[1][q], gs.stress[2][q], gs.stress[3][q], gs.stress[4][q], gs.stress[5][q]];
         let shift = if mean_dilatation { p_avg - (s[0] + s[1] + s[2]) * (1.0 / 3.0) } else { 0.0 };
