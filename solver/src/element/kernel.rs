@@ -92,8 +92,8 @@ pub enum Volumetric {
 }
 
 /// Advances one element by a step of `dt`: `x` and `u` are the nodes' positions and
-/// displacements at `t_{n+1}`, `v` their velocities at `t_{n+1/2}`.
-#[allow(clippy::needless_range_loop)]
+/// displacements at `t_{n+1}`, `v` their velocities at `t_{n+1/2}`; `scratch` is
+/// working memory whose contents on entry do not matter.
 pub(crate) fn hex8_step(
     re: &RefElement,
     x: &[Vec3; 8],
