@@ -13,6 +13,7 @@ pub mod io;
 pub mod material;
 pub mod math;
 pub mod mesh;
+pub mod meshfree;
 mod model;
 mod output;
 pub mod scenario;

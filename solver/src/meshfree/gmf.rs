@@ -1,0 +1,261 @@
+//! GMF convex approximation in maximum-entropy form (METHOD.md section 2, Eqs. 1-12).
+//!
+//! For a point `x` and nodes `X_I` with prior weights `w_I`, `y_I = X_I - x`:
+//! `Psi_I = w_I exp(lambda . y_I) / Z`, with `lambda` the minimiser of the convex
+//! `log Z(lambda)` (Newton: gradient `R = sum Psi y`, Hessian `H = sum Psi y y^T - R R^T`),
+//! so that `sum Psi_I y_I = 0` (linear reproduction). Gradients in closed form:
+//! `grad Psi_I = Psi_I [(g_I - gbar) + (I - A)^T H^-1 y_I]`, `g_I = grad_x log w_I`,
+//! `gbar = sum Psi g`, `A = sum Psi y (x) (g - gbar)`.
+//!
+//! Node sets of lower dimension are supported when they are axis-aligned (a
+//! direction in which every `y_I` vanishes is left out of the solve).
+
+use crate::math::{self, Vec3};
+
+/// The prior weight `w(r)` of a node at distance `r`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Prior {
+    /// `w = 1`: Sukumar's maximum entropy.
+    Uniform,
+    /// `w = exp(-beta r^2)`: Arroyo-Ortiz local max-ent (`beta = gamma / h^2`, 1/m^2).
+    Gaussian {
+        /// Locality `beta` (1/m^2), > 0.
+        beta: f64,
+    },
+    /// Cubic B-spline of `r / support` (compact support, m).
+    Spline {
+        /// Support radius (m), > 0.
+        support: f64,
+    },
+}
+
+impl Prior {
+    /// `(w, dlogw/dr / r)` at distance `r`; the second factor times `-y` is `grad_x log w`.
+    fn weight(&self, r: f64) -> (f64, f64) {
+        match *self {
+            Prior::Uniform => (1.0, 0.0),
+            Prior::Gaussian { beta } => ((-beta * r * r).exp(), -2.0 * beta),
+            Prior::Spline { support } => {
+                let q = r / support;
+                let (w, dw) = if q <= 0.5 {
+                    (2.0 / 3.0 - 4.0 * q * q + 4.0 * q * q * q, -8.0 * q + 12.0 * q * q)
+                } else if q < 1.0 {
+                    let s = 1.0 - q;
+                    (4.0 / 3.0 * s * s * s, -4.0 * s * s)
+                } else {
+                    (0.0, 0.0)
+                };
+                // d log w / dr = dw / (w support); divided by r for the vector form.
+                // At r = 0 the factor multiplies y = 0, so any finite value does.
+                if w > 0.0 && r > 0.0 { (w, dw / (w * support * r)) } else { (w, 0.0) }
+            }
+        }
+    }
+}
+
+/// The shape functions at a point.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Gmf {
+    /// `Psi_I`, one per node.
+    pub psi: Vec<f64>,
+    /// `grad Psi_I` (1/m), one per node.
+    pub grad: Vec<Vec3>,
+    /// The Lagrange multiplier `lambda` (1/m).
+    pub lambda: Vec3,
+    /// Newton iterations taken.
+    pub iterations: usize,
+}
+
+/// Why shape functions could not be computed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum GmfError {
+    /// No node has a positive prior weight at the point.
+    #[error("no node within the support of the point {point:?}")]
+    NoNodes {
+        /// The point.
+        point: Vec3,
+    },
+    /// Newton did not converge (the point is outside the nodes' convex hull, or the
+    /// nodes are degenerate).
+    #[error(
+        "max-ent Newton did not converge at {point:?} after {iterations} iterations (residual {residual:.3e}) over {nodes} nodes: the point is not inside their convex hull"
+    )]
+    NotConverged {
+        /// The point.
+        point: Vec3,
+        /// Iterations taken.
+        iterations: usize,
+        /// Final residual `|R|`.
+        residual: f64,
+        /// Number of nodes.
+        nodes: usize,
+    },
+}
+
+const MAX_ITERATIONS: usize = 100;
+
+/// GMF shape functions and gradients of `nodes` at `x`.
+pub fn gmf(nodes: &[Vec3], x: Vec3, prior: Prior) -> Result<Gmf, GmfError> {
+    let n = nodes.len();
+    let y: Vec<Vec3> = nodes.iter().map(|p| math::sub(*p, x)).collect();
+    let wg: Vec<(f64, f64)> = y.iter().map(|yi| prior.weight(math::norm(*yi))).collect();
+    if wg.iter().all(|(w, _)| *w <= 0.0) {
+        return Err(GmfError::NoNodes { point: x });
+    }
+    let scale = y.iter().map(|v| math::norm(*v)).fold(0.0, f64::max);
+    // Directions in which the node set has no extent are left out.
+    let active: [bool; 3] = [0, 1, 2].map(|k| y.iter().any(|v| v[k].abs() > 1e-14 * scale));
+    let mut lambda = [0.0; 3];
+    let mut psi = vec![0.0; n];
+    let mut iterations = 0;
+    let h = loop {
+        // Psi at lambda, with the exponent shifted by its maximum for stability.
+        let shift = y.iter().map(|v| math::dot(lambda, *v)).fold(f64::NEG_INFINITY, f64::max);
+        let mut z = 0.0;
+        for i in 0..n {
+            psi[i] = wg[i].0 * (math::dot(lambda, y[i]) - shift).exp();
+            z += psi[i];
+        }
+        let mut r = [0.0; 3];
+        let mut h = [[0.0; 3]; 3];
+        for i in 0..n {
+            psi[i] /= z;
+            for a in 0..3 {
+                r[a] += psi[i] * y[i][a];
+                for b in 0..3 {
+                    h[a][b] += psi[i] * y[i][a] * y[i][b];
+                }
+            }
+        }
+        for a in 0..3 {
+            for b in 0..3 {
+                h[a][b] -= r[a] * r[b];
+            }
+            if !active[a] {
+                r[a] = 0.0;
+                for b in 0..3 {
+                    h[a][b] = if a == b { 1.0 } else { 0.0 };
+                    h[b][a] = h[a][b];
+                }
+            }
+        }
+        let res = math::norm(r);
+        if res < 1e-12 * scale {
+            break h;
+        }
+        let inv = math::inverse(&h).map(|(m, _)| m);
+        if iterations >= MAX_ITERATIONS || inv.is_none() || !res.is_finite() {
+            return Err(GmfError::NotConverged { point: x, iterations, residual: res, nodes: n });
+        }
+        let step = math::mul_vec(&inv.unwrap_or(math::IDENTITY), r);
+        lambda = math::sub(lambda, step);
+        iterations += 1;
+    };
+    let hinv = math::inverse(&h).map(|(m, _)| m).unwrap_or(math::IDENTITY);
+    let g: Vec<Vec3> = y.iter().zip(&wg).map(|(v, (_, c))| math::scale(*v, -c)).collect();
+    let mut gbar = [0.0; 3];
+    for i in 0..n {
+        gbar = math::add(gbar, math::scale(g[i], psi[i]));
+    }
+    let mut ia = math::IDENTITY;
+    for i in 0..n {
+        let d = math::sub(g[i], gbar);
+        for a in 0..3 {
+            for b in 0..3 {
+                ia[a][b] -= psi[i] * y[i][a] * d[b];
+            }
+        }
+    }
+    // (I - A)^T H^-1.
+    let m = math::mul(&math::transpose(&ia), &hinv);
+    let grad = (0..n)
+        .map(|i| {
+            let t = math::add(math::sub(g[i], gbar), math::mul_vec(&m, y[i]));
+            let mut t = math::scale(t, psi[i]);
+            for k in 0..3 {
+                if !active[k] {
+                    t[k] = 0.0;
+                }
+            }
+            t
+        })
+        .collect();
+    Ok(Gmf { psi, grad, lambda, iterations })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_dimensional_uniform_prior_matches_the_reference_values() {
+        let nodes = [[0.0, 0.0, 0.0], [0.5, 0.0, 0.0], [1.0, 0.0, 0.0]];
+        let s = gmf(&nodes, [0.3, 0.0, 0.0], Prior::Uniform).expect("inside");
+        let psi = [0.5539722827, 0.2920554346, 0.1539722827];
+        let dpsi = [-1.2132007164, 0.4264014327, 0.7867992836];
+        for i in 0..3 {
+            assert!((s.psi[i] - psi[i]).abs() < 1e-9, "{:?}", s.psi);
+            assert!((s.grad[i][0] - dpsi[i]).abs() < 1e-8, "{:?}", s.grad);
+        }
+    }
+
+    #[test]
+    fn square_corners_give_bilinear_functions() {
+        let nodes = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
+        let s = gmf(&nodes, [0.3, 0.6, 0.0], Prior::Uniform).expect("inside");
+        for (got, want) in s.psi.iter().zip([0.28, 0.12, 0.18, 0.42]) {
+            assert!((got - want).abs() < 1e-12, "{:?}", s.psi);
+        }
+    }
+
+    #[test]
+    fn gradients_match_central_differences_for_every_prior() {
+        let mut nodes = Vec::new();
+        let mut seed = 3u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for i in 0..3 {
+            for j in 0..3 {
+                for k in 0..3 {
+                    nodes.push([
+                        i as f64 * 0.5 + 0.1 * rnd(),
+                        j as f64 * 0.5 + 0.1 * rnd(),
+                        k as f64 * 0.5 + 0.1 * rnd(),
+                    ]);
+                }
+            }
+        }
+        let x = [0.47, 0.52, 0.61];
+        for prior in [Prior::Uniform, Prior::Gaussian { beta: 4.0 / 0.25 }, Prior::Spline { support: 1.0 }] {
+            let s = gmf(&nodes, x, prior).expect("inside");
+            assert!((s.psi.iter().sum::<f64>() - 1.0).abs() < 1e-13);
+            let mut rec = [0.0; 3];
+            for (p, xn) in s.psi.iter().zip(&nodes) {
+                assert!(*p >= 0.0);
+                rec = math::add(rec, math::scale(*xn, *p));
+            }
+            assert!(math::norm(math::sub(rec, x)) < 1e-12, "{prior:?}: linear reproduction {rec:?}");
+            let hstep = 1e-6;
+            for k in 0..3 {
+                let mut xp = x;
+                let mut xm = x;
+                xp[k] += hstep;
+                xm[k] -= hstep;
+                let (p, m) = (gmf(&nodes, xp, prior).expect("in"), gmf(&nodes, xm, prior).expect("in"));
+                for i in 0..nodes.len() {
+                    let fd = (p.psi[i] - m.psi[i]) / (2.0 * hstep);
+                    assert!((fd - s.grad[i][k]).abs() < 1e-6, "{prior:?} node {i} dir {k}: {fd} vs {}", s.grad[i][k]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_point_outside_the_hull_is_an_error_not_a_nan() {
+        let nodes = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]];
+        let e = gmf(&nodes, [1.5, 0.0, 0.0], Prior::Uniform).expect_err("outside");
+        assert!(matches!(e, GmfError::NotConverged { .. }), "{e}");
+    }
+}
