@@ -64,6 +64,9 @@ pub struct Gmf {
     pub lambda: Vec3,
     /// Newton iterations taken.
     pub iterations: usize,
+    /// The point is not strictly inside the convex hull of the nodes (next to a
+    /// crack, say): these are Shepard functions (zeroth order, `lambda = 0`).
+    pub shepard: bool,
 }
 
 /// Why shape functions could not be computed.
@@ -93,6 +96,79 @@ pub enum GmfError {
 }
 
 const MAX_ITERATIONS: usize = 100;
+/// `|lambda| * node-set size` beyond which the point counts as outside the hull
+/// (weight ratios of `exp(100)` between nodes beyond what the prior itself has).
+const HULL_LIMIT: f64 = 100.0;
+
+/// Fills `psi` at `lambda` and returns `log Z` (exponents shifted by their maximum).
+fn evaluate(y: &[Vec3], wg: &[(f64, f64)], lambda: Vec3, psi: &mut [f64]) -> f64 {
+    let shift = y.iter().map(|v| math::dot(lambda, *v)).fold(f64::NEG_INFINITY, f64::max);
+    let mut z = 0.0;
+    for i in 0..y.len() {
+        psi[i] = wg[i].0 * (math::dot(lambda, y[i]) - shift).exp();
+        z += psi[i];
+    }
+    for p in psi.iter_mut() {
+        *p /= z;
+    }
+    z.ln() + shift
+}
+
+/// Residual `R = sum Psi y` and Hessian `H = sum Psi y y^T - R R^T`, with the
+/// directions in which the node set has no extent replaced by identity rows.
+fn moments(y: &[Vec3], psi: &[f64], active: [bool; 3]) -> (Vec3, [[f64; 3]; 3]) {
+    let mut r = [0.0; 3];
+    let mut h = [[0.0; 3]; 3];
+    for (yi, p) in y.iter().zip(psi) {
+        for a in 0..3 {
+            r[a] += p * yi[a];
+            for b in 0..3 {
+                h[a][b] += p * yi[a] * yi[b];
+            }
+        }
+    }
+    for a in 0..3 {
+        for b in 0..3 {
+            h[a][b] -= r[a] * r[b];
+        }
+    }
+    for a in 0..3 {
+        if !active[a] {
+            r[a] = 0.0;
+            for b in 0..3 {
+                h[a][b] = 0.0;
+                h[b][a] = 0.0;
+            }
+            h[a][a] = 1.0;
+        }
+    }
+    (r, h)
+}
+
+/// Shepard functions `Psi_I = w_I / sum w` and their gradients `Psi_I (g_I - gbar)`.
+fn shepard(y: &[Vec3], wg: &[(f64, f64)], active: [bool; 3]) -> Gmf {
+    let total: f64 = wg.iter().map(|(w, _)| w).sum();
+    let psi: Vec<f64> = wg.iter().map(|(w, _)| w / total).collect();
+    let g: Vec<Vec3> = y.iter().zip(wg).map(|(v, (_, c))| math::scale(*v, -c)).collect();
+    let mut gbar = [0.0; 3];
+    for (gi, p) in g.iter().zip(&psi) {
+        gbar = math::add(gbar, math::scale(*gi, *p));
+    }
+    let grad = g
+        .iter()
+        .zip(&psi)
+        .map(|(gi, p)| {
+            let mut t = math::scale(math::sub(*gi, gbar), *p);
+            for k in 0..3 {
+                if !active[k] {
+                    t[k] = 0.0;
+                }
+            }
+            t
+        })
+        .collect();
+    Gmf { psi, grad, lambda: [0.0; 3], iterations: 0, shepard: true }
+}
 
 /// GMF shape functions and gradients of `nodes` at `x`.
 pub fn gmf(nodes: &[Vec3], x: Vec3, prior: Prior) -> Result<Gmf, GmfError> {
@@ -105,50 +181,42 @@ pub fn gmf(nodes: &[Vec3], x: Vec3, prior: Prior) -> Result<Gmf, GmfError> {
     let scale = y.iter().map(|v| math::norm(*v)).fold(0.0, f64::max);
     // Directions in which the node set has no extent are left out.
     let active: [bool; 3] = [0, 1, 2].map(|k| y.iter().any(|v| v[k].abs() > 1e-14 * scale));
+    // lambda may have to cancel the prior's own spread of log-weights on top.
+    let logs = wg.iter().filter(|(w, _)| *w > 0.0).map(|(w, _)| w.ln());
+    let spread = logs.clone().fold(f64::NEG_INFINITY, f64::max) - logs.fold(f64::INFINITY, f64::min);
+    let limit = HULL_LIMIT + spread;
     let mut lambda = [0.0; 3];
     let mut psi = vec![0.0; n];
     let mut iterations = 0;
+    let mut log_z = evaluate(&y, &wg, lambda, &mut psi);
     let h = loop {
-        // Psi at lambda, with the exponent shifted by its maximum for stability.
-        let shift = y.iter().map(|v| math::dot(lambda, *v)).fold(f64::NEG_INFINITY, f64::max);
-        let mut z = 0.0;
-        for i in 0..n {
-            psi[i] = wg[i].0 * (math::dot(lambda, y[i]) - shift).exp();
-            z += psi[i];
-        }
-        let mut r = [0.0; 3];
-        let mut h = [[0.0; 3]; 3];
-        for i in 0..n {
-            psi[i] /= z;
-            for a in 0..3 {
-                r[a] += psi[i] * y[i][a];
-                for b in 0..3 {
-                    h[a][b] += psi[i] * y[i][a] * y[i][b];
-                }
-            }
-        }
-        for a in 0..3 {
-            for b in 0..3 {
-                h[a][b] -= r[a] * r[b];
-            }
-            if !active[a] {
-                r[a] = 0.0;
-                for b in 0..3 {
-                    h[a][b] = if a == b { 1.0 } else { 0.0 };
-                    h[b][a] = h[a][b];
-                }
-            }
-        }
+        let (r, h) = moments(&y, &psi, active);
         let res = math::norm(r);
         if res < 1e-12 * scale {
             break h;
         }
         let inv = math::inverse(&h).map(|(m, _)| m);
-        if iterations >= MAX_ITERATIONS || inv.is_none() || !res.is_finite() {
+        // Outside the hull log Z has no minimum: lambda runs off to infinity while the
+        // weights of the nodes on one side vanish.
+        if math::norm(lambda) * scale > limit || inv.is_none() {
+            return Ok(shepard(&y, &wg, active));
+        }
+        if iterations >= MAX_ITERATIONS || !res.is_finite() {
             return Err(GmfError::NotConverged { point: x, iterations, residual: res, nodes: n });
         }
+        // Newton step on the convex log Z, halved until log Z decreases.
         let step = math::mul_vec(&inv.unwrap_or(math::IDENTITY), r);
-        lambda = math::sub(lambda, step);
+        let mut t = 1.0;
+        loop {
+            let trial = math::sub(lambda, math::scale(step, t));
+            let f = evaluate(&y, &wg, trial, &mut psi);
+            if f <= log_z + 1e-14 * log_z.abs().max(1.0) || t < 1e-6 {
+                lambda = trial;
+                log_z = f;
+                break;
+            }
+            t *= 0.5;
+        }
         iterations += 1;
     };
     let hinv = math::inverse(&h).map(|(m, _)| m).unwrap_or(math::IDENTITY);
@@ -180,7 +248,7 @@ pub fn gmf(nodes: &[Vec3], x: Vec3, prior: Prior) -> Result<Gmf, GmfError> {
             t
         })
         .collect();
-    Ok(Gmf { psi, grad, lambda, iterations })
+    Ok(Gmf { psi, grad, lambda, iterations, shepard: false })
 }
 
 #[cfg(test)]
@@ -253,9 +321,48 @@ mod tests {
     }
 
     #[test]
-    fn a_point_outside_the_hull_is_an_error_not_a_nan() {
-        let nodes = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]];
-        let e = gmf(&nodes, [1.5, 0.0, 0.0], Prior::Uniform).expect_err("outside");
-        assert!(matches!(e, GmfError::NotConverged { .. }), "{e}");
+    fn a_point_outside_the_hull_falls_back_to_shepard_without_nans() {
+        let nodes = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let s = gmf(&nodes, [0.8, 0.8, 0.0], Prior::Gaussian { beta: 2.0 }).expect("fallback");
+        assert!(s.shepard);
+        assert!((s.psi.iter().sum::<f64>() - 1.0).abs() < 1e-14);
+        assert!(s.psi.iter().chain(s.grad.iter().flatten()).all(|v| v.is_finite()));
+        let inside = gmf(&nodes, [0.2, 0.2, 0.0], Prior::Gaussian { beta: 2.0 }).expect("inside");
+        assert!(!inside.shepard);
+    }
+
+    #[test]
+    fn box_corners_give_exactly_trilinear_functions() {
+        let (a, b, c) = (2.0, 1.0, 0.5);
+        let nodes: Vec<Vec3> = crate::element::NODE_XI
+            .iter()
+            .map(|p| [0.5 * a * (p[0] + 1.0), 0.5 * b * (p[1] + 1.0), 0.5 * c * (p[2] + 1.0)])
+            .collect();
+        let x = [0.3 * a, 0.7 * b, 0.45 * c];
+        let xi = [2.0 * x[0] / a - 1.0, 2.0 * x[1] / b - 1.0, 2.0 * x[2] / c - 1.0];
+        let n = crate::element::shape_functions(xi);
+        for prior in [Prior::Uniform, Prior::Gaussian { beta: 3.0 }] {
+            let s = gmf(&nodes, x, prior).expect("inside");
+            for i in 0..8 {
+                assert!((s.psi[i] - n[i]).abs() < 1e-12, "{prior:?}: {:?} vs {n:?}", s.psi);
+            }
+        }
+    }
+
+    #[test]
+    fn on_a_hull_face_only_the_face_nodes_are_nonzero() {
+        // Unit cube corners plus interior points; x on the face z = 0.
+        let mut nodes: Vec<Vec3> = crate::element::NODE_XI
+            .iter()
+            .map(|p| [0.5 * (p[0] + 1.0), 0.5 * (p[1] + 1.0), 0.5 * (p[2] + 1.0)])
+            .collect();
+        nodes.extend([[0.3, 0.4, 0.5], [0.6, 0.5, 0.3], [0.5, 0.7, 0.6]]);
+        let s = gmf(&nodes, [0.35, 0.6, 1e-6], Prior::Gaussian { beta: 4.0 }).expect("inside");
+        assert!(!s.shepard);
+        for (i, p) in nodes.iter().enumerate() {
+            if p[2] > 0.0 {
+                assert!(s.psi[i] < 1e-4, "node {i} off the face has Psi = {}", s.psi[i]);
+            }
+        }
     }
 }
