@@ -59,12 +59,12 @@ pub(crate) struct GaussState {
 /// overwritten before it is read), so no call spends time zeroing them.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct KernelScratch {
-    h: [[Lanes; 3]; 3],
-    hd: [[Lanes; 3]; 3],
+    pub h: [[Lanes; 3]; 3],
+    pub hd: [[Lanes; 3]; 3],
     de: [Lanes; 6],
     om: [Lanes; 3],
     cof: [[Lanes; 3]; 3],
-    pw: [[Lanes; 3]; 3],
+    pub pw: [[Lanes; 3]; 3],
 }
 
 /// What the kernel reports besides the new state.
@@ -94,6 +94,7 @@ pub enum Volumetric {
 /// Advances one element by a step of `dt`: `x` and `u` are the nodes' positions and
 /// displacements at `t_{n+1}`, `v` their velocities at `t_{n+1/2}`; `scratch` is
 /// working memory whose contents on entry do not matter.
+#[inline(never)]
 pub(crate) fn hex8_step(
     re: &RefElement,
     x: &[Vec3; 8],
@@ -105,7 +106,7 @@ pub(crate) fn hex8_step(
     volumetric: Volumetric,
     scratch: &mut KernelScratch,
 ) -> KernelOut {
-    let KernelScratch { h, hd, de, om, cof, pw } = scratch;
+    let KernelScratch { h, hd, .. } = scratch;
     // 1. Displacement gradient H and its rate at every Gauss point.
     for i in 0..3 {
         for j in 0..3 {
@@ -125,6 +126,57 @@ pub(crate) fn hex8_step(
         }
     }
 
+    let points = update_points(scratch, &re.dv0, gs, mat, dt, volumetric == Volumetric::MeanDilatation);
+    let pw = &scratch.pw;
+
+    let mut force = [[0.0; 3]; 8];
+    for a in 0..8 {
+        let ga = &re.grad[a];
+        for i in 0..3 {
+            let mut acc = [0.0; 8];
+            for j in 0..3 {
+                for q in 0..8 {
+                    acc[q] = fmadd(pw[i][j][q], ga[j][q], acc[q]);
+                }
+            }
+            force[a][i] = lane_sum(&acc);
+        }
+    }
+    KernelOut {
+        force,
+        energy: points.work,
+        char_length: points.volume / max_face_area(x),
+        min_jacobian: points.min_jacobian,
+    }
+}
+
+/// What [`update_points`] reports.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct PointsOut {
+    /// Stress work of the step over all points (J).
+    pub work: f64,
+    /// Smallest `det F` (end and mid step) over the points.
+    pub min_jacobian: f64,
+    /// Current volume of the points, `sum dV0 J` (m^3).
+    pub volume: f64,
+}
+
+/// The stress-point update shared by Gauss points and SPG particles: from the
+/// displacement gradient `scratch.h` and its rate `scratch.hd` at 8 points (lanes)
+/// with reference volumes `dv0`, the mid-step kinematics, Hughes-Winget rotation,
+/// J2 update and stress work; leaves the weighted nominal stress
+/// `dv0 sigma~ cof(F)` in `scratch.pw`, so a node's force is `sum_q pw_q grad_q`.
+/// Lanes with `dv0 = 0` (padding) contribute nothing.
+#[inline(never)]
+pub(crate) fn update_points(
+    scratch: &mut KernelScratch,
+    dv0: &Lanes,
+    gs: &mut GaussState,
+    mat: &J2,
+    dt: f64,
+    mean_dilatation: bool,
+) -> PointsOut {
+    let KernelScratch { h, hd, de, om, cof, pw } = scratch;
     // 2. Mid-step velocity gradient -> strain increment and spin; cofactor of F.
     let mut jm = [0.0; 8];
     let mut jac = [0.0; 8];
@@ -171,10 +223,9 @@ pub(crate) fn hex8_step(
     }
 
     // 3. Mean dilatation: the volume-averaged volumetric increment.
-    let mean_dilatation = volumetric == Volumetric::MeanDilatation;
     let (mut vol_m, mut dil) = (0.0, 0.0);
     for q in 0..8 {
-        let w = re.dv0[q] * jm[q];
+        let w = dv0[q] * jm[q];
         vol_m += w;
         dil += w * (de[0][q] + de[1][q] + de[2][q]);
     }
@@ -201,7 +252,7 @@ pub(crate) fn hex8_step(
         for c in 3..6 {
             p += 2.0 * (s_rot[c] + s[c]) * d[c];
         }
-        work[q] = 0.5 * p * re.dv0[q] * jm[q];
+        work[q] = 0.5 * p * dv0[q] * jm[q];
         for c in 0..6 {
             gs.stress[c][q] = s[c];
         }
@@ -210,7 +261,7 @@ pub(crate) fn hex8_step(
     // 5. Average pressure (B-bar) on the current configuration.
     let (mut vol, mut pres) = (0.0, 0.0);
     for q in 0..8 {
-        let w = re.dv0[q] * jac[q];
+        let w = dv0[q] * jac[q];
         vol += w;
         pres += w * (gs.stress[0][q] + gs.stress[1][q] + gs.stress[2][q]);
     }
@@ -221,31 +272,17 @@ pub(crate) fn hex8_step(
         let s = [gs.stress[0][q], gs.stress[1][q], gs.stress[2][q], gs.stress[3][q], gs.stress[4][q], gs.stress[5][q]];
         let shift = if mean_dilatation { p_avg - (s[0] + s[1] + s[2]) * (1.0 / 3.0) } else { 0.0 };
         let sm = [[s[0] + shift, s[3], s[5]], [s[3], s[1] + shift, s[4]], [s[5], s[4], s[2] + shift]];
-        let w = re.dv0[q];
+        let w = dv0[q];
         for i in 0..3 {
             for j in 0..3 {
                 pw[i][j][q] = w * (sm[i][0] * cof[0][j][q] + sm[i][1] * cof[1][j][q] + sm[i][2] * cof[2][j][q]);
             }
         }
     }
-    let mut force = [[0.0; 3]; 8];
-    for a in 0..8 {
-        let ga = &re.grad[a];
-        for i in 0..3 {
-            let mut acc = [0.0; 8];
-            for j in 0..3 {
-                for q in 0..8 {
-                    acc[q] = fmadd(pw[i][j][q], ga[j][q], acc[q]);
-                }
-            }
-            force[a][i] = lane_sum(&acc);
-        }
-    }
-    KernelOut {
-        force,
-        energy: lane_sum(&work),
-        char_length: vol / max_face_area(x),
+    PointsOut {
+        work: lane_sum(&work),
         min_jacobian: jac.iter().chain(jm.iter()).fold(f64::INFINITY, |m, &j| m.min(j)),
+        volume: vol,
     }
 }
 
