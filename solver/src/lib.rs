@@ -8,6 +8,7 @@
 //! Entry points: [`scenario::load`] a scenario, build a [`Simulation`], call
 //! [`Simulation::step`] or [`Simulation::advance_to`].
 
+mod adapt;
 pub mod element;
 pub mod io;
 pub mod material;
@@ -18,7 +19,8 @@ mod model;
 mod output;
 pub mod scenario;
 mod simulation;
+mod spg;
 
 pub use model::Model;
 pub use output::{history_header, history_values};
-pub use simulation::{Energies, Simulation, SolverError, State};
+pub use simulation::{Energies, EnrichmentRecord, Simulation, SolverError, State};

@@ -27,6 +27,8 @@ pub struct Model {
     pub volumetric: Volumetric,
     /// Courant number of the stable step.
     pub cfl: f64,
+    /// h-adaptivity and SPG parameters.
+    pub enrichment: crate::scenario::EnrichmentParams,
     /// Boundary conditions as the scenario states them.
     pub boundaries: Vec<BoundarySpec>,
     /// Node sets whose reaction force is reported: every set with a boundary
@@ -161,6 +163,7 @@ impl Model {
             material,
             volumetric: s.element.volumetric,
             cfl: s.time.cfl,
+            enrichment: s.enrichment.clone(),
             boundaries: s.boundary.clone(),
             reaction_sets,
             mass,
@@ -170,6 +173,29 @@ impl Model {
             node_offsets,
             node_entries,
         })
+    }
+
+    /// Force slots of one patch: 8 corners and `n^3` particles.
+    pub(crate) fn patch_slots(&self) -> usize {
+        8 + self.enrichment.particles_per_axis.pow(3)
+    }
+
+    /// Row-sum mass that element `e`'s Gauss points give each of its corners (kg).
+    pub(crate) fn element_corner_masses(&self, e: usize) -> [f64; 8] {
+        let re = &self.ref_elements[e];
+        let mut m = [0.0; 8];
+        for (q, xi) in GAUSS_POINTS.iter().enumerate() {
+            let n = shape_functions(*xi);
+            for a in 0..8 {
+                m[a] += self.material.density * re.dv0[q] * n[a];
+            }
+        }
+        m
+    }
+
+    /// Reference volume of element `e` (m^3).
+    pub(crate) fn element_volume(&self, e: usize) -> f64 {
+        self.ref_elements[e].dv0.iter().sum()
     }
 
     /// Total mass (kg).

@@ -33,10 +33,19 @@ pub fn history_values(sim: &Simulation) -> Vec<f64> {
         let r = sim.reaction(set).unwrap_or([f64::NAN; 3]);
         v.extend_from_slice(&r);
     }
-    let max_eps = (0..sim.model.mesh.elements.len())
+    let gauss = (0..sim.model.mesh.elements.len())
         .flat_map(|e| (0..8).map(move |q| (e, q)))
-        .map(|(e, q)| sim.gauss_plastic_strain(e, q))
-        .fold(0.0, f64::max);
-    v.extend_from_slice(&[st.energy.kinetic, st.energy.internal, st.energy.external, max_eps, 0.0, 0.0, 0.0]);
+        .map(|(e, q)| sim.gauss_plastic_strain(e, q));
+    let particles = sim.particles().into_iter().map(|(_, eps, _)| eps);
+    let max_eps = gauss.chain(particles).fold(0.0, f64::max);
+    v.extend_from_slice(&[
+        st.energy.kinetic,
+        st.energy.internal,
+        st.energy.external,
+        max_eps,
+        sim.enriched_elements() as f64,
+        sim.particle_count() as f64,
+        0.0,
+    ]);
     v
 }

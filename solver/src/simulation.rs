@@ -16,6 +16,8 @@ use crate::element::kernel::{GaussState, KernelOut, KernelScratch, hex8_step};
 use crate::math::Vec3;
 use crate::model::Model;
 use crate::scenario::{LoadedScenario, ScenarioError};
+use crate::spg::kernel::{PatchOut, patch_step};
+use crate::spg::patch::Patch;
 use rayon::prelude::*;
 
 /// Numerical trouble that stops a run.
@@ -44,6 +46,14 @@ pub enum SolverError {
         time: f64,
         /// Step number.
         step: u64,
+    },
+    /// Shape functions of a patch could not be built.
+    #[error("SPG shape functions at t = {time:.6e} s: {reason}")]
+    Approximation {
+        /// What failed, naming element and particle.
+        reason: String,
+        /// Simulated time (s).
+        time: f64,
     },
     /// The thread pool could not be built.
     #[error("cannot start {threads} worker threads: {reason}")]
@@ -86,10 +96,38 @@ pub struct State {
     /// The last step taken (s); 0 before the first.
     pub dt_prev: f64,
     pub(crate) gauss: Vec<GaussState>,
+    /// Stress work (with stabilization dissipation) since the start (J).
+    pub(crate) stress_work: f64,
+    /// Stored stabilization energy of the patches now (J).
+    pub(crate) stab_energy: f64,
+    /// The SPG patches, in the order elements were enriched.
+    pub(crate) patches: Vec<Patch>,
+    /// For each element, the index of its patch, or `NO_PATCH`.
+    pub(crate) patch_of: Vec<u32>,
+    /// Enrichment record.
+    pub enrichment: EnrichmentRecord,
+}
+
+/// `patch_of` value of an element that is not enriched.
+pub(crate) const NO_PATCH: u32 = u32::MAX;
+
+/// What the h-adaptivity has done so far.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EnrichmentRecord {
+    /// Simulated time of the first enrichment (s).
+    pub first_time: Option<f64>,
+    /// Largest momentum defect of a switch before its correction, relative to the
+    /// enriched element's momentum scale `sum m |v|` (dimensionless).
+    pub max_momentum_defect: f64,
+    /// Largest change of total momentum over a switch after the correction, relative
+    /// to the body's momentum scale (dimensionless).
+    pub max_momentum_change: f64,
+    /// Particles whose shape functions fell back to Shepard functions.
+    pub shepard_points: usize,
 }
 
 /// Chunk of nodes for deterministic partial sums: fixed, not tied to thread count.
-const NODE_CHUNK: usize = 2048;
+pub(crate) const NODE_CHUNK: usize = 2048;
 /// Chunk of elements for deterministic partial reductions.
 const ELEM_CHUNK: usize = 1024;
 
@@ -103,13 +141,18 @@ struct ElemPartial {
 
 /// A simulation: model, state and scratch.
 pub struct Simulation {
-    /// The fixed data.
+    /// The fixed data (masses and the assembly table change when elements are enriched).
     pub model: Model,
     /// The evolving data.
     pub state: State,
-    elem_out: Vec<KernelOut>,
+    pub(crate) elem_out: Vec<KernelOut>,
     elem_partial: Vec<ElemPartial>,
-    partial: Vec<f64>,
+    pub(crate) partial: Vec<f64>,
+    /// Force slots of the patches, `8 + n^3` per patch in patch order.
+    pub(crate) patch_force: Vec<Vec3>,
+    pub(crate) patch_out: Vec<PatchOut>,
+    /// Elements found due for enrichment (reused buffer).
+    pub(crate) adapt_due: Vec<usize>,
     /// Always `Some` between calls; an `Option` so `in_pool` can lend it out.
     pool: Option<rayon::ThreadPool>,
 }
@@ -144,12 +187,20 @@ impl Simulation {
             dt: 0.0,
             dt_prev: 0.0,
             gauss: vec![GaussState::default(); ne],
+            stress_work: 0.0,
+            stab_energy: 0.0,
+            patches: Vec::new(),
+            patch_of: vec![NO_PATCH; ne],
+            enrichment: EnrichmentRecord::default(),
         };
         let mut sim = Simulation {
             model,
             state,
             elem_out: vec![KernelOut::default(); ne],
             elem_partial: vec![ElemPartial::default(); ne.div_ceil(ELEM_CHUNK)],
+            patch_force: Vec::new(),
+            patch_out: Vec::new(),
+            adapt_due: Vec::with_capacity(ne),
             partial: vec![0.0; nn.div_ceil(NODE_CHUNK)],
             pool,
         };
@@ -232,8 +283,12 @@ impl Simulation {
         st.step += 1;
         st.dt_prev = dt;
 
-        // 3-5.
-        self.elements(dt)
+        // 3-5, then h-adaptivity: new patches need forces and a stable step at once.
+        self.elements(dt)?;
+        if self.adapt()? > 0 {
+            self.elements(0.0)?;
+        }
+        Ok(())
     }
 
     /// Takes one full stable step.
@@ -269,10 +324,15 @@ impl Simulation {
         let model = &self.model;
         let st = &mut self.state;
         let (u, v) = (&st.u, &st.v);
+        let patch_of = &st.patch_of;
         let kernel = |gauss: &mut [GaussState], out: &mut [KernelOut]| {
             gauss.par_iter_mut().zip(out.par_iter_mut()).enumerate().with_min_len(64).for_each_init(
                 KernelScratch::default,
                 |scratch, (e, (gs, o))| {
+                    if patch_of[e] != NO_PATCH {
+                        *o = KernelOut { char_length: f64::INFINITY, min_jacobian: 1.0, ..Default::default() };
+                        return;
+                    }
                     let conn = &model.mesh.elements[e];
                     let mut xe = [[0.0; 3]; 8];
                     let mut ue = [[0.0; 3]; 8];
@@ -299,12 +359,18 @@ impl Simulation {
             );
         };
         let elem_out = &mut self.elem_out;
-        let assemble = |force: &mut [Vec3], elem_out: &[KernelOut]| {
+        let fe_slots = 8 * model.mesh.elements.len();
+        let assemble = |force: &mut [Vec3], elem_out: &[KernelOut], patch_force: &[Vec3]| {
             force.par_iter_mut().enumerate().with_min_len(256).for_each(|(n, f)| {
                 let mut s = [0.0; 3];
                 let (a, b) = (model.node_offsets[n] as usize, model.node_offsets[n + 1] as usize);
                 for &entry in &model.node_entries[a..b] {
-                    let fe = &elem_out[(entry / 8) as usize].force[(entry % 8) as usize];
+                    let entry = entry as usize;
+                    let fe = if entry < fe_slots {
+                        &elem_out[entry / 8].force[entry % 8]
+                    } else {
+                        &patch_force[entry - fe_slots]
+                    };
                     s[0] += fe[0];
                     s[1] += fe[1];
                     s[2] += fe[2];
@@ -313,7 +379,16 @@ impl Simulation {
             });
         };
         kernel(&mut st.gauss, elem_out);
-        assemble(&mut st.force, elem_out);
+        let slots = model.patch_slots();
+        let mat = &model.material;
+        st.patches
+            .par_iter_mut()
+            .zip(self.patch_force.par_chunks_mut(slots))
+            .zip(self.patch_out.par_iter_mut())
+            .for_each_init(KernelScratch::default, |scratch, ((p, f), o)| {
+                *o = patch_step(p, u, v, mat, dt, scratch, f)
+            });
+        assemble(&mut st.force, elem_out, &self.patch_force);
         // Per-chunk reductions in parallel, combined in chunk order: the same sums
         // on any number of threads.
         self.elem_partial.par_iter_mut().zip(self.elem_out.par_chunks(ELEM_CHUNK)).enumerate().for_each(
@@ -338,13 +413,27 @@ impl Simulation {
                 return Err(SolverError::InvertedElement { element: e + 1, time: st.time, jacobian });
             }
         }
-        st.energy.internal += work;
+        let wave = model.material.wave_speed();
+        let mut dt_next = model.cfl * len / wave;
+        let mut stab = 0.0;
+        for (i, o) in self.patch_out.iter().enumerate() {
+            work += o.work;
+            stab += o.stab_energy;
+            dt_next = dt_next.min(model.enrichment.particle_cfl * o.spacing / wave);
+            if !(o.min_jacobian > 0.0) {
+                let element = st.patches[i].element as usize + 1;
+                return Err(SolverError::InvertedElement { element, time: st.time, jacobian: o.min_jacobian });
+            }
+        }
+        st.stress_work += work;
+        st.stab_energy = stab;
+        st.energy.internal = st.stress_work + st.stab_energy;
         for (what, value) in [("internal energy", st.energy.internal), ("kinetic energy", st.energy.kinetic)] {
             if !value.is_finite() {
                 return Err(SolverError::NonFinite { what, value, time: st.time, step: st.step });
             }
         }
-        st.dt = model.cfl * len / model.material.wave_speed();
+        st.dt = dt_next;
         Ok(())
     }
 
@@ -404,9 +493,63 @@ impl Simulation {
         Some(r)
     }
 
-    /// Current node positions `X + u` (m).
+    /// Current positions `X + u` of the mesh nodes (m); particles: [`Self::particles`].
     pub fn positions(&self) -> Vec<Vec3> {
         self.model.mesh.nodes.iter().zip(&self.state.u).map(|(x, u)| [x[0] + u[0], x[1] + u[1], x[2] + u[2]]).collect()
+    }
+
+    /// Number of enriched elements.
+    pub fn enriched_elements(&self) -> usize {
+        self.state.patches.len()
+    }
+
+    /// Number of SPG particles.
+    pub fn particle_count(&self) -> usize {
+        self.state.patches.iter().map(|p| p.particles()).sum()
+    }
+
+    /// Every particle: current position (m), effective plastic strain, and the
+    /// 1-based id of the element it belongs to.
+    pub fn particles(&self) -> Vec<(Vec3, f64, u32)> {
+        let mut out = Vec::with_capacity(self.particle_count());
+        for p in &self.state.patches {
+            for i in 0..p.particles() {
+                let x0 = p.x0[8 + i];
+                let u = self.state.u[p.nodes[8 + i] as usize];
+                out.push(([x0[0] + u[0], x0[1] + u[1], x0[2] + u[2]], p.gauss[i / 8].eps_p[i % 8], p.element + 1));
+            }
+        }
+        out
+    }
+
+    /// Cauchy stress (Pa, Voigt) of every particle, in the order of [`Self::particles`].
+    pub fn particle_stresses(&self) -> Vec<[f64; 6]> {
+        let mut out = Vec::with_capacity(self.particle_count());
+        for p in &self.state.patches {
+            for i in 0..p.particles() {
+                let g = &p.gauss[i / 8];
+                out.push([0, 1, 2, 3, 4, 5].map(|c| g.stress[c][i % 8]));
+            }
+        }
+        out
+    }
+
+    /// Element damage (Eq. 28 for a hexahedron; the particles' mean once enriched).
+    pub fn element_damage(&self, e: usize) -> f64 {
+        match self.state.patch_of[e] {
+            NO_PATCH => self.element_plastic_strain(e),
+            p => self.state.patches[p as usize].mean_plastic_strain(),
+        }
+    }
+
+    /// Enriches element `e` now (as the adaptivity would), for tests and tools.
+    pub fn enrich_element(&mut self, e: usize) -> Result<(), SolverError> {
+        if self.state.patch_of[e] == NO_PATCH {
+            self.enrich(e)?;
+            self.rebuild_assembly();
+            self.in_pool(|s| s.elements(0.0))?;
+        }
+        Ok(())
     }
 
     /// Total linear momentum (kg m/s).

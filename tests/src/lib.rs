@@ -12,7 +12,8 @@ pub fn material_toml(nu: f64, hardening: f64) -> String {
 }
 
 /// A scenario for a block `size` with `cells`, the given material and boundary
-/// blocks (TOML `[[boundary]]` tables), ending at `end_time`.
+/// blocks (TOML `[[boundary]]` tables), ending at `end_time`; hexahedra only
+/// (enrichment off).
 pub fn block_scenario(
     size: [f64; 3],
     cells: [usize; 3],
@@ -21,7 +22,7 @@ pub fn block_scenario(
     end_time: f64,
 ) -> LoadedScenario {
     let text = format!(
-        "name = \"test block\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = {size:?}\ncells = {cells:?}\n{material}\n{boundary}\n[time]\nend_time = {end_time:e}\n"
+        "name = \"test block\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = {size:?}\ncells = {cells:?}\n{material}\n{boundary}\n[time]\nend_time = {end_time:e}\n[enrichment]\nenabled = false\n"
     );
     from_text(&text, "test".into(), None, &[]).unwrap_or_else(|e| panic!("test scenario invalid: {e}\n{text}"))
 }
@@ -69,4 +70,66 @@ pub fn temp_dir(name: &str) -> std::path::PathBuf {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
     dir
+}
+
+/// Eigenvalues of a dense symmetric matrix (cyclic Jacobi), ascending.
+pub fn symmetric_eigenvalues(mut a: Vec<Vec<f64>>) -> Vec<f64> {
+    let n = a.len();
+    for _sweep in 0..100 {
+        let off: f64 = (0..n)
+            .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
+            .map(|(i, j)| a[i][j] * a[i][j])
+            .sum();
+        let diag: f64 = (0..n).map(|i| a[i][i] * a[i][i]).sum();
+        if off <= 1e-30 * diag.max(f64::MIN_POSITIVE) {
+            break;
+        }
+        for p in 0..n {
+            for q in p + 1..n {
+                if a[p][q].abs() < 1e-300 {
+                    continue;
+                }
+                let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let t = if theta == 0.0 { 1.0 } else { t };
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                for k in 0..n {
+                    let (akp, akq) = (a[k][p], a[k][q]);
+                    a[k][p] = c * akp - s * akq;
+                    a[k][q] = s * akp + c * akq;
+                }
+                for k in 0..n {
+                    let (apk, aqk) = (a[p][k], a[q][k]);
+                    a[p][k] = c * apk - s * aqk;
+                    a[q][k] = s * apk + c * aqk;
+                }
+            }
+        }
+    }
+    let mut e: Vec<f64> = (0..n).map(|i| a[i][i]).collect();
+    e.sort_by(|x, y| x.total_cmp(y));
+    e
+}
+
+/// Stiffness of a simulation's current (stress-free, at rest) state by finite
+/// differences of the internal force: column j is `f(eps e_j) / eps`, each from the
+/// saved state. Stabilization damping must be off (it would see the velocity).
+pub fn stiffness(sim: &mut solver::Simulation, eps: f64) -> Vec<Vec<f64>> {
+    let saved = sim.state.clone();
+    let n = 3 * saved.u.len();
+    let dt = 1e-9;
+    let mut k = vec![vec![0.0; n]; n];
+    for j in 0..n {
+        sim.state = saved.clone();
+        let mut u = saved.u.clone();
+        u[j / 3][j % 3] += eps;
+        let v: Vec<[f64; 3]> = u.iter().map(|d| [d[0] / dt, d[1] / dt, d[2] / dt]).collect();
+        sim.drive(&u, &v, dt).expect("drive");
+        for i in 0..n {
+            k[i][j] = sim.state.force[i / 3][i % 3] / eps;
+        }
+    }
+    sim.state = saved;
+    k
 }

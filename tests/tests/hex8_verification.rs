@@ -208,7 +208,7 @@ fn clamped_bar_limit_ratio(volumetric: &str) -> f64 {
     ]
     .concat();
     let text = format!(
-        "name = \"clamped bar\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = [8.0, 1.0, 1.0]\ncells = [16, 3, 3]\n{}\n{boundary}\n[time]\nend_time = 0.3\n[element]\nvolumetric = \"{volumetric}\"\n",
+        "name = \"clamped bar\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = [8.0, 1.0, 1.0]\ncells = [16, 3, 3]\n{}\n{boundary}\n[time]\nend_time = 0.3\n[element]\nvolumetric = \"{volumetric}\"\n[enrichment]\nenabled = false\n",
         material_toml(0.3, 0.0)
     );
     let loaded = solver::scenario::from_text(&text, "test".into(), None, &[]).expect("valid");
@@ -239,7 +239,7 @@ fn mean_dilatation_does_not_lock_in_plastic_flow() {
 
 #[test]
 fn energy_balance_of_the_tension_bar_closes_within_one_percent() {
-    let loaded = solver::scenario::load("tension_bar", &[]).expect("built-in");
+    let loaded = solver::scenario::load("tension_bar", &["enrichment.enabled=false".into()]).expect("built-in");
     let mut sim = simulation(&loaded, None);
     sim.advance_to(loaded.scenario.time.end_time, |_| {}).expect("run");
     let e = sim.state.energy;
@@ -254,7 +254,7 @@ fn energy_balance_of_the_tension_bar_closes_within_one_percent() {
 fn jointed_bars_bend_plastically_with_energy_balanced_and_no_step_slivers() {
     // Large local plastic strain and bending at the weld; the regression here was
     // an instability from a sliver step at the end of each output frame.
-    let loaded = solver::scenario::load("jointed_bars", &[]).expect("built-in");
+    let loaded = solver::scenario::load("jointed_bars", &["enrichment.enabled=false".into()]).expect("built-in");
     let mut sim = simulation(&loaded, None);
     let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
     let interval = loaded.scenario.frame_interval();

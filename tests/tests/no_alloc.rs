@@ -28,13 +28,21 @@ static GLOBAL: Counting = Counting;
 #[test]
 fn stepping_allocates_nothing() {
     for threads in [1, 2] {
-        let loaded = solver::scenario::load("jointed_bars", &[]).expect("built-in");
+        // Adaptivity is checked every step, but no element reaches the threshold
+        // in this window; a few elements are enriched up front so the patch
+        // kernel runs too.
+        let loaded =
+            solver::scenario::load("jointed_bars", &["enrichment.adapt_threshold=0.004".into()]).expect("built-in");
         let mut sim = tests::simulation(&loaded, Some(threads));
+        for e in [900, 901, 1000] {
+            sim.enrich_element(e).expect("enrich");
+        }
         // Warm up: the worker threads start and park.
         sim.advance_to(2e-4, |_| {}).expect("advance");
         let before = ALLOCATIONS.load(Ordering::Relaxed);
         let mut steps = 0;
-        sim.advance_to(5e-3, |_| steps += 1).expect("advance");
+        sim.advance_to(1.5e-3, |_| steps += 1).expect("advance");
+        assert_eq!(sim.enriched_elements(), 3, "no element reached the threshold in the window");
         let during = ALLOCATIONS.load(Ordering::Relaxed) - before;
         // One entry into the pool per call: rayon's job queue allocates a block per
         // 63 entries, so at most one allocation can be rayon's, never the solver's.

@@ -95,10 +95,10 @@ pub enum GmfError {
     },
 }
 
-const MAX_ITERATIONS: usize = 100;
+const MAX_ITERATIONS: usize = 200;
 /// `|lambda| * node-set size` beyond which the point counts as outside the hull
-/// (weight ratios of `exp(100)` between nodes beyond what the prior itself has).
-const HULL_LIMIT: f64 = 100.0;
+/// (far beyond any converging solve: inside the hull lambda stays finite).
+const HULL_LIMIT: f64 = 1.0e4;
 
 /// Fills `psi` at `lambda` and returns `log Z` (exponents shifted by their maximum).
 fn evaluate(y: &[Vec3], wg: &[(f64, f64)], lambda: Vec3, psi: &mut [f64]) -> f64 {

@@ -162,8 +162,41 @@ pub struct EnrichmentParams {
     pub particles_per_axis: usize,
     /// Steps between adaptivity checks (>= 1).
     pub check_interval: usize,
-    /// Kernel support as a multiple of the particle spacing, in [1, 4]. Default 2.
+    /// Prior of the GMF shape functions: `gaussian` (default; every node of the
+    /// element is seen, so each particle is strictly inside their hull), `spline`
+    /// (cubic B-spline of support `support_factor` x spacing) or `uniform`.
+    pub prior: PriorKind,
+    /// Locality gamma of the Gaussian prior, `beta = gamma / spacing^2`, in [0.5, 10].
+    /// Default 3.
+    pub gamma: f64,
+    /// Kernel support of the spline prior as a multiple of the particle spacing, in
+    /// [1, 4]. Default 2. Near the element's faces a support this small leaves
+    /// particles on the hull of what they see (Shepard fallback, counted).
     pub support_factor: f64,
+    /// Stiffness of the SPG stabilization, as a fraction of `(lambda + 2 mu) V / s^2`
+    /// per particle (dimensionless, >= 0). Default 0.1. See ARCHITECTURE.md.
+    pub stabilization: f64,
+    /// Damping of the stabilization as a fraction of critical (dimensionless, >= 0).
+    /// Default 0.2.
+    pub stabilization_damping: f64,
+    /// Courant number of the particles, `dt = particle_cfl * s / c` with s the
+    /// particle spacing, in (0, 1]. Default 0.2: the spectrum of a free patch puts
+    /// the critical value at about 0.52, 0.40 and 0.30 for n = 2, 3, 4 (the corner
+    /// nodes' Eq. 22 masses are small); `tests/tests/spg_verification.rs` checks it.
+    pub particle_cfl: f64,
+}
+
+/// The prior weight function of the GMF approximation.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PriorKind {
+    /// `exp(-gamma r^2 / s^2)`.
+    #[default]
+    Gaussian,
+    /// Cubic B-spline of `r / (support_factor s)`.
+    Spline,
+    /// `1`.
+    Uniform,
 }
 
 impl Default for EnrichmentParams {
@@ -173,7 +206,12 @@ impl Default for EnrichmentParams {
             adapt_threshold: 0.0035,
             particles_per_axis: 4,
             check_interval: 1,
+            prior: PriorKind::Gaussian,
+            gamma: 3.0,
             support_factor: 2.0,
+            stabilization: 0.1,
+            stabilization_damping: 0.2,
+            particle_cfl: 0.2,
         }
     }
 }
@@ -257,6 +295,10 @@ impl Scenario {
         )?;
         check(e.check_interval >= 1, "enrichment.check_interval", e.check_interval, ">= 1")?;
         check((1.0..=4.0).contains(&e.support_factor), "enrichment.support_factor", e.support_factor, "in [1, 4]")?;
+        check((0.5..=10.0).contains(&e.gamma), "enrichment.gamma", e.gamma, "in [0.5, 10]")?;
+        check(e.stabilization >= 0.0, "enrichment.stabilization", e.stabilization, ">= 0")?;
+        check(e.stabilization_damping >= 0.0, "enrichment.stabilization_damping", e.stabilization_damping, ">= 0")?;
+        check(e.particle_cfl > 0.0 && e.particle_cfl <= 1.0, "enrichment.particle_cfl", e.particle_cfl, "in (0, 1]")?;
         check(c.tau > 0.0, "crack.tau", c.tau, "> 0")?;
         check(
             c.nonlocal_radius > 0.0 && c.nonlocal_radius <= 1.0,

@@ -1,0 +1,163 @@
+//! h-adaptivity (METHOD.md section 4): elements whose damage (mean plastic strain of
+//! their Gauss points, Eq. 28) reaches the threshold switch to SPG patches. The
+//! switch transfers kinematics and internal variables (Eqs. 29-30), replaces the
+//! element's lumped mass by the Eq. 22 masses (total mass is conserved exactly since
+//! `sum Psi = 1`), and restores the momentum with a uniform velocity correction of
+//! the new particles.
+
+use crate::element::shape_functions;
+use crate::math::{self, Vec3};
+use crate::simulation::{NO_PATCH, Simulation, SolverError};
+use crate::spg::patch::Patch;
+
+impl Simulation {
+    /// Enriches every element past the adaptivity threshold; returns how many.
+    pub(crate) fn adapt(&mut self) -> Result<usize, SolverError> {
+        let p = &self.model.enrichment;
+        if !p.enabled || self.state.step % p.check_interval as u64 != 0 {
+            return Ok(0);
+        }
+        let threshold = p.adapt_threshold;
+        // A buffer kept between calls: checking allocates nothing.
+        let mut due = std::mem::take(&mut self.adapt_due);
+        due.clear();
+        due.extend(
+            (0..self.model.mesh.elements.len())
+                .filter(|&e| self.state.patch_of[e] == NO_PATCH && self.element_plastic_strain(e) >= threshold),
+        );
+        let result = due.iter().try_for_each(|&e| self.enrich(e));
+        let count = due.len();
+        self.adapt_due = due;
+        result?;
+        if count > 0 {
+            self.rebuild_assembly();
+        }
+        Ok(count)
+    }
+
+    /// Replaces element `e` by a patch of particles.
+    pub(crate) fn enrich(&mut self, e: usize) -> Result<(), SolverError> {
+        let n = self.model.enrichment.particles_per_axis;
+        let conn = self.model.mesh.elements[e];
+        let corner_x0 = self.model.mesh.element_coords(e);
+        let first = self.state.u.len() as u32;
+        let mut patch = Patch::new(e as u32, &conn, &corner_x0, self.model.element_volume(e), n, first);
+        patch.transfer_state(&self.state.gauss[e]);
+        let density = self.model.material.density;
+        patch
+            .build_shape_functions(&self.model.enrichment, density)
+            .map_err(|reason| SolverError::Approximation { reason, time: self.state.time })?;
+        let mat = &self.model.material;
+        patch.stab_k =
+            self.model.enrichment.stabilization * (mat.lambda + 2.0 * mat.mu) * patch.volume / patch.spacing.powi(2);
+        patch.stab_c =
+            2.0 * self.model.enrichment.stabilization_damping * (patch.stab_k * density * patch.volume).sqrt();
+
+        // Momentum before: the corners as they are.
+        let st = &mut self.state;
+        let scale_before: f64 = self.model.mass.iter().zip(&st.v).map(|(m, v)| m * math::norm(*v)).sum();
+        let body_before = self.momentum();
+        let st = &mut self.state;
+        let mut p_before = [0.0; 3];
+        let mut elem_scale = 0.0;
+        let fe_mass = self.model.element_corner_masses(e);
+        for a in 0..8 {
+            let v = st.v[conn[a] as usize];
+            p_before = math::add(p_before, math::scale(v, self.model.mass[conn[a] as usize]));
+            elem_scale += fe_mass[a] * math::norm(v);
+        }
+        // Particle kinematics by the trilinear map (Eq. 29).
+        for xi in &patch.xi {
+            let sf = shape_functions(*xi);
+            let (mut u, mut v) = ([0.0; 3], [0.0; 3]);
+            for a in 0..8 {
+                u = math::add(u, math::scale(st.u[conn[a] as usize], sf[a]));
+                v = math::add(v, math::scale(st.v[conn[a] as usize], sf[a]));
+            }
+            st.u.push(u);
+            st.v.push(v);
+            st.force.push([0.0; 3]);
+        }
+        // Masses: the element's Gauss-point share out, Eq. 22 in.
+        let mass = &mut self.model.mass;
+        for a in 0..8 {
+            mass[conn[a] as usize] -= fe_mass[a];
+        }
+        mass.resize(st.u.len(), 0.0);
+        for (k, &node) in patch.nodes.iter().enumerate() {
+            mass[node as usize] += patch.mass[k];
+        }
+        let mut p_after = [0.0; 3];
+        for &node in patch.nodes.iter() {
+            p_after = math::add(p_after, math::scale(st.v[node as usize], mass[node as usize]));
+        }
+        let m_particles: f64 = patch.nodes[8..].iter().map(|&n| mass[n as usize]).sum();
+        let defect: Vec3 = math::sub(p_before, p_after);
+        let dv = math::scale(defect, 1.0 / m_particles);
+        for &node in &patch.nodes[8..] {
+            st.v[node as usize] = math::add(st.v[node as usize], dv);
+        }
+        self.model.inv_mass = mass.iter().map(|&m| if m > 0.0 { 1.0 / m } else { 0.0 }).collect();
+        let rec = &mut st.enrichment;
+        if elem_scale > 0.0 {
+            rec.max_momentum_defect = rec.max_momentum_defect.max(math::norm(defect) / elem_scale);
+        }
+        rec.first_time.get_or_insert(st.time);
+        rec.shepard_points += patch.shepard_points;
+        st.patch_of[e] = st.patches.len() as u32;
+        st.patches.push(patch);
+        let body_after = self.momentum();
+        if scale_before > 0.0 {
+            let change = math::norm(math::sub(body_after, body_before)) / scale_before;
+            let rec = &mut self.state.enrichment;
+            rec.max_momentum_change = rec.max_momentum_change.max(change);
+        }
+        Ok(())
+    }
+
+    /// Rebuilds the node-to-force-slot table and the scratch after patches changed.
+    pub(crate) fn rebuild_assembly(&mut self) {
+        let nn = self.state.u.len();
+        let ne = self.model.mesh.elements.len();
+        let slots = self.model.patch_slots();
+        let mut count = vec![0u32; nn + 1];
+        for (e, conn) in self.model.mesh.elements.iter().enumerate() {
+            if self.state.patch_of[e] == NO_PATCH {
+                for &n in conn {
+                    count[n as usize + 1] += 1;
+                }
+            }
+        }
+        for p in &self.state.patches {
+            for &n in &p.nodes {
+                count[n as usize + 1] += 1;
+            }
+        }
+        for n in 0..nn {
+            count[n + 1] += count[n];
+        }
+        let mut fill = count.clone();
+        let mut entries = vec![0u32; count[nn] as usize];
+        let mut put = |n: u32, slot: usize| {
+            entries[fill[n as usize] as usize] = slot as u32;
+            fill[n as usize] += 1;
+        };
+        for (e, conn) in self.model.mesh.elements.iter().enumerate() {
+            if self.state.patch_of[e] == NO_PATCH {
+                for (a, &n) in conn.iter().enumerate() {
+                    put(n, 8 * e + a);
+                }
+            }
+        }
+        for (i, p) in self.state.patches.iter().enumerate() {
+            for (k, &n) in p.nodes.iter().enumerate() {
+                put(n, 8 * ne + i * slots + k);
+            }
+        }
+        self.model.node_offsets = count;
+        self.model.node_entries = entries;
+        self.patch_force.resize(self.state.patches.len() * slots, [0.0; 3]);
+        self.patch_out.resize(self.state.patches.len(), Default::default());
+        self.partial.resize(nn.div_ceil(crate::simulation::NODE_CHUNK), 0.0);
+    }
+}

@@ -1,0 +1,275 @@
+//! An SPG patch: the particles of one enriched element (METHOD.md section 4), their
+//! GMF shape functions over the element's corner nodes and particles, their material
+//! state, and their share of the lumped masses (Eq. 22).
+
+use super::visibility::visible;
+use crate::element::kernel::{GaussState, Lanes};
+use crate::element::{NODE_XI, shape_functions};
+use crate::math::{self, Vec3};
+use crate::meshfree::{Prior, gmf};
+use crate::scenario::{EnrichmentParams, PriorKind};
+
+/// Largest particle count per axis.
+pub(crate) const MAX_PER_AXIS: usize = 4;
+/// Largest node count of a patch: 8 corners and 4^3 particles.
+pub(crate) const MAX_NODES: usize = 8 + MAX_PER_AXIS * MAX_PER_AXIS * MAX_PER_AXIS;
+
+/// One enriched element.
+#[derive(Clone, Debug)]
+pub(crate) struct Patch {
+    /// The element it replaces.
+    pub element: u32,
+    /// Global node indices: the 8 corners, then the particles.
+    pub nodes: Vec<u32>,
+    /// Reference positions of `nodes` (m).
+    pub x0: Vec<Vec3>,
+    /// Isoparametric coordinates of the particles in the element.
+    pub xi: Vec<Vec3>,
+    /// Reference volume of each particle (m^3).
+    pub volume: f64,
+    /// Reference particle spacing (m).
+    pub spacing: f64,
+    /// Shape-function stencils, CSR over particles: local node, `Psi`, `grad Psi`
+    /// (reference, 1/m) at the particle.
+    pub st_off: Vec<u32>,
+    pub st_node: Vec<u16>,
+    pub st_psi: Vec<f64>,
+    pub st_grad: Vec<Vec3>,
+    /// Particle state in groups of 8 lanes (the last group padded).
+    pub gauss: Vec<GaussState>,
+    /// Particle volumes in the same groups, 0 in padding lanes.
+    pub dv0: Vec<Lanes>,
+    /// Reference volume of each particle's cell (m^3).
+    pub cell_volume: Vec<f64>,
+    /// This patch's Eq. 22 mass on each local node (kg).
+    pub mass: Vec<f64>,
+    /// Crack triangles cutting the element (reference coordinates).
+    pub cracks: Vec<[Vec3; 3]>,
+    /// Particles whose shape functions fell back to Shepard functions.
+    pub shepard_points: usize,
+    /// Stabilization stiffness (N/m) and damping (N s/m) per particle.
+    pub stab_k: f64,
+    pub stab_c: f64,
+}
+
+impl Patch {
+    /// Number of particles.
+    pub fn particles(&self) -> usize {
+        self.nodes.len() - 8
+    }
+
+    /// A patch for an element with corner nodes `corners` at reference positions
+    /// `corner_x0` and reference volume `element_volume`, `n` particles per axis whose
+    /// global node indices start at `first_particle`. Shape functions are not built yet.
+    pub fn new(
+        element: u32,
+        corners: &[u32; 8],
+        corner_x0: &[Vec3; 8],
+        element_volume: f64,
+        n: usize,
+        first_particle: u32,
+    ) -> Self {
+        let np = n * n * n;
+        let mut nodes: Vec<u32> = corners.to_vec();
+        let mut x0: Vec<Vec3> = corner_x0.to_vec();
+        let mut xi = Vec::with_capacity(np);
+        for k in 0..n {
+            for j in 0..n {
+                for i in 0..n {
+                    let c = [i, j, k].map(|m| -1.0 + (2 * m + 1) as f64 / n as f64);
+                    let sf = shape_functions(c);
+                    let mut p = [0.0; 3];
+                    for a in 0..8 {
+                        p = math::add(p, math::scale(corner_x0[a], sf[a]));
+                    }
+                    nodes.push(first_particle + xi.len() as u32);
+                    x0.push(p);
+                    xi.push(c);
+                }
+            }
+        }
+        let volume = element_volume / np as f64;
+        let groups = np.div_ceil(8);
+        let mut dv0 = vec![[0.0; 8]; groups];
+        for p in 0..np {
+            dv0[p / 8][p % 8] = volume;
+        }
+        Patch {
+            element,
+            nodes,
+            x0,
+            xi,
+            volume,
+            spacing: volume.cbrt(),
+            st_off: Vec::new(),
+            st_node: Vec::new(),
+            st_psi: Vec::new(),
+            st_grad: Vec::new(),
+            gauss: vec![GaussState::default(); groups],
+            dv0,
+            cell_volume: Vec::with_capacity(np),
+            mass: vec![0.0; 8 + np],
+            cracks: Vec::new(),
+            shepard_points: 0,
+            stab_k: 0.0,
+            stab_c: 0.0,
+        }
+    }
+
+    /// The GMF prior of this patch.
+    pub fn prior(&self, p: &EnrichmentParams) -> Prior {
+        match p.prior {
+            PriorKind::Gaussian => Prior::Gaussian { beta: p.gamma / (self.spacing * self.spacing) },
+            PriorKind::Spline => Prior::Spline { support: p.support_factor * self.spacing },
+            PriorKind::Uniform => Prior::Uniform,
+        }
+    }
+
+    /// (Re)builds every particle's shape functions over the nodes it can see past
+    /// the crack triangles, and the patch's Eq. 22 masses `M_I = sum_N rho Psi_I(X_N) V_N`.
+    ///
+    /// Gradients are smoothed over each particle's cell (stabilized conforming nodal
+    /// integration, Chen et al. 2001): `grad Psi_J(X_N) = 1/V_N int_{dOmega_N} Psi_J n dA`
+    /// over the cell `xi_N +- 1/n` of the isoparametric lattice, 2x2 Gauss points per
+    /// cell face. Plain point gradients violate the integration constraint
+    /// `sum_N V_N grad Psi_J = int_{dOmega} Psi_J n dA` (a uniform stress left interior
+    /// particles ~20 % out of balance); the smoothed ones satisfy it (interior cell
+    /// faces cancel), stay symmetric (same gradient for strain and force), and are
+    /// exact for linear fields. On the element's own faces the GMF functions are the
+    /// hexahedron's (weak Kronecker-delta), so the trilinear ones are used there. `V_N`
+    /// is the cell's volume by the same quadrature.
+    pub fn build_shape_functions(&mut self, params: &EnrichmentParams, density: f64) -> Result<(), String> {
+        let prior = self.prior(params);
+        let n = (self.particles() as f64).cbrt().round() as usize;
+        let nn = self.nodes.len();
+        self.st_off.clear();
+        self.st_node.clear();
+        self.st_psi.clear();
+        self.st_grad.clear();
+        self.shepard_points = 0;
+        self.cell_volume.clear();
+        self.mass.iter_mut().for_each(|m| *m = 0.0);
+        self.st_off.push(0);
+        let corners: [Vec3; 8] = std::array::from_fn(|a| self.x0[a]);
+        let mut psi_at = vec![0.0; nn];
+        let mut flux = vec![[0.0; 3]; nn];
+        let mut psi_face = vec![0.0; nn];
+        let mut shepard = 0;
+        let g = 0.577_350_269_189_625_8;
+        for p in 0..self.particles() {
+            let xp = self.x0[8 + p];
+            // Point values at the particle (masses, stabilization).
+            self.eval(xp, None, prior, &mut psi_at, &mut shepard)
+                .map_err(|e| format!("element {}: particle {p}: {e}", self.element + 1))?;
+            flux.iter_mut().for_each(|f| *f = [0.0; 3]);
+            let mut volume = 0.0;
+            let c = self.xi[p];
+            let h = 1.0 / n as f64;
+            for axis in 0..3 {
+                for side in [-1.0, 1.0] {
+                    let (t1, t2) = ((axis + 1) % 3, (axis + 2) % 3);
+                    for (s1, s2) in [(-g, -g), (g, -g), (g, g), (-g, g)] {
+                        let mut xi = c;
+                        xi[axis] += side * h;
+                        xi[t1] += s1 * h;
+                        xi[t2] += s2 * h;
+                        // Area vector: (dX/dxi_t1 x dX/dxi_t2) h^2, oriented outward.
+                        let jac = crate::element::hex8::jacobian(&corners, xi);
+                        let d1 = [jac[0][t1], jac[1][t1], jac[2][t1]];
+                        let d2 = [jac[0][t2], jac[1][t2], jac[2][t2]];
+                        let da = math::scale(math::cross(d1, d2), side * h * h);
+                        let sf = shape_functions(xi);
+                        let mut xf = [0.0; 3];
+                        for a in 0..8 {
+                            xf = math::add(xf, math::scale(corners[a], sf[a]));
+                        }
+                        let on_boundary = (xi[axis].abs() - 1.0).abs() < 1e-12;
+                        self.eval(xf, on_boundary.then_some(&sf), prior, &mut psi_face, &mut shepard)
+                            .map_err(|e| format!("element {}: particle {p} cell face: {e}", self.element + 1))?;
+                        for k in 0..nn {
+                            if psi_face[k] != 0.0 {
+                                flux[k] = math::add(flux[k], math::scale(da, psi_face[k]));
+                            }
+                        }
+                        volume += math::dot(xf, da) / 3.0;
+                    }
+                }
+            }
+            if shepard > 0 {
+                self.shepard_points += 1;
+                shepard = 0;
+            }
+            self.cell_volume.push(volume);
+            for k in 0..nn {
+                let gk = math::scale(flux[k], 1.0 / volume);
+                if psi_at[k] > 1e-14 || math::norm(gk) * self.spacing > 1e-14 {
+                    self.st_node.push(k as u16);
+                    self.st_psi.push(psi_at[k]);
+                    self.st_grad.push(gk);
+                    self.mass[k] += density * psi_at[k] * volume;
+                }
+            }
+            self.st_off.push(self.st_node.len() as u32);
+        }
+        for p in 0..self.particles() {
+            self.dv0[p / 8][p % 8] = self.cell_volume[p];
+        }
+        Ok(())
+    }
+
+    /// Shape functions of the patch's nodes at `x`: the trilinear ones when `x` is on
+    /// the element's boundary (`boundary` holds them), GMF over the visible nodes
+    /// otherwise. `shepard` counts fallbacks.
+    fn eval(
+        &self,
+        x: Vec3,
+        boundary: Option<&[f64; 8]>,
+        prior: Prior,
+        out: &mut [f64],
+        shepard: &mut usize,
+    ) -> Result<(), String> {
+        out.iter_mut().for_each(|v| *v = 0.0);
+        if let Some(sf) = boundary {
+            out[..8].copy_from_slice(sf);
+            return Ok(());
+        }
+        let mut seen = Vec::with_capacity(self.nodes.len());
+        let mut pos = Vec::with_capacity(self.nodes.len());
+        for (k, xk) in self.x0.iter().enumerate() {
+            if visible(x, *xk, &self.cracks) {
+                seen.push(k);
+                pos.push(*xk);
+            }
+        }
+        let s = gmf(&pos, x, prior).map_err(|e| e.to_string())?;
+        if s.shepard {
+            *shepard += 1;
+        }
+        for (i, &k) in seen.iter().enumerate() {
+            out[k] = s.psi[i];
+        }
+        Ok(())
+    }
+
+    /// Transfers the element's state to the particles (Eqs. 29-30): kinematics by
+    /// the trilinear interpolation of the corners; stress and plastic strain first
+    /// given to each corner from its closest Gauss point, then interpolated.
+    pub fn transfer_state(&mut self, element_state: &GaussState) {
+        for p in 0..self.particles() {
+            let sf = shape_functions(self.xi[p]);
+            let g = &mut self.gauss[p / 8];
+            let q = p % 8;
+            // Corner a's closest Gauss point is point a (same ordering as NODE_XI).
+            debug_assert_eq!(NODE_XI.len(), 8);
+            for c in 0..6 {
+                g.stress[c][q] = (0..8).map(|a| sf[a] * element_state.stress[c][a]).sum();
+            }
+            g.eps_p[q] = (0..8).map(|a| sf[a] * element_state.eps_p[a]).sum();
+        }
+    }
+
+    /// Mean effective plastic strain of the particles.
+    pub fn mean_plastic_strain(&self) -> f64 {
+        (0..self.particles()).map(|p| self.gauss[p / 8].eps_p[p % 8]).sum::<f64>() / self.particles() as f64
+    }
+}
