@@ -50,9 +50,12 @@ pub(crate) fn write(
             "max_element_plastic_strain": max_eps,
         },
         "enrichment": {
-            "first_enrichment_time": null,
-            "enriched_elements": 0,
-            "particles": 0,
+            "first_enrichment_time": sim.state.enrichment.first_time,
+            "enriched_elements": sim.enriched_elements(),
+            "particles": sim.particle_count(),
+            "max_momentum_defect_before_correction": sim.state.enrichment.max_momentum_defect,
+            "max_momentum_change": sim.state.enrichment.max_momentum_change,
+            "shepard_points": sim.state.enrichment.shepard_points,
         },
         "cracks": [],
     });

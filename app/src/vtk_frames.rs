@@ -1,5 +1,6 @@
-//! VTK frames of a run: `frame_NNNNN.vtu` every N-th output frame (and always the
-//! last one), indexed by `run.pvd` for ParaView.
+//! VTK frames of a run: `frame_NNNNN.vtu` (the mesh, part 0) and
+//! `particles_NNNNN.vtu` (the SPG particles, part 1) every N-th output frame (and
+//! always the last one), indexed by `run.pvd` for ParaView.
 
 use solver::Simulation;
 use solver::io::{Cells, Field, PvdWriter, write_vtu};
@@ -37,7 +38,7 @@ impl VtkFrames {
     }
 
     fn write(&mut self, sim: &Simulation) -> std::io::Result<()> {
-        let name = format!("frame_{:05}.vtu", self.pvd_len());
+        let name = format!("frame_{:05}.vtu", self.pvd_len() / 2);
         let ne = sim.model.mesh.elements.len();
         let mut eps = Vec::with_capacity(ne);
         let mut vm = Vec::with_capacity(ne);
@@ -65,7 +66,25 @@ impl VtkFrames {
             ],
         )?;
         self.written_step = Some(sim.state.step);
-        self.pvd.add(sim.state.time, 0, &name)
+        let frame = self.pvd_len() / 2;
+        self.pvd.add(sim.state.time, 0, &name)?;
+        // Part 1: the SPG particles, with plastic strain and group (element) id.
+        let parts = sim.particles();
+        let pos: Vec<[f64; 3]> = parts.iter().map(|p| p.0).collect();
+        let eps: Vec<f64> = parts.iter().map(|p| p.1).collect();
+        let group: Vec<f64> = parts.iter().map(|p| p.2 as f64).collect();
+        let pname = format!("particles_{frame:05}.vtu");
+        write_vtu(
+            &self.dir.join(&pname),
+            &pos,
+            Cells::Vertices,
+            &[
+                Field { name: "plastic_strain", components: 1, values: &eps },
+                Field { name: "group", components: 1, values: &group },
+            ],
+            &[],
+        )?;
+        self.pvd.add(sim.state.time, 1, &pname)
     }
 
     fn pvd_len(&self) -> usize {

@@ -14,7 +14,7 @@ impl Simulation {
     /// Enriches every element past the adaptivity threshold; returns how many.
     pub(crate) fn adapt(&mut self) -> Result<usize, SolverError> {
         let p = &self.model.enrichment;
-        if !p.enabled || self.state.step % p.check_interval as u64 != 0 {
+        if !p.enabled || !self.state.step.is_multiple_of(p.check_interval as u64) {
             return Ok(0);
         }
         let threshold = p.adapt_threshold;

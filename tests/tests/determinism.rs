@@ -5,13 +5,15 @@ use solver::{Simulation, history_values};
 use tests::simulation;
 
 fn run(threads: usize) -> (Vec<Vec<u64>>, Vec<u64>) {
-    let loaded = solver::scenario::load("notched_plate", &["time.end_time=0.02".into()]).expect("built-in");
+    // To 35 ms: past the first enrichment (28 ms), so patches are in the check.
+    let loaded = solver::scenario::load("notched_plate", &["time.end_time=0.035".into()]).expect("built-in");
     let mut sim: Simulation = simulation(&loaded, Some(threads));
     let mut rows = Vec::new();
-    for k in 1..=20 {
+    for k in 1..=35 {
         sim.advance_to(k as f64 * 1e-3, |_| {}).expect("run");
         rows.push(history_values(&sim).iter().map(|v| v.to_bits()).collect());
     }
+    assert!(sim.particle_count() > 0, "the plate should have particles by 35 ms");
     let u = sim.state.u.iter().flatten().map(|v| v.to_bits()).collect();
     (rows, u)
 }

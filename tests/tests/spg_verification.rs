@@ -18,13 +18,12 @@ fn linear_field_on_a_patch_gives_uniform_stress() {
     sim.drive(&u, &v, dt).expect("step");
     let s = sim.particle_stresses();
     let s0 = s[0];
-    eprintln!("shepard points {}", sim.state.enrichment.shepard_points);
+    assert_eq!(sim.state.enrichment.shepard_points, 0);
     for (i, si) in s.iter().enumerate() {
         for c in 0..6 {
             assert!((si[c] - s0[c]).abs() < 1e-6 * 1e7, "particle {i}: {si:?} vs {s0:?}");
         }
     }
-    eprintln!("stress {s0:?} shepard {}", sim.state.enrichment.shepard_points);
     // Interior force balance: particles carry no net force in a uniform stress state.
     for (k, f) in sim.state.force.iter().enumerate().skip(8) {
         assert!(math::norm(*f) < 1e-6 * 1e7, "particle node {k} force {f:?}");
@@ -68,21 +67,157 @@ fn zero_modes(k: &[Vec<f64>], m: &[f64]) -> (usize, Vec<f64>) {
 }
 
 #[test]
-fn debug_spectrum() {
+fn a_free_patch_has_exactly_six_zero_energy_modes_and_a_stable_step() {
     for n in [2, 3, 4] {
         let mut sim = free_patch(n, 0.1);
         let k = tests::stiffness(&mut sim, 1e-7);
         let m = sim.model.mass.clone();
-        let (zeros, e) = zero_modes(&k, &m);
-        let lmax = dominant(&k, &m);
-        let dt_crit = 2.0 / lmax.sqrt();
-        let s = 1.0 / n as f64;
+        let (zeros, _) = zero_modes(&k, &m);
+        let dt_crit = 2.0 / dominant(&k, &m).sqrt();
+        let spacing = 1.0 / n as f64;
         let c = sim.model.material.wave_speed();
         eprintln!(
-            "n={n}: zeros {zeros}, sv2 {:?}, dt_crit {dt_crit:e} = {:.3} s/c, dt used {:e}",
-            &e[..8],
-            dt_crit * c / s,
-            sim.state.dt
+            "n = {n}: {zeros} zero modes, critical dt = {:.3} s/c, step used {:.3} s/c",
+            dt_crit * c / spacing,
+            sim.state.dt * c / spacing
         );
+        assert_eq!(zeros, 6, "n = {n}");
+        assert!(sim.state.dt < 0.9 * dt_crit, "n = {n}: step {} vs critical {dt_crit}", sim.state.dt);
     }
+}
+
+#[test]
+fn linear_fields_get_no_stabilization_force() {
+    let a = [[1.0e-4, 0.4e-4, -0.2e-4], [-0.3e-4, -0.5e-4, 0.6e-4], [0.25e-4, 0.1e-4, 0.8e-4]];
+    let forces = |stab: f64| {
+        let mut sim = free_patch(3, stab);
+        let dt = 1e-6;
+        let nodes = sim.model.mesh.nodes.clone();
+        let parts: Vec<_> = sim.particles().iter().map(|p| p.0).collect();
+        let u: Vec<_> = nodes.iter().chain(parts.iter()).map(|x| math::mul_vec(&a, *x)).collect();
+        let v: Vec<_> = u.iter().map(|d| math::scale(*d, 1.0 / dt)).collect();
+        sim.drive(&u, &v, dt).expect("step");
+        sim.state.force.clone()
+    };
+    let (plain, stiff) = (forces(0.0), forces(100.0));
+    let scale = plain.iter().map(|f| math::norm(*f)).fold(0.0, f64::max);
+    for (p, q) in plain.iter().zip(&stiff) {
+        assert!(math::norm(math::sub(*p, *q)) < 1e-8 * scale, "{p:?} vs {q:?}");
+    }
+}
+
+#[test]
+fn a_checkerboard_velocity_decays() {
+    // Default stabilization, with its damping (free_patch switches damping off).
+    let text = format!(
+        "name = \"patch\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = [1.0, 1.0, 1.0]\ncells = [1, 1, 1]\n{}\n[time]\nend_time = 1.0\n",
+        material_toml(0.3, 0.0)
+    );
+    let loaded = solver::scenario::from_text(&text, "t".into(), None, &[]).expect("valid");
+    let mut sim = simulation(&loaded, Some(1));
+    sim.enrich_element(0).expect("enrich");
+    let pattern: Vec<f64> = (0..64).map(|p| if (p % 4 + (p / 4) % 4 + p / 16) % 2 == 0 { 1.0 } else { -1.0 }).collect();
+    for (p, sign) in pattern.iter().enumerate() {
+        sim.state.v[8 + p] = [0.01 * sign, 0.0, 0.0];
+    }
+    let amplitude = |s: &solver::Simulation| (0..64).map(|p| pattern[p] * s.state.v[8 + p][0]).sum::<f64>() / 64.0;
+    let a0 = amplitude(&sim);
+    let mut peak_late: f64 = 0.0;
+    for k in 0..3000 {
+        sim.step().expect("step");
+        if k > 2000 {
+            peak_late = peak_late.max(amplitude(&sim).abs());
+        }
+    }
+    eprintln!("checkerboard amplitude {a0:e} -> {peak_late:e} after 3000 steps");
+    // Measured: 1e-2 -> 1.2e-3 (the damped stabilization takes the energy out).
+    assert!(peak_late < 0.2 * a0, "checkerboard amplitude {a0} -> {peak_late}");
+}
+
+#[test]
+fn uniform_tension_through_hexahedra_and_patches_stays_uniform() {
+    // Elastic bar of 4 elements, the middle two enriched, pulled slowly.
+    let boundary = [
+        bc("xmin", "[\"x\"]", None, 0.0),
+        bc("ymin", "[\"y\"]", None, 0.0),
+        bc("zmin", "[\"z\"]", None, 0.0),
+        bc("xmax", "[\"x\"]", Some(0.2), 0.03),
+    ]
+    .concat();
+    let mat = "[material]\nyoungs_modulus = 200e9\npoisson_ratio = 0.3\ndensity = 7800.0\nyield_stress = 1e12\n";
+    let text = format!(
+        "name = \"mixed\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = [4.0, 1.0, 1.0]\ncells = [4, 1, 1]\n{mat}\n{boundary}\n[time]\nend_time = 0.06\n[enrichment]\nenabled = false\nparticles_per_axis = 3\n"
+    );
+    let loaded = solver::scenario::from_text(&text, "t".into(), None, &[]).expect("valid");
+    let mut sim = simulation(&loaded, Some(1));
+    sim.enrich_element(1).expect("enrich");
+    sim.enrich_element(2).expect("enrich");
+    sim.advance_to(0.06, |_| {}).expect("run");
+    let reference = sim.element_stress(0)[0];
+    let mut worst: f64 = 0.0;
+    for e in [0, 3] {
+        for q in 0..8 {
+            worst = worst.max((sim.gauss_stress(e, q)[0] - reference).abs() / reference);
+        }
+    }
+    for s in sim.particle_stresses() {
+        worst = worst.max((s[0] - reference).abs() / reference);
+        assert!(s[1].abs() < 0.01 * reference && s[2].abs() < 0.01 * reference, "lateral stress {s:?}");
+    }
+    eprintln!("mixed bar: sigma_xx = {reference:.4e} Pa, worst deviation {:.3} %", 100.0 * worst);
+    assert!(reference > 1e7, "the bar is loaded: {reference}");
+    assert!(worst < 0.01, "stress deviates by {:.3} % from uniform", 100.0 * worst);
+}
+
+#[test]
+fn enrichment_conserves_mass_and_momentum_and_keeps_the_energy_balance() {
+    let loaded = solver::scenario::load("tension_bar", &[]).expect("built-in");
+    let mut sim = simulation(&loaded, None);
+    let mass0 = sim.model.total_mass();
+    sim.advance_to(loaded.scenario.time.end_time, |_| {}).expect("run");
+    let rec = sim.state.enrichment.clone();
+    let e = sim.state.energy;
+    let err = (e.kinetic + e.internal - e.external) / e.external;
+    let mass1 = sim.model.total_mass();
+    eprintln!(
+        "tension bar: {} elements enriched ({} particles) from t = {:?}; mass {mass0} -> {mass1}; momentum defect before correction {:.2e}, change after {:.2e}; energy balance {:.4} %",
+        sim.enriched_elements(),
+        sim.particle_count(),
+        rec.first_time,
+        rec.max_momentum_defect,
+        rec.max_momentum_change,
+        100.0 * err
+    );
+    assert!(sim.enriched_elements() > 0, "the bar should be enriched");
+    assert!(((mass1 - mass0) / mass0).abs() < 1e-12, "mass {mass0} -> {mass1}");
+    assert!(rec.max_momentum_change < 1e-6, "momentum change {}", rec.max_momentum_change);
+    assert!(err.abs() < 0.01, "energy balance error {err}");
+}
+
+#[test]
+fn notched_plate_enriches_at_both_notch_tips() {
+    let loaded = solver::scenario::load("notched_plate", &[]).expect("built-in");
+    let mut sim = simulation(&loaded, None);
+    sim.advance_to(0.07, |_| {}).expect("run");
+    // Notch tips: grid nodes (6, 18) and (17, 16) of the 23 x 34 grid, at any z.
+    let (dx, dy) = (135.0 / 23.0, 200.0 / 34.0);
+    let tips = [[6.0 * dx, 18.0 * dy], [17.0 * dx, 16.0 * dy]];
+    let parts = sim.particles();
+    for tip in tips {
+        let near = parts.iter().filter(|(x, _, _)| (x[0] - tip[0]).abs() < dx && (x[1] - tip[1]).abs() < dy).count();
+        assert!(near > 0, "no particles within an element of the notch tip {tip:?}");
+    }
+    // Enrichment gathers at the notches: most particles within 4 element rows of a tip.
+    let near = parts.iter().filter(|(x, _, _)| tips.iter().any(|t| (x[1] - t[1]).abs() < 4.0 * dy)).count();
+    let fraction = near as f64 / parts.len() as f64;
+    eprintln!("plate: {:.1} % of the particles within 4 rows of a notch tip", 100.0 * fraction);
+    assert!(fraction > 0.8, "only {:.1} % of the particles near the notches", 100.0 * fraction);
+    let first = sim.state.enrichment.first_time.expect("enriched");
+    eprintln!(
+        "plate: first enrichment at {:.1} ms, {} enriched elements and {} particles at 70 ms",
+        1e3 * first,
+        sim.enriched_elements(),
+        sim.particle_count()
+    );
+    assert!(first > 0.01 && first < 0.07);
 }

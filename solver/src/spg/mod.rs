@@ -6,5 +6,3 @@
 pub(crate) mod kernel;
 pub(crate) mod patch;
 pub(crate) mod visibility;
-
-pub use visibility::segment_crosses_triangle;
