@@ -22,6 +22,34 @@ pub enum Command {
     Bench(BenchArgs),
     /// List the built-in scenarios.
     Scenarios,
+    /// Print GMF shape functions and gradients of a node set at a point.
+    ShapeFunctions(ShapeArgs),
+}
+
+/// Arguments of `spgcrack shape-functions`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ShapeArgs {
+    /// CSV of node coordinates, one `x,y,z` per line (1D/2D: fewer columns).
+    #[arg(long, value_name = "FILE.csv")]
+    pub nodes: PathBuf,
+    /// The evaluation point `x,y,z`.
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    pub at: String,
+    /// Prior weight: uniform, gaussian (beta = gamma / h^2) or spline (support A).
+    #[arg(long, default_value = "uniform")]
+    pub prior: String,
+    /// Gaussian locality gamma.
+    #[arg(long, default_value_t = 3.0)]
+    pub gamma: f64,
+    /// Gaussian length scale h (m).
+    #[arg(long, default_value_t = 1.0)]
+    pub h: f64,
+    /// Spline support radius (m).
+    #[arg(long, default_value_t = 1.0)]
+    pub support: f64,
+    /// JSON instead of CSV.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Arguments of `spgcrack run`.
@@ -97,6 +125,7 @@ pub fn run_cli(cli: Cli) -> anyhow::Result<()> {
         }
         Some(Command::Run(args)) => crate::run::run(&args).map(|_| ()),
         Some(Command::Bench(args)) => crate::bench::bench(&args),
+        Some(Command::ShapeFunctions(args)) => crate::shape_functions::shape_functions(&args),
         Some(Command::Scenarios) => {
             for (name, text) in solver::scenario::BUILTINS {
                 let title = text.lines().find_map(|l| l.strip_prefix("name = ")).unwrap_or("").trim_matches('"');

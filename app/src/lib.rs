@@ -5,5 +5,6 @@ pub mod bench;
 pub mod cli;
 mod progress;
 pub mod run;
+pub mod shape_functions;
 mod summary;
 mod vtk_frames;

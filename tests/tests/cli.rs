@@ -97,3 +97,28 @@ fn bench_reports_element_cycles() {
     let sim = spgcrack::bench::plastic_block(64, 1).expect("block");
     assert_eq!(sim.model.mesh.elements.len(), 64);
 }
+
+#[test]
+fn shape_functions_command_reproduces_the_reference_values() {
+    let dir = temp_dir("cli-shape");
+    let nodes = dir.join("square.csv");
+    std::fs::write(&nodes, "x,y,z\n0,0,0\n1,0,0\n1,1,0\n0,1,0\n").expect("write");
+    let parse = |args: &[&str]| {
+        let mut all = vec!["spgcrack", "shape-functions"];
+        all.extend_from_slice(args);
+        match Cli::try_parse_from(all).expect("parses").command {
+            Some(spgcrack::cli::Command::ShapeFunctions(a)) => a,
+            other => panic!("{other:?}"),
+        }
+    };
+    let args = parse(&["--nodes", nodes.to_str().expect("utf8"), "--at", "0.3,0.6,0", "--json"]);
+    let v: serde_json::Value =
+        serde_json::from_str(&spgcrack::shape_functions::render(&args).expect("runs")).expect("json");
+    for (i, want) in [0.28, 0.12, 0.18, 0.42].iter().enumerate() {
+        let got = v["nodes"][i]["psi"].as_f64().expect("psi");
+        assert!((got - want).abs() < 1e-12, "node {i}: {got} vs {want}");
+    }
+    assert_eq!(v["shepard"], false);
+    let bad = parse(&["--nodes", nodes.to_str().expect("utf8"), "--at", "0.3,x", "--prior", "gaussian"]);
+    assert!(spgcrack::shape_functions::render(&bad).is_err());
+}

@@ -1,0 +1,83 @@
+//! `spgcrack shape-functions`: GMF shape functions and gradients of a node set at a
+//! point, for researchers inspecting the approximation (CSV or JSON).
+
+use crate::cli::ShapeArgs;
+use anyhow::{Context, bail};
+use serde_json::json;
+use solver::meshfree::{Prior, gmf};
+
+/// Reads `x,y,z` rows (a header line is allowed) into node positions.
+fn read_nodes(path: &std::path::Path) -> anyhow::Result<Vec<[f64; 3]>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut nodes = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') {
+            continue;
+        }
+        let f: Vec<&str> = t.split(',').map(str::trim).collect();
+        let parsed: Result<Vec<f64>, _> = f.iter().map(|v| v.parse::<f64>()).collect();
+        match parsed {
+            Ok(v) if (1..=3).contains(&v.len()) => nodes.push([0, 1, 2].map(|k| v.get(k).copied().unwrap_or(0.0))),
+            _ if i == 0 => continue, // header
+            _ => bail!("{}:{}: expected 'x[,y[,z]]' numbers, found '{t}'", path.display(), i + 1),
+        }
+    }
+    if nodes.is_empty() {
+        bail!("{}: no nodes", path.display());
+    }
+    Ok(nodes)
+}
+
+/// Runs the command.
+pub fn shape_functions(args: &ShapeArgs) -> anyhow::Result<()> {
+    print!("{}", render(args)?);
+    Ok(())
+}
+
+/// The command's output as text.
+pub fn render(args: &ShapeArgs) -> anyhow::Result<String> {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    let nodes = read_nodes(&args.nodes)?;
+    let at: Vec<f64> = args.at.split(',').map(|v| v.trim().parse::<f64>()).collect::<Result<_, _>>().context("--at")?;
+    if at.is_empty() || at.len() > 3 {
+        bail!("--at takes x,y,z (1 to 3 numbers), got '{}'", args.at);
+    }
+    let x = [0, 1, 2].map(|k| at.get(k).copied().unwrap_or(0.0));
+    let prior = match args.prior.as_str() {
+        "uniform" => Prior::Uniform,
+        "gaussian" => {
+            if !(args.gamma > 0.0 && args.h > 0.0) {
+                bail!("--gamma ({}) and --h ({}) must be > 0 for the Gaussian prior", args.gamma, args.h);
+            }
+            Prior::Gaussian { beta: args.gamma / (args.h * args.h) }
+        }
+        "spline" => {
+            if !(args.support > 0.0) {
+                bail!("--support must be > 0 for the spline prior, got {}", args.support);
+            }
+            Prior::Spline { support: args.support }
+        }
+        other => bail!("--prior {other}: expected uniform, gaussian or spline"),
+    };
+    let s = gmf(&nodes, x, prior)?;
+    if args.json {
+        let rows: Vec<_> =
+            (0..nodes.len()).map(|i| json!({"node": i, "x": nodes[i], "psi": s.psi[i], "grad": s.grad[i]})).collect();
+        let v = json!({"at": x, "lambda": s.lambda, "iterations": s.iterations, "shepard": s.shepard, "nodes": rows});
+        writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
+    } else {
+        writeln!(out, "node,x,y,z,psi,dpsi_dx,dpsi_dy,dpsi_dz")?;
+        for i in 0..nodes.len() {
+            let (p, g) = (nodes[i], s.grad[i]);
+            writeln!(
+                out,
+                "{i},{},{},{},{:.12e},{:.12e},{:.12e},{:.12e}",
+                p[0], p[1], p[2], s.psi[i], g[0], g[1], g[2]
+            )?;
+        }
+        writeln!(out, "# lambda = {:?}, iterations = {}, shepard = {}", s.lambda, s.iterations, s.shepard)?;
+    }
+    Ok(out)
+}
