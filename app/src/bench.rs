@@ -19,8 +19,14 @@ pub struct Measurement {
     pub plastic_fraction: f64,
 }
 
-/// A block of about `elements` hexahedra in uniaxial plastic flow along x.
+/// A block of about `elements` hexahedra in uniaxial plastic flow along x; with
+/// `particles = Some(n)` every element is an SPG patch of `n^3` particles.
 pub fn plastic_block(elements: u64, threads: usize) -> anyhow::Result<Simulation> {
+    plastic_block_with(elements, threads, None)
+}
+
+/// [`plastic_block`] with an optional enrichment of every element.
+pub fn plastic_block_with(elements: u64, threads: usize, particles: Option<u8>) -> anyhow::Result<Simulation> {
     let n = ((elements as f64).cbrt().round() as usize).max(1);
     // Stable step of unit cubes, and a stretching rate of 1e-5 strain per step,
     // kept up by pulling the far face so the flow never stops.
@@ -52,7 +58,11 @@ components = ["x"]
 velocity = {pull:e}
 [time]
 end_time = 1.0
-"#
+[enrichment]
+enabled = false
+particles_per_axis = {n_particles}
+"#,
+        n_particles = particles.unwrap_or(4)
     );
     let loaded = solver::scenario::from_text(&text, "bench".into(), None, &[])?;
     let mut sim = Simulation::new(&loaded, Some(threads))?;
@@ -61,37 +71,54 @@ end_time = 1.0
     for (v, x) in sim.state.v.iter_mut().zip(&sim.model.mesh.nodes) {
         *v = [rate * x[0], -0.5 * rate * x[1], -0.5 * rate * x[2]];
     }
+    if particles.is_some() {
+        for e in 0..sim.model.mesh.elements.len() {
+            sim.enrich_element(e)?;
+        }
+    }
     Ok(sim)
 }
 
 /// Times `steps` steps `repeat` times and keeps the fastest (the least disturbed
 /// by other work on a shared machine).
-fn measure(elements: u64, steps: u64, repeat: u32, threads: usize) -> anyhow::Result<(Measurement, usize)> {
-    let mut sim = plastic_block(elements, threads)?;
-    let ne = sim.model.mesh.elements.len();
+fn measure(
+    elements: u64,
+    steps: u64,
+    repeat: u32,
+    threads: usize,
+    particles: Option<u8>,
+) -> anyhow::Result<(Measurement, usize)> {
+    let mut sim = plastic_block_with(elements, threads, particles)?;
+    // The points that are timed: Gauss points of hexahedra, or particles.
+    let strains = |sim: &Simulation| -> Vec<f64> {
+        match particles {
+            None => (0..sim.model.mesh.elements.len())
+                .flat_map(|e| (0..8).map(move |q| (e, q)))
+                .map(|(e, q)| sim.gauss_plastic_strain(e, q))
+                .collect(),
+            Some(_) => sim.particles().into_iter().map(|p| p.1).collect(),
+        }
+    };
+    let units = if particles.is_some() { sim.particle_count() } else { sim.model.mesh.elements.len() };
     sim.step()?; // warm-up
     let mut secs = f64::INFINITY;
     let mut before = Vec::new();
     for _ in 0..repeat {
-        before =
-            (0..ne).flat_map(|e| (0..8).map(move |q| (e, q))).map(|(e, q)| sim.gauss_plastic_strain(e, q)).collect();
+        before = strains(&sim);
         let start = Instant::now();
         for _ in 0..steps {
             sim.step()?;
         }
         secs = secs.min(start.elapsed().as_secs_f64());
     }
-    let flowed = (0..ne)
-        .flat_map(|e| (0..8).map(move |q| (e, q)))
-        .zip(&before)
-        .filter(|((e, q), b)| sim.gauss_plastic_strain(*e, *q) > **b)
-        .count();
+    let after = strains(&sim);
+    let flowed = after.iter().zip(&before).filter(|(a, b)| a > b).count();
     let m = Measurement {
         threads,
-        element_cycles_per_s: (ne as f64 * steps as f64) / secs,
-        plastic_fraction: flowed as f64 / (8 * ne) as f64,
+        element_cycles_per_s: (units as f64 * steps as f64) / secs,
+        plastic_fraction: flowed as f64 / after.len().max(1) as f64,
     };
-    Ok((m, ne))
+    Ok((m, units))
 }
 
 /// Runs the benchmark and prints the result.
@@ -100,8 +127,42 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         .threads
         .map(usize::from)
         .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
-    let (one, ne) = measure(args.elements, args.steps, args.repeat, 1)?;
-    let (many, _) = if threads > 1 { measure(args.elements, args.steps, args.repeat, threads)? } else { (one, ne) };
+    let p = args.particles;
+    let (one, ne) = measure(args.elements, args.steps, args.repeat, 1, p)?;
+    let (many, _) = if threads > 1 { measure(args.elements, args.steps, args.repeat, threads, p)? } else { (one, ne) };
+    if let Some(n) = p {
+        let what = format!("SPG particles, {n}^3 per element, stabilized nodal integration, full explicit step");
+        if args.json {
+            let v = json!({
+                "kernel": what,
+                "particles": ne,
+                "steps": args.steps,
+                "repeat": args.repeat,
+                "single_thread": { "particle_cycles_per_s": one.element_cycles_per_s, "ns_per_particle_cycle": 1e9 / one.element_cycles_per_s, "plastic_fraction": one.plastic_fraction },
+                "parallel": { "threads": many.threads, "particle_cycles_per_s": many.element_cycles_per_s },
+                "speedup": many.element_cycles_per_s / one.element_cycles_per_s,
+            });
+            println!("{}", serde_json::to_string_pretty(&v)?);
+        } else {
+            println!(
+                "{what}: {ne} particles, {} steps, {:.0} % in plastic flow",
+                args.steps,
+                100.0 * one.plastic_fraction
+            );
+            println!(
+                "  1 thread : {:8.3} M particle-cycles/s  ({:.0} ns per particle-cycle)",
+                one.element_cycles_per_s / 1e6,
+                1e9 / one.element_cycles_per_s
+            );
+            println!(
+                "  {} threads: {:8.3} M particle-cycles/s  (speed-up {:.2}x)",
+                many.threads,
+                many.element_cycles_per_s / 1e6,
+                many.element_cycles_per_s / one.element_cycles_per_s
+            );
+        }
+        return Ok(());
+    }
     let speedup = many.element_cycles_per_s / one.element_cycles_per_s;
     if args.json {
         let v = json!({

@@ -95,6 +95,9 @@ pub struct BenchArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Time SPG particles instead: every element enriched with N^3 particles (2, 3 or 4).
+    #[arg(long, value_name = "N", num_args = 0..=1, default_missing_value = "4", value_parser = clap::value_parser!(u8).range(2..=4))]
+    pub particles: Option<u8>,
 }
 
 /// Runs the program with the process's arguments.

@@ -48,95 +48,102 @@ pub(crate) fn patch_step(
         vl[k] = v[n as usize];
     }
     let mut fl = [[0.0; 3]; MAX_NODES];
+    // Force accumulators with the 8 lanes kept over all groups: one horizontal sum
+    // per node and component at the end instead of one per group.
+    let mut fll = [[[0.0; 8]; 3]; MAX_NODES];
     let np = patch.particles();
     let mut out = PatchOut { min_jacobian: f64::INFINITY, ..Default::default() };
+    let (k_s, c_s) = (patch.stab_k, patch.stab_c);
     for g in 0..patch.gauss.len() {
-        // Gradients at the 8 particles of the group.
-        for i in 0..3 {
-            for j in 0..3 {
-                scratch.h[i][j] = [0.0; 8];
-                scratch.hd[i][j] = [0.0; 8];
-            }
-        }
-        for q in 0..8 {
-            let p = 8 * g + q;
-            if p >= np {
-                break;
-            }
-            let (a, b) = (patch.st_off[p] as usize, patch.st_off[p + 1] as usize);
-            let mut hq = [[0.0; 3]; 3];
-            let mut dq = [[0.0; 3]; 3];
-            for s in a..b {
-                let k = patch.st_node[s] as usize;
-                let gr = patch.st_grad[s];
+        let psi = &patch.psi[g * nn..(g + 1) * nn];
+        let grad = &patch.grad[g * nn * 3..(g + 1) * nn * 3];
+        // Gradients at the 8 particles of the group (lanes), as in the hexahedron;
+        // for one direction j all three components accumulate in registers.
+        let (ul, vl) = (&ul[..nn], &vl[..nn]);
+        for j in 0..3 {
+            let mut sh = [[0.0; 8]; 3];
+            let mut sd = [[0.0; 8]; 3];
+            for ((gk, uk), vk) in grad.chunks_exact(3).zip(ul).zip(vl) {
+                let gr = &gk[j];
                 for i in 0..3 {
-                    for j in 0..3 {
-                        hq[i][j] = fmadd(ul[k][i], gr[j], hq[i][j]);
-                        dq[i][j] = fmadd(vl[k][i], gr[j], dq[i][j]);
+                    for q in 0..8 {
+                        sh[i][q] = fmadd(uk[i], gr[q], sh[i][q]);
+                        sd[i][q] = fmadd(vk[i], gr[q], sd[i][q]);
                     }
                 }
             }
             for i in 0..3 {
-                for j in 0..3 {
-                    scratch.h[i][j][q] = hq[i][j];
-                    scratch.hd[i][j][q] = dq[i][j];
-                }
+                scratch.h[i][j] = sh[i];
+                scratch.hd[i][j] = sd[i];
             }
         }
         let pts = update_points(scratch, &patch.dv0[g], &mut patch.gauss[g], mat, dt, false);
         out.work += pts.work;
         out.min_jacobian = out.min_jacobian.min(pts.min_jacobian);
-        // Forces: f_J += pw_N grad Psi_J(X_N), the same smoothed gradients.
-        for q in 0..8 {
-            let p = 8 * g + q;
-            if p >= np {
-                break;
-            }
-            let pw = &scratch.pw;
-            let m = [0, 1, 2].map(|i| [0, 1, 2].map(|j| pw[i][j][q]));
-            let (a, b) = (patch.st_off[p] as usize, patch.st_off[p + 1] as usize);
-            for s in a..b {
-                let k = patch.st_node[s] as usize;
-                let gr = patch.st_grad[s];
-                for i in 0..3 {
-                    fl[k][i] += m[i][0] * gr[0] + m[i][1] * gr[1] + m[i][2] * gr[2];
+        // Stabilization defects of the group's particles (lanes; padding lanes are
+        // zero because their Psi and parameters are).
+        let mut t = [[0.0; 8]; 3];
+        if k_s > 0.0 || c_s > 0.0 {
+            let mut d = [[0.0; 8]; 3];
+            let mut dd = [[0.0; 8]; 3];
+            for q in 0..8 {
+                let p = 8 * g + q;
+                if p < np {
+                    for i in 0..3 {
+                        d[i][q] = ul[8 + p][i];
+                        dd[i][q] = vl[8 + p][i];
+                    }
                 }
             }
+            // Accumulators in registers across the nodes, as for the gradients.
+            for ((pk, uk), vk) in psi.iter().zip(ul).zip(vl) {
+                for i in 0..3 {
+                    for q in 0..8 {
+                        d[i][q] = fmadd(-pk[q], uk[i], d[i][q]);
+                        dd[i][q] = fmadd(-pk[q], vk[i], dd[i][q]);
+                    }
+                }
+            }
+            let mut energy = [0.0; 8];
+            let mut dissipation = [0.0; 8];
+            for q in 0..8 {
+                for i in 0..3 {
+                    t[i][q] = k_s * d[i][q] + c_s * dd[i][q];
+                    energy[q] += d[i][q] * d[i][q];
+                    dissipation[q] += dd[i][q] * dd[i][q];
+                }
+            }
+            out.stab_energy += 0.5 * k_s * energy.iter().sum::<f64>();
+            out.work += c_s * dt * dissipation.iter().sum::<f64>();
+            for q in 0..(np - 8 * g).min(8) {
+                for i in 0..3 {
+                    fl[8 + 8 * g + q][i] += t[i][q];
+                }
+            }
+        }
+        // Forces: f_k = sum_q (pw_q grad_k,q - Psi_k,q t_q).
+        let pw = &scratch.pw;
+        for ((gk, pk), fk) in grad.chunks_exact(3).zip(psi).zip(fll.iter_mut()) {
+            for i in 0..3 {
+                let acc = &mut fk[i];
+                for q in 0..8 {
+                    acc[q] = fmadd(pw[i][0][q], gk[0][q], acc[q]);
+                    acc[q] = fmadd(pw[i][1][q], gk[1][q], acc[q]);
+                    acc[q] = fmadd(pw[i][2][q], gk[2][q], acc[q]);
+                    acc[q] = fmadd(-pk[q], t[i][q], acc[q]);
+                }
+            }
+        }
+    }
+    for (fk, acc) in fl[..nn].iter_mut().zip(&fll) {
+        for i in 0..3 {
+            let a = &acc[i];
+            fk[i] += ((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7]));
         }
     }
     // Current spacing from the smallest current particle volume.
     out.spacing = (patch.volume * out.min_jacobian).max(0.0).cbrt();
 
-    // Stabilization.
-    let (k_s, c_s) = (patch.stab_k, patch.stab_c);
-    if k_s > 0.0 || c_s > 0.0 {
-        for p in 0..np {
-            let (a, b) = (patch.st_off[p] as usize, patch.st_off[p + 1] as usize);
-            let mut d = ul[8 + p];
-            let mut dd = vl[8 + p];
-            for s in a..b {
-                let k = patch.st_node[s] as usize;
-                let psi = patch.st_psi[s];
-                for i in 0..3 {
-                    d[i] -= psi * ul[k][i];
-                    dd[i] -= psi * vl[k][i];
-                }
-            }
-            let t = [0, 1, 2].map(|i| k_s * d[i] + c_s * dd[i]);
-            for i in 0..3 {
-                fl[8 + p][i] += t[i];
-            }
-            for s in a..b {
-                let k = patch.st_node[s] as usize;
-                let psi = patch.st_psi[s];
-                for i in 0..3 {
-                    fl[k][i] -= psi * t[i];
-                }
-            }
-            out.stab_energy += 0.5 * k_s * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-            out.work += c_s * (dd[0] * dd[0] + dd[1] * dd[1] + dd[2] * dd[2]) * dt;
-        }
-    }
     force[..nn].copy_from_slice(&fl[..nn]);
     out
 }

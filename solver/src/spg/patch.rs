@@ -29,12 +29,13 @@ pub(crate) struct Patch {
     pub volume: f64,
     /// Reference particle spacing (m).
     pub spacing: f64,
-    /// Shape-function stencils, CSR over particles: local node, `Psi`, `grad Psi`
-    /// (reference, 1/m) at the particle.
-    pub st_off: Vec<u32>,
-    pub st_node: Vec<u16>,
-    pub st_psi: Vec<f64>,
-    pub st_grad: Vec<Vec3>,
+    /// Shape functions at the particles, dense, with the 8 particles of a group as
+    /// lanes (padding lanes 0): `psi[g * nodes + k][q] = Psi_k(X_{8g+q})` and
+    /// `grad[(g * nodes + k) * 3 + j][q]` its smoothed gradient (1/m). Dense lanes let
+    /// the kernel vectorise like the hexahedron's; every node of an element is in
+    /// every particle's stencil anyway (Gaussian prior).
+    pub psi: Vec<Lanes>,
+    pub grad: Vec<Lanes>,
     /// Particle state in groups of 8 lanes (the last group padded).
     pub gauss: Vec<GaussState>,
     /// Particle volumes in the same groups, 0 in padding lanes.
@@ -101,10 +102,8 @@ impl Patch {
             xi,
             volume,
             spacing: volume.cbrt(),
-            st_off: Vec::new(),
-            st_node: Vec::new(),
-            st_psi: Vec::new(),
-            st_grad: Vec::new(),
+            psi: Vec::new(),
+            grad: Vec::new(),
             gauss: vec![GaussState::default(); groups],
             dv0,
             cell_volume: Vec::with_capacity(np),
@@ -142,14 +141,12 @@ impl Patch {
         let prior = self.prior(params);
         let n = (self.particles() as f64).cbrt().round() as usize;
         let nn = self.nodes.len();
-        self.st_off.clear();
-        self.st_node.clear();
-        self.st_psi.clear();
-        self.st_grad.clear();
+        let groups = self.particles().div_ceil(8);
+        self.psi = vec![[0.0; 8]; groups * nn];
+        self.grad = vec![[0.0; 8]; groups * nn * 3];
         self.shepard_points = 0;
         self.cell_volume.clear();
         self.mass.iter_mut().for_each(|m| *m = 0.0);
-        self.st_off.push(0);
         let corners: [Vec3; 8] = std::array::from_fn(|a| self.x0[a]);
         let mut psi_at = vec![0.0; nn];
         let mut flux = vec![[0.0; 3]; nn];
@@ -200,16 +197,15 @@ impl Patch {
                 shepard = 0;
             }
             self.cell_volume.push(volume);
+            let (g, q) = (p / 8, p % 8);
             for k in 0..nn {
                 let gk = math::scale(flux[k], 1.0 / volume);
-                if psi_at[k] > 1e-14 || math::norm(gk) * self.spacing > 1e-14 {
-                    self.st_node.push(k as u16);
-                    self.st_psi.push(psi_at[k]);
-                    self.st_grad.push(gk);
-                    self.mass[k] += density * psi_at[k] * volume;
+                self.psi[g * nn + k][q] = psi_at[k];
+                for j in 0..3 {
+                    self.grad[(g * nn + k) * 3 + j][q] = gk[j];
                 }
+                self.mass[k] += density * psi_at[k] * volume;
             }
-            self.st_off.push(self.st_node.len() as u32);
         }
         for p in 0..self.particles() {
             self.dv0[p / 8][p % 8] = self.cell_volume[p];
