@@ -18,6 +18,7 @@ pub mod meshfree;
 mod model;
 mod output;
 pub mod scenario;
+pub mod simd;
 mod simulation;
 mod spg;
 

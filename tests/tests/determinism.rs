@@ -29,6 +29,13 @@ fn one_and_two_threads_give_bitwise_identical_results() {
         assert_eq!(a, b, "history row {k} differs between 1 and 2 threads");
     }
     assert_eq!(u1, u2, "final displacements differ between 1 and 2 threads");
+    // The AVX-512 and the portable particle kernels give the same bits (on a CPU
+    // without AVX-512 both runs take the portable path).
+    solver::simd::set_wide_lanes(false);
+    let (h_portable, u_portable) = run(2);
+    solver::simd::set_wide_lanes(true);
+    assert_eq!(h_portable, h2, "history differs between the portable and the AVX-512 kernels");
+    assert_eq!(u_portable, u2, "displacements differ between the portable and the AVX-512 kernels");
     // And the run did something: the plate is loaded.
     let reaction = f64::from_bits(h1.last().expect("rows")[7]);
     assert!(reaction.abs() > 1e9, "reaction_top_y = {reaction}");

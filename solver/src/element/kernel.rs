@@ -176,6 +176,19 @@ pub(crate) fn update_points(
     dt: f64,
     mean_dilatation: bool,
 ) -> PointsOut {
+    update_points_inline(scratch, dv0, gs, mat, dt, mean_dilatation)
+}
+
+/// [`update_points`] for inlining into a caller compiled for other target features.
+#[inline(always)]
+pub(crate) fn update_points_inline(
+    scratch: &mut KernelScratch,
+    dv0: &Lanes,
+    gs: &mut GaussState,
+    mat: &J2,
+    dt: f64,
+    mean_dilatation: bool,
+) -> PointsOut {
     let KernelScratch { h, hd, de, om, cof, pw } = scratch;
     // 2. Mid-step velocity gradient -> strain increment and spin; cofactor of F.
     let mut jm = [0.0; 8];

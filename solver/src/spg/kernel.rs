@@ -10,7 +10,7 @@
 //! `c |d_dot|^2 dt`.
 
 use super::patch::{MAX_NODES, Patch};
-use crate::element::kernel::{KernelScratch, update_points};
+use crate::element::kernel::{KernelScratch, update_points_inline};
 use crate::material::J2;
 use crate::math::{Vec3, fmadd};
 
@@ -30,8 +30,58 @@ pub(crate) struct PatchOut {
 /// Advances a patch by `dt`; `u` and `v` are the global nodal displacements
 /// (`t_{n+1}`) and velocities (`t_{n+1/2}`); `force` receives the force on each of the
 /// patch's nodes, in the order of `patch.nodes`.
-#[inline(never)]
 pub(crate) fn patch_step(
+    patch: &mut Patch,
+    u: &[Vec3],
+    v: &[Vec3],
+    mat: &J2,
+    dt: f64,
+    scratch: &mut KernelScratch,
+    force: &mut [Vec3],
+) -> PatchOut {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::wide_lanes() {
+        #[allow(unsafe_code)]
+        // SAFETY: wide_lanes() has checked at run time that the CPU has the
+        // features patch_step_avx512 is compiled for.
+        return unsafe { patch_step_avx512(patch, u, v, mat, dt, scratch, force) };
+    }
+    patch_step_portable(patch, u, v, mat, dt, scratch, force)
+}
+
+/// The kernel for the build's baseline target (AVX2 on x86_64).
+#[inline(never)]
+fn patch_step_portable(
+    patch: &mut Patch,
+    u: &[Vec3],
+    v: &[Vec3],
+    mat: &J2,
+    dt: f64,
+    scratch: &mut KernelScratch,
+    force: &mut [Vec3],
+) -> PatchOut {
+    patch_step_body(patch, u, v, mat, dt, scratch, force)
+}
+
+/// The kernel with AVX-512: a group's 8 lanes are one register. Same operations in
+/// the same order, so the same bits as the portable kernel.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx2,fma")]
+#[inline(never)]
+fn patch_step_avx512(
+    patch: &mut Patch,
+    u: &[Vec3],
+    v: &[Vec3],
+    mat: &J2,
+    dt: f64,
+    scratch: &mut KernelScratch,
+    force: &mut [Vec3],
+) -> PatchOut {
+    patch_step_body(patch, u, v, mat, dt, scratch, force)
+}
+
+#[inline(always)]
+fn patch_step_body(
     patch: &mut Patch,
     u: &[Vec3],
     v: &[Vec3],
@@ -77,7 +127,7 @@ pub(crate) fn patch_step(
                 scratch.hd[i][j] = sd[i];
             }
         }
-        let pts = update_points(scratch, &patch.dv0[g], &mut patch.gauss[g], mat, dt, false);
+        let pts = update_points_inline(scratch, &patch.dv0[g], &mut patch.gauss[g], mat, dt, false);
         out.work += pts.work;
         out.min_jacobian = out.min_jacobian.min(pts.min_jacobian);
         // Stabilization defects of the group's particles (lanes; padding lanes are
