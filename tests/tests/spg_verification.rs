@@ -221,3 +221,79 @@ fn notched_plate_enriches_at_both_notch_tips() {
     );
     assert!(first > 0.01 && first < 0.07);
 }
+
+/// Reaction force at x = 4 of a bar clamped at both ends, pulled quasi-statically
+/// into plastic flow, sampled at 40 times.
+fn clamped_bar_forces(cells: [usize; 3], particles: Option<usize>) -> Vec<f64> {
+    let boundary = [
+        bc("xmin", "[\"x\", \"y\", \"z\"]", None, 0.0),
+        bc("xmax", "[\"y\", \"z\"]", None, 0.0),
+        bc("xmax", "[\"x\"]", Some(2.0), 0.01),
+    ]
+    .concat();
+    let n = particles.unwrap_or(4);
+    let text = format!(
+        "name = \"bar\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = [4.0, 1.0, 1.0]\ncells = {cells:?}\n{}\n{boundary}\n[time]\nend_time = 0.02\n[enrichment]\nenabled = false\nparticles_per_axis = {n}\n",
+        material_toml(0.3, 2e9)
+    );
+    let loaded = solver::scenario::from_text(&text, "t".into(), None, &[]).expect("valid");
+    let mut sim = simulation(&loaded, None);
+    if particles.is_some() {
+        for e in 0..sim.model.mesh.elements.len() {
+            sim.enrich_element(e).expect("enrich");
+        }
+    }
+    (1..=40)
+        .map(|k| {
+            sim.advance_to(k as f64 * 0.0005, |_| {}).expect("run");
+            sim.reaction("xmax").expect("set")[0]
+        })
+        .collect()
+}
+
+/// RMS difference of two force histories relative to the largest force of `r`.
+fn rms(f: &[f64], r: &[f64]) -> f64 {
+    let peak = r.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    (f.iter().zip(r).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / f.len() as f64).sqrt() / peak
+}
+
+#[test]
+fn all_enriched_bars_agree_with_the_hexahedra_for_every_particle_count() {
+    // A clamped bar (inhomogeneous plastic flow near the ends): the patches' force
+    // history against the same mesh of hexahedra and a 4x finer one.
+    let fine = clamped_bar_forces([16, 4, 4], None);
+    let coarse = clamped_bar_forces([4, 1, 1], None);
+    eprintln!("clamped bar: coarse hexahedra vs fine: rms {:.3} %", 100.0 * rms(&coarse, &fine));
+    for n in [2, 3, 4] {
+        let f = clamped_bar_forces([4, 1, 1], Some(n));
+        let (c, r) = (rms(&f, &coarse), rms(&f, &fine));
+        eprintln!("clamped bar, n = {n}: rms vs same-mesh hexahedra {:.3} %, vs fine {:.3} %", 100.0 * c, 100.0 * r);
+        assert!(c < 0.01 && r < 0.015, "n = {n}: {c} / {r}");
+    }
+    // The built-in uniaxial tension bar, all elements enriched from the start.
+    let bar = |n: Option<usize>| {
+        let mut o = vec!["enrichment.enabled=false".to_string()];
+        if let Some(n) = n {
+            o.push(format!("enrichment.particles_per_axis={n}"));
+        }
+        let loaded = solver::scenario::load("tension_bar", &o).expect("built-in");
+        let mut sim = simulation(&loaded, None);
+        if n.is_some() {
+            for e in 0..sim.model.mesh.elements.len() {
+                sim.enrich_element(e).expect("enrich");
+            }
+        }
+        (1..=50)
+            .map(|k| {
+                sim.advance_to(k as f64 * 2e-4, |_| {}).expect("run");
+                sim.reaction("xmax").expect("set")[0]
+            })
+            .collect::<Vec<f64>>()
+    };
+    let hex = bar(None);
+    for n in [2, 3, 4] {
+        let d = rms(&bar(Some(n)), &hex);
+        eprintln!("tension bar, n = {n}: rms vs hexahedra {:.4} %", 100.0 * d);
+        assert!(d < 0.005, "n = {n}: {d}");
+    }
+}
