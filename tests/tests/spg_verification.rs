@@ -297,3 +297,28 @@ fn all_enriched_bars_agree_with_the_hexahedra_for_every_particle_count() {
         assert!(d < 0.005, "n = {n}: {d}");
     }
 }
+
+#[test]
+fn elongated_elements_enrich_without_shepard_fallbacks() {
+    let mut bad = Vec::new();
+    for size in [
+        "[5.869565, 5.882353, 7.5]",
+        "[1.0, 1.0, 1.28]",
+        "[1.0, 1.0, 2.0]",
+        "[5.87, 5.87, 5.87]",
+        "[0.125, 0.125, 0.125]",
+    ] {
+        let text = format!(
+            "name = \"one\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = {size}\ncells = [1, 1, 1]\n{}\n[time]\nend_time = 1.0\n",
+            material_toml(0.3, 0.0)
+        );
+        let loaded = solver::scenario::from_text(&text, "t".into(), None, &[]).expect("valid");
+        let mut sim = simulation(&loaded, Some(1));
+        sim.enrich_element(0).expect("enrich");
+        eprintln!("element {size}: {} Shepard points", sim.state.enrichment.shepard_points);
+        if sim.state.enrichment.shepard_points > 0 {
+            bad.push(size);
+        }
+    }
+    assert!(bad.is_empty(), "Shepard fallbacks in {bad:?}");
+}

@@ -97,8 +97,12 @@ pub enum GmfError {
 
 const MAX_ITERATIONS: usize = 200;
 /// `|lambda| * node-set size` beyond which the point counts as outside the hull
-/// (far beyond any converging solve: inside the hull lambda stays finite).
-const HULL_LIMIT: f64 = 1.0e4;
+/// (inside it lambda converges; a point at 1/1000 of the set's size from a hull
+/// face needs about 1000).
+const HULL_LIMIT: f64 = 2.0e3;
+/// Longest Newton step in `|d lambda| * node-set size`; with `MAX_ITERATIONS`
+/// steps lambda can reach twice `HULL_LIMIT`.
+const TRUST: f64 = 20.0;
 
 /// Fills `psi` at `lambda` and returns `log Z` (exponents shifted by their maximum).
 fn evaluate(y: &[Vec3], wg: &[(f64, f64)], lambda: Vec3, psi: &mut [f64]) -> f64 {
@@ -204,8 +208,14 @@ pub fn gmf(nodes: &[Vec3], x: Vec3, prior: Prior) -> Result<Gmf, GmfError> {
         if iterations >= MAX_ITERATIONS || !res.is_finite() {
             return Err(GmfError::NotConverged { point: x, iterations, residual: res, nodes: n });
         }
-        // Newton step on the convex log Z, halved until log Z decreases.
-        let step = math::mul_vec(&inv.unwrap_or(math::IDENTITY), r);
+        // Newton step on the convex log Z, no longer than TRUST / scale (a far
+        // step in a flat direction can lower log Z yet collapse the weights onto a
+        // face), then halved until log Z decreases.
+        let mut step = math::mul_vec(&inv.unwrap_or(math::IDENTITY), r);
+        let len = math::norm(step) * scale;
+        if len > TRUST {
+            step = math::scale(step, TRUST / len);
+        }
         let mut t = 1.0;
         loop {
             let trial = math::sub(lambda, math::scale(step, t));
