@@ -115,6 +115,49 @@ impl Simulation {
         Ok(())
     }
 
+    /// Replaces the crack triangles (reference coordinates) cutting enriched element
+    /// `e` and rebuilds its shape functions and Eq. 22 masses over what each point
+    /// can now see (the visibility hook the crack growth uses).
+    pub fn set_patch_cracks(&mut self, e: usize, cracks: Vec<[Vec3; 3]>) -> Result<(), SolverError> {
+        let i = self.state.patch_of[e];
+        if i == NO_PATCH {
+            return Err(SolverError::Approximation {
+                reason: format!("element {} is not enriched, so it holds no crack triangles", e + 1),
+                time: self.state.time,
+            });
+        }
+        let patch = &mut self.state.patches[i as usize];
+        let mass = &mut self.model.mass;
+        for (k, &node) in patch.nodes.iter().enumerate() {
+            mass[node as usize] -= patch.mass[k];
+        }
+        patch.cracks = cracks;
+        patch
+            .build_shape_functions(&self.model.enrichment, self.model.material.density)
+            .map_err(|reason| SolverError::Approximation { reason, time: self.state.time })?;
+        for (k, &node) in patch.nodes.iter().enumerate() {
+            mass[node as usize] += patch.mass[k];
+        }
+        for &node in &patch.nodes {
+            let m = mass[node as usize];
+            self.model.inv_mass[node as usize] = if m > 0.0 { 1.0 / m } else { 0.0 };
+        }
+        self.state.enrichment.shepard_points += self.state.patches[i as usize].shepard_points;
+        self.in_pool(|s| s.elements(0.0))
+    }
+
+    /// Shape functions of enriched element `e` at its particle `p`: `(global node,
+    /// Psi)` for every node with a non-zero value.
+    pub fn patch_shape_functions(&self, e: usize, p: usize) -> Option<Vec<(u32, f64)>> {
+        let patch = &self.state.patches[*self.state.patch_of.get(e).filter(|&&i| i != NO_PATCH)? as usize];
+        if p >= patch.particles() {
+            return None;
+        }
+        let nn = patch.nodes.len();
+        let (g, q) = (p / 8, p % 8);
+        Some((0..nn).map(|k| (patch.nodes[k], patch.psi[g * nn + k][q])).filter(|(_, v)| *v != 0.0).collect())
+    }
+
     /// Rebuilds the node-to-force-slot table and the scratch after patches changed.
     pub(crate) fn rebuild_assembly(&mut self) {
         let nn = self.state.u.len();

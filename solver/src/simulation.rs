@@ -212,7 +212,7 @@ impl Simulation {
     /// Runs `f` inside the simulation's thread pool. Entering a pool from outside
     /// queues a job (and the queue allocates a block every 63 entries), so the public
     /// stepping calls enter once and everything inside runs on the workers.
-    fn in_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
+    pub(crate) fn in_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
         match self.pool.take() {
             Some(pool) => {
                 let r = pool.install(|| f(self));
@@ -320,7 +320,7 @@ impl Simulation {
 
     /// Runs the element kernels with the current displacements and velocities over a
     /// step of `dt`, assembles forces, and sets the next stable step.
-    fn elements(&mut self, dt: f64) -> Result<(), SolverError> {
+    pub(crate) fn elements(&mut self, dt: f64) -> Result<(), SolverError> {
         let model = &self.model;
         let st = &mut self.state;
         let (u, v) = (&st.u, &st.v);

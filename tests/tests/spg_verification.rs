@@ -322,3 +322,39 @@ fn elongated_elements_enrich_without_shepard_fallbacks() {
     }
     assert!(bad.is_empty(), "Shepard fallbacks in {bad:?}");
 }
+
+#[test]
+fn a_crack_through_a_patch_cuts_its_shape_functions_and_keeps_the_mass() {
+    let loaded = block_scenario([1.0; 3], [1, 1, 1], &material_toml(0.3, 0.0), "", 1.0);
+    let mut sim = simulation(&loaded, Some(1));
+    sim.enrich_element(0).expect("enrich");
+    let mass0 = sim.model.total_mass();
+    // The plane x = 0.45 across the whole element, as two triangles.
+    let x = 0.45;
+    let cracks =
+        vec![[[x, -0.1, -0.1], [x, 1.1, -0.1], [x, 1.1, 1.1]], [[x, -0.1, -0.1], [x, 1.1, 1.1], [x, -0.1, 1.1]]];
+    sim.set_patch_cracks(0, cracks).expect("rebuild");
+    let mass1 = sim.model.total_mass();
+    assert!(((mass1 - mass0) / mass0).abs() < 1e-12, "mass {mass0} -> {mass1}");
+    let side = |x0: f64| x0 < x;
+    let nodes: Vec<[f64; 3]> =
+        sim.model.mesh.nodes.iter().copied().chain(sim.particles().iter().map(|p| p.0)).collect();
+    let mut checked = 0;
+    for p in 0..64 {
+        let xp = nodes[8 + p];
+        for (node, psi) in sim.patch_shape_functions(0, p).expect("patch") {
+            assert_eq!(
+                side(nodes[node as usize][0]),
+                side(xp[0]),
+                "particle {p} sees node {node} across the crack (Psi = {psi})"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 64);
+    // Still a partition of unity on each side.
+    for p in 0..64 {
+        let sum: f64 = sim.patch_shape_functions(0, p).expect("patch").iter().map(|(_, v)| v).sum();
+        assert!((sum - 1.0).abs() < 1e-12, "particle {p}: sum Psi = {sum}");
+    }
+}
