@@ -104,29 +104,52 @@ fn patch_step_body(
     let np = patch.particles();
     let mut out = PatchOut { min_jacobian: f64::INFINITY, ..Default::default() };
     let (k_s, c_s) = (patch.stab_k, patch.stab_c);
+    let h_valid = patch.h_valid;
     for g in 0..patch.gauss.len() {
         let psi = &patch.psi[g * nn..(g + 1) * nn];
         let grad = &patch.grad[g * nn * 3..(g + 1) * nn * 3];
         // Gradients at the 8 particles of the group (lanes), as in the hexahedron;
         // for one direction j all three components accumulate in registers.
+        // While the stored H is valid, H_{n+1} = H_n + dt Hdot (u^{n+1} = u^n + dt v)
+        // halves the work; otherwise both are summed from the nodes.
         let (ul, vl) = (&ul[..nn], &vl[..nn]);
-        for j in 0..3 {
-            let mut sh = [[0.0; 8]; 3];
-            let mut sd = [[0.0; 8]; 3];
-            for ((gk, uk), vk) in grad.chunks_exact(3).zip(ul).zip(vl) {
-                let gr = &gk[j];
-                for i in 0..3 {
-                    for q in 0..8 {
-                        sh[i][q] = fmadd(uk[i], gr[q], sh[i][q]);
-                        sd[i][q] = fmadd(vk[i], gr[q], sd[i][q]);
+        if h_valid {
+            for j in 0..3 {
+                let mut sd = [[0.0; 8]; 3];
+                for (gk, vk) in grad.chunks_exact(3).zip(vl) {
+                    let gr = &gk[j];
+                    for i in 0..3 {
+                        for q in 0..8 {
+                            sd[i][q] = fmadd(vk[i], gr[q], sd[i][q]);
+                        }
                     }
                 }
+                for i in 0..3 {
+                    let hn = &patch.h[g][i][j];
+                    scratch.h[i][j] = std::array::from_fn(|q| fmadd(dt, sd[i][q], hn[q]));
+                    scratch.hd[i][j] = sd[i];
+                }
             }
-            for i in 0..3 {
-                scratch.h[i][j] = sh[i];
-                scratch.hd[i][j] = sd[i];
+        } else {
+            for j in 0..3 {
+                let mut sh = [[0.0; 8]; 3];
+                let mut sd = [[0.0; 8]; 3];
+                for ((gk, uk), vk) in grad.chunks_exact(3).zip(ul).zip(vl) {
+                    let gr = &gk[j];
+                    for i in 0..3 {
+                        for q in 0..8 {
+                            sh[i][q] = fmadd(uk[i], gr[q], sh[i][q]);
+                            sd[i][q] = fmadd(vk[i], gr[q], sd[i][q]);
+                        }
+                    }
+                }
+                for i in 0..3 {
+                    scratch.h[i][j] = sh[i];
+                    scratch.hd[i][j] = sd[i];
+                }
             }
         }
+        patch.h[g] = scratch.h;
         let pts = update_points_inline(scratch, &patch.dv0[g], &mut patch.gauss[g], mat, dt, false);
         out.work += pts.work;
         out.min_jacobian = out.min_jacobian.min(pts.min_jacobian);
@@ -191,6 +214,7 @@ fn patch_step_body(
             fk[i] += ((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7]));
         }
     }
+    patch.h_valid = true;
     // Current spacing from the smallest current particle volume.
     out.spacing = (patch.volume * out.min_jacobian).max(0.0).cbrt();
 

@@ -38,6 +38,13 @@ pub(crate) struct Patch {
     pub grad: Vec<Lanes>,
     /// Particle state in groups of 8 lanes (the last group padded).
     pub gauss: Vec<GaussState>,
+    /// Displacement gradient `H = F - I` at the particles after the last step, per
+    /// group (lanes): the kernel advances it by `dt Hdot` instead of summing
+    /// `u (x) grad Psi` again. Valid only while `h_valid`.
+    pub h: Vec<[[Lanes; 3]; 3]>,
+    /// Whether `h` matches the current displacements (false after the shape
+    /// functions change).
+    pub h_valid: bool,
     /// Particle volumes in the same groups, 0 in padding lanes.
     pub dv0: Vec<Lanes>,
     /// Reference volume of each particle's cell (m^3).
@@ -105,6 +112,8 @@ impl Patch {
             psi: Vec::new(),
             grad: Vec::new(),
             gauss: vec![GaussState::default(); groups],
+            h: Vec::new(),
+            h_valid: false,
             dv0,
             cell_volume: Vec::with_capacity(np),
             mass: vec![0.0; 8 + np],
@@ -142,6 +151,8 @@ impl Patch {
         let n = (self.particles() as f64).cbrt().round() as usize;
         let nn = self.nodes.len();
         let groups = self.particles().div_ceil(8);
+        self.h = vec![[[[0.0; 8]; 3]; 3]; groups];
+        self.h_valid = false;
         self.psi = vec![[0.0; 8]; groups * nn];
         self.grad = vec![[0.0; 8]; groups * nn * 3];
         self.shepard_points = 0;
