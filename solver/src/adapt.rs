@@ -25,8 +25,22 @@ impl Simulation {
             (0..self.model.mesh.elements.len())
                 .filter(|&e| self.state.patch_of[e] == NO_PATCH && self.element_plastic_strain(e) >= threshold),
         );
-        let result = due.iter().try_for_each(|&e| self.enrich(e));
+        // Shape functions (the costly part) for all due elements in parallel; the
+        // particles get their global indices in element order, so the result does
+        // not depend on the thread count. Then installed one by one in that order.
         let count = due.len();
+        let result = if count > 0 {
+            let np = self.model.enrichment.particles_per_axis.pow(3);
+            let base = self.state.u.len();
+            let this = &*self;
+            let built: Vec<Result<Patch, SolverError>> = {
+                use rayon::prelude::*;
+                due.par_iter().enumerate().map(|(i, &e)| this.prepare_patch(e, (base + i * np) as u32)).collect()
+            };
+            built.into_iter().zip(due.iter()).try_for_each(|(p, &e)| p.map(|p| self.install_patch(e, p)))
+        } else {
+            Ok(())
+        };
         self.adapt_due = due;
         result?;
         if count > 0 {
@@ -37,10 +51,17 @@ impl Simulation {
 
     /// Replaces element `e` by a patch of particles.
     pub(crate) fn enrich(&mut self, e: usize) -> Result<(), SolverError> {
+        let patch = self.prepare_patch(e, self.state.u.len() as u32)?;
+        self.install_patch(e, patch);
+        Ok(())
+    }
+
+    /// Builds the patch that replaces element `e` (particles from global node index
+    /// `first` on), with the element's state transferred and its shape functions.
+    fn prepare_patch(&self, e: usize, first: u32) -> Result<Patch, SolverError> {
         let n = self.model.enrichment.particles_per_axis;
         let conn = self.model.mesh.elements[e];
         let corner_x0 = self.model.mesh.element_coords(e);
-        let first = self.state.u.len() as u32;
         let mut patch = Patch::new(e as u32, &conn, &corner_x0, self.model.element_volume(e), n, first);
         patch.transfer_state(&self.state.gauss[e]);
         let density = self.model.material.density;
@@ -52,7 +73,14 @@ impl Simulation {
             self.model.enrichment.stabilization * (mat.lambda + 2.0 * mat.mu) * patch.volume / patch.spacing.powi(2);
         patch.stab_c =
             2.0 * self.model.enrichment.stabilization_damping * (patch.stab_k * density * patch.volume).sqrt();
+        Ok(patch)
+    }
 
+    /// Puts a prepared patch in place of element `e`: particle kinematics, masses,
+    /// momentum correction.
+    fn install_patch(&mut self, e: usize, patch: Patch) {
+        let conn = self.model.mesh.elements[e];
+        debug_assert_eq!(patch.nodes[8] as usize, self.state.u.len());
         // Momentum before: the corners as they are.
         let st = &mut self.state;
         let scale_before: f64 = self.model.mass.iter().zip(&st.v).map(|(m, v)| m * math::norm(*v)).sum();
@@ -112,7 +140,6 @@ impl Simulation {
             let rec = &mut self.state.enrichment;
             rec.max_momentum_change = rec.max_momentum_change.max(change);
         }
-        Ok(())
     }
 
     /// Replaces the crack triangles (reference coordinates) cutting enriched element
