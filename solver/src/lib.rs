@@ -9,6 +9,7 @@
 //! [`Simulation::step`] or [`Simulation::advance_to`].
 
 mod adapt;
+pub mod crack;
 pub mod element;
 pub mod io;
 pub mod material;

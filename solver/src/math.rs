@@ -157,6 +157,49 @@ pub fn rotation(axis: Vec3, angle: f64) -> Mat3 {
     r
 }
 
+/// Eigen-decomposition of a symmetric 3x3 matrix (cyclic Jacobi): eigenvalues in
+/// descending order and the matching unit eigenvectors (`vectors[k]` goes with
+/// `values[k]`).
+pub fn symmetric_eigen(m: &Mat3) -> ([f64; 3], [Vec3; 3]) {
+    let mut a = *m;
+    let mut v = IDENTITY;
+    for _ in 0..50 {
+        let off = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+        let diag = a[0][0] * a[0][0] + a[1][1] * a[1][1] + a[2][2] * a[2][2];
+        if off <= 1e-30 * diag || off == 0.0 {
+            break;
+        }
+        for (p, q) in [(0, 1), (0, 2), (1, 2)] {
+            if a[p][q] == 0.0 {
+                continue;
+            }
+            let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+            let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+            let t = if theta == 0.0 { 1.0 } else { t };
+            let c = 1.0 / (t * t + 1.0).sqrt();
+            let s = t * c;
+            for k in 0..3 {
+                let (akp, akq) = (a[k][p], a[k][q]);
+                a[k][p] = c * akp - s * akq;
+                a[k][q] = s * akp + c * akq;
+            }
+            for k in 0..3 {
+                let (apk, aqk) = (a[p][k], a[q][k]);
+                a[p][k] = c * apk - s * aqk;
+                a[q][k] = s * apk + c * aqk;
+            }
+            for k in 0..3 {
+                let (vkp, vkq) = (v[k][p], v[k][q]);
+                v[k][p] = c * vkp - s * vkq;
+                v[k][q] = s * vkp + c * vkq;
+            }
+        }
+    }
+    let mut idx = [0, 1, 2];
+    idx.sort_by(|&i, &j| a[j][j].total_cmp(&a[i][i]));
+    (idx.map(|i| a[i][i]), idx.map(|i| [v[0][i], v[1][i], v[2][i]]))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -186,6 +229,22 @@ mod tests {
             }
         }
         assert!((det(&r) - 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn symmetric_eigen_recovers_a_rotated_diagonal_matrix() {
+        let r = rotation([0.3, -1.0, 0.7], 0.9);
+        let d = [[5.0, 0.0, 0.0], [0.0, -2.0, 0.0], [0.0, 0.0, 1.0]];
+        let m = mul(&mul(&r, &d), &transpose(&r));
+        let (values, vectors) = symmetric_eigen(&m);
+        assert!((values[0] - 5.0).abs() < 1e-12 && (values[1] - 1.0).abs() < 1e-12 && (values[2] + 2.0).abs() < 1e-12);
+        // The largest one's vector is the first column of r (up to sign).
+        let e = [r[0][0], r[1][0], r[2][0]];
+        assert!((dot(vectors[0], e).abs() - 1.0).abs() < 1e-12);
+        for k in 0..3 {
+            let mv = mul_vec(&m, vectors[k]);
+            assert!(norm(sub(mv, scale(vectors[k], values[k]))) < 1e-11);
+        }
     }
 
     #[test]

@@ -1,0 +1,7 @@
+//! Cracks (METHOD.md section 5): element-local triangulated surfaces in the
+//! reference configuration. This module holds the geometry; initiation and growth
+//! build on it.
+
+mod cut;
+
+pub use cut::{CutPolygon, HEX_EDGES, cut_hexahedron};
