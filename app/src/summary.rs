@@ -57,7 +57,16 @@ pub(crate) fn write(
             "max_momentum_change": sim.state.enrichment.max_momentum_change,
             "shepard_points": sim.state.enrichment.shepard_points,
         },
-        "cracks": [],
+        "cracks": sim.state.cracks.iter().map(|c| json!({
+            "id": c.id,
+            "initiation_time": c.initiation_time,
+            "triangles": c.triangles.len(),
+            "elements": c.elements.len(),
+            "area": c.area(),
+            "merged_with": c.merged_with,
+            "active_front_segments": c.front.iter().filter(|s| s.active).count(),
+        })).collect::<Vec<_>>(),
+        "cracks_merged": sim.state.cracks.iter().any(|c| !c.merged_with.is_empty()),
     });
     let text = serde_json::to_string_pretty(&v)?;
     solver::io::write_atomic(path, text.as_bytes())?;

@@ -43,6 +43,34 @@ pub struct Model {
     /// `8 * element + local corner` of every element corner at that node.
     pub(crate) node_offsets: Vec<u32>,
     pub(crate) node_entries: Vec<u32>,
+    /// For each element and local face (`HEX_FACES` order), the element across it,
+    /// or `u32::MAX` on the free surface (notch faces included).
+    pub face_neighbors: Vec<[u32; 6]>,
+    /// Crack initiation and growth parameters.
+    pub crack: crate::scenario::CrackParams,
+}
+
+/// The element across each face of each element (`u32::MAX` where none).
+fn face_neighbors(mesh: &Mesh) -> Vec<[u32; 6]> {
+    use crate::element::HEX_FACES;
+    let mut owners: std::collections::HashMap<[u32; 4], (u32, u8)> = std::collections::HashMap::new();
+    let mut out = vec![[u32::MAX; 6]; mesh.elements.len()];
+    for (e, conn) in mesh.elements.iter().enumerate() {
+        for (f, face) in HEX_FACES.iter().enumerate() {
+            let mut key = face.map(|a| conn[a]);
+            key.sort_unstable();
+            match owners.remove(&key) {
+                Some((other, of)) => {
+                    out[e][f] = other;
+                    out[other as usize][of as usize] = e as u32;
+                }
+                None => {
+                    owners.insert(key, (e as u32, f as u8));
+                }
+            }
+        }
+    }
+    out
 }
 
 impl Model {
@@ -158,7 +186,10 @@ impl Model {
                 fill[n as usize] += 1;
             }
         }
+        let face_neighbors = face_neighbors(&mesh);
         Ok(Model {
+            face_neighbors,
+            crack: s.crack.clone(),
             mesh,
             material,
             volumetric: s.element.volumetric,

@@ -19,6 +19,8 @@ pub fn history_header(sim: &Simulation) -> Vec<String> {
         "enriched_elements",
         "particles",
         "crack_triangles",
+        "cracks",
+        "crack_area",
     ] {
         h.push(c.to_string());
     }
@@ -45,7 +47,9 @@ pub fn history_values(sim: &Simulation) -> Vec<f64> {
         max_eps,
         sim.enriched_elements() as f64,
         sim.particle_count() as f64,
-        0.0,
+        st.cracks.iter().map(|c| c.triangles.len()).sum::<usize>() as f64,
+        st.cracks.len() as f64,
+        st.cracks.iter().map(|c| c.area()).sum::<f64>(),
     ]);
     v
 }

@@ -106,6 +106,10 @@ pub struct State {
     pub(crate) patch_of: Vec<u32>,
     /// Enrichment record.
     pub enrichment: EnrichmentRecord,
+    /// The cracks, in order of initiation.
+    pub cracks: Vec<crate::crack::Crack>,
+    /// For each element, the crack that cuts it, or `u32::MAX`.
+    pub(crate) crack_of: Vec<u32>,
 }
 
 /// `patch_of` value of an element that is not enriched.
@@ -192,6 +196,8 @@ impl Simulation {
             patches: Vec::new(),
             patch_of: vec![NO_PATCH; ne],
             enrichment: EnrichmentRecord::default(),
+            cracks: Vec::new(),
+            crack_of: vec![crate::crack::growth::NO_CRACK; ne],
         };
         let mut sim = Simulation {
             model,
@@ -285,7 +291,8 @@ impl Simulation {
 
         // 3-5, then h-adaptivity: new patches need forces and a stable step at once.
         self.elements(dt)?;
-        if self.adapt()? > 0 {
+        let changed = self.adapt()? + self.grow_cracks()?;
+        if changed > 0 {
             self.elements(0.0)?;
         }
         Ok(())

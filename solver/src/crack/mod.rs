@@ -3,5 +3,8 @@
 //! build on it.
 
 mod cut;
+mod front;
+pub(crate) mod growth;
 
 pub use cut::{CutPolygon, HEX_EDGES, cut_hexahedron};
+pub use front::{Crack, FrontSegment, triangle_area};

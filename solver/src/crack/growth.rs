@@ -1,0 +1,294 @@
+//! Crack initiation and growth (METHOD.md section 5), run after the adaptivity
+//! check: free-surface patches whose non-local damage reaches the threshold are cut
+//! by a plane normal to the maximum principal stress; fronts advance into the next
+//! element when the damage in a cone ahead of them reaches the threshold, cutting it
+//! through the front segment and the element's damage centre; fronts that reach
+//! another crack's element merge with it and stop.
+
+use super::cut::cut_hexahedron;
+use super::front::{Crack, FrontSegment};
+use crate::element::{GAUSS_POINTS, HEX_FACES, shape_functions};
+use crate::math::{self, Vec3};
+use crate::simulation::{NO_PATCH, Simulation, SolverError};
+
+/// `crack_of` value of an element no crack cuts.
+pub(crate) const NO_CRACK: u32 = u32::MAX;
+
+/// Cubic B-spline weight of `q = r / radius` (0 beyond 1).
+fn spline(q: f64) -> f64 {
+    if q <= 0.5 {
+        2.0 / 3.0 - 4.0 * q * q + 4.0 * q * q * q
+    } else if q < 1.0 {
+        4.0 / 3.0 * (1.0 - q).powi(3)
+    } else {
+        0.0
+    }
+}
+
+/// The faces (indices into `HEX_FACES`) a polygon point lies on: the two faces of
+/// its edge, or the three faces of its corner.
+fn faces_of(tag: usize) -> Vec<usize> {
+    let nodes: Vec<usize> = if tag < 12 { super::cut::HEX_EDGES[tag].to_vec() } else { vec![tag - 8] };
+    (0..6).filter(|&f| nodes.iter().all(|n| HEX_FACES[f].contains(n))).collect()
+}
+
+/// Face-neighbour steps from an existing crack within which no new crack starts.
+const INITIATION_SPACING: usize = 3;
+
+impl Simulation {
+    /// Whether an element within `steps` face-neighbour steps of `e` is cut.
+    fn near_a_crack(&self, e: usize, steps: usize) -> bool {
+        let mut ring = vec![e];
+        let mut seen = vec![e];
+        for _ in 0..=steps {
+            if ring.iter().any(|&x| self.state.crack_of[x] != NO_CRACK) {
+                return true;
+            }
+            let mut next = Vec::new();
+            for &x in &ring {
+                for &o in &self.model.face_neighbors[x] {
+                    if o != u32::MAX && !seen.contains(&(o as usize)) {
+                        seen.push(o as usize);
+                        next.push(o as usize);
+                    }
+                }
+            }
+            ring = next;
+        }
+        false
+    }
+
+    /// Initiates and advances cracks; returns how many elements were cut.
+    pub(crate) fn grow_cracks(&mut self) -> Result<usize, SolverError> {
+        let p = &self.model.crack;
+        if !p.enabled || !self.model.enrichment.enabled {
+            return Ok(0);
+        }
+        if !self.state.step.is_multiple_of(self.model.enrichment.check_interval as u64) {
+            return Ok(0);
+        }
+        let mut cut = 0;
+        // Initiation: candidates by decreasing non-local damage; a candidate within
+        // `INITIATION_SPACING` face-neighbour steps of a cut element is left to that
+        // crack's front (otherwise every surface element of a yielding zone would
+        // start its own crack at once; the plate is two elements thick, so all its
+        // elements are on the free surface).
+        let mut candidates = Vec::new();
+        for i in 0..self.state.patches.len() {
+            let e = self.state.patches[i].element as usize;
+            if self.state.crack_of[e] != NO_CRACK || !self.model.face_neighbors[e].contains(&u32::MAX) {
+                continue;
+            }
+            let xd = self.damage_centre(e);
+            let (dbar, sigma, f) = self.nonlocal(e, xd);
+            if dbar >= self.model.crack.threshold {
+                candidates.push((dbar, e, xd, sigma, f));
+            }
+        }
+        candidates.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        for (_, e, xd, sigma, f) in candidates {
+            if self.near_a_crack(e, INITIATION_SPACING) {
+                continue;
+            }
+            let (_, vecs) = math::symmetric_eigen(&math::sym_to_mat(&sigma));
+            let n_ref = math::mul_vec(&math::transpose(&f), vecs[0]);
+            let id = self.state.cracks.len() as u32;
+            self.state.cracks.push(Crack {
+                id,
+                initiation_time: self.state.time,
+                triangles: Vec::new(),
+                elements: Vec::new(),
+                front: Vec::new(),
+                merged_with: Vec::new(),
+            });
+            if self.cut_element(id, e, xd, n_ref, None)? {
+                cut += 1;
+            } else {
+                self.state.cracks.pop();
+            }
+        }
+        // Growth: every active front segment once per call.
+        for c in 0..self.state.cracks.len() {
+            let mut k = 0;
+            while k < self.state.cracks[c].front.len() {
+                let s = self.state.cracks[c].front[k].clone();
+                k += 1;
+                if !s.active {
+                    continue;
+                }
+                let next = s.next as usize;
+                let owner = self.state.crack_of[next];
+                if owner != NO_CRACK {
+                    self.state.cracks[c].front[k - 1].active = false;
+                    if owner != c as u32 {
+                        let (a, b) = (c, owner as usize);
+                        if !self.state.cracks[a].merged_with.contains(&(b as u32)) {
+                            self.state.cracks[a].merged_with.push(b as u32);
+                            self.state.cracks[b].merged_with.push(a as u32);
+                        }
+                    }
+                    continue;
+                }
+                if self.cone_damage(&s) < self.model.crack.threshold {
+                    continue;
+                }
+                if self.state.patch_of[next] == NO_PATCH {
+                    self.enrich(next)?;
+                    self.rebuild_assembly();
+                }
+                let xd = self.damage_centre(next);
+                let xc = math::scale(math::add(s.a, s.b), 0.5);
+                let mut normal = math::cross(math::sub(xd, xc), math::sub(s.b, s.a));
+                if math::norm(normal) < 1e-9 * math::norm(math::sub(s.b, s.a)).powi(2) {
+                    // The damage centre is on the segment's line: keep the crack flat.
+                    normal = math::cross(s.outward, math::sub(s.b, s.a));
+                }
+                let from = self.model.face_neighbors[next].iter().position(|&o| o == s.element);
+                self.state.cracks[c].front[k - 1].active = false;
+                if self.cut_element(c as u32, next, xd, normal, from)? {
+                    cut += 1;
+                }
+            }
+        }
+        Ok(cut)
+    }
+
+    /// Cuts element `e` for crack `id` by the plane through `centre` normal to
+    /// `normal`, records the triangles and the new front (not through face `from`).
+    fn cut_element(
+        &mut self,
+        id: u32,
+        e: usize,
+        centre: Vec3,
+        normal: Vec3,
+        from: Option<usize>,
+    ) -> Result<bool, SolverError> {
+        let corners = self.model.mesh.element_coords(e);
+        let Some(poly) = cut_hexahedron(&corners, centre, normal) else { return Ok(false) };
+        let tris = poly.triangles();
+        let n = poly.points.len();
+        let mut front = Vec::new();
+        for i in 0..n {
+            let j = (i + 1) % n;
+            let (fa, fb) = (faces_of(poly.on[i]), faces_of(poly.on[j]));
+            let common: Vec<usize> = fa.into_iter().filter(|f| fb.contains(f)).collect();
+            if common.len() != 1 || Some(common[0]) == from {
+                continue;
+            }
+            let next = self.model.face_neighbors[e][common[0]];
+            if next == u32::MAX {
+                continue;
+            }
+            let (a, b) = (poly.points[i], poly.points[j]);
+            let mut t = math::cross(poly.normal, math::sub(b, a));
+            let m = math::scale(math::add(a, b), 0.5);
+            if math::dot(t, math::sub(m, centre)) < 0.0 {
+                t = math::scale(t, -1.0);
+            }
+            let t = math::scale(t, 1.0 / math::norm(t));
+            front.push(FrontSegment { a, b, element: e as u32, next, outward: t, active: true });
+        }
+        let crack = &mut self.state.cracks[id as usize];
+        crack.triangles.extend_from_slice(&tris);
+        crack.elements.push(e as u32);
+        crack.front.extend(front);
+        self.state.crack_of[e] = id;
+        self.set_patch_cracks(e, tris)?;
+        Ok(true)
+    }
+
+    /// Damage centre of an enriched element (Eq. 31): particle positions weighted by
+    /// `exp(D / tau)` (shifted by the largest D for range).
+    fn damage_centre(&self, e: usize) -> Vec3 {
+        let patch = &self.state.patches[self.state.patch_of[e] as usize];
+        let tau = self.model.crack.tau;
+        let eps = |p: usize| patch.gauss[p / 8].eps_p[p % 8];
+        let top = (0..patch.particles()).map(eps).fold(0.0, f64::max);
+        let (mut sum, mut w) = ([0.0; 3], 0.0);
+        for p in 0..patch.particles() {
+            let k = ((eps(p) - top) / tau).exp();
+            sum = math::add(sum, math::scale(patch.x0[8 + p], k));
+            w += k;
+        }
+        math::scale(sum, 1.0 / w)
+    }
+
+    /// Non-local damage (Eq. 32), Cauchy stress and deformation gradient at `x` in
+    /// enriched element `e`: spline-weighted particle averages of radius
+    /// `nonlocal_radius` x element size.
+    fn nonlocal(&self, e: usize, x: Vec3) -> (f64, [f64; 6], math::Mat3) {
+        let patch = &self.state.patches[self.state.patch_of[e] as usize];
+        let rc = self.model.crack.nonlocal_radius * self.model.element_volume(e).cbrt();
+        let (mut d, mut s, mut f, mut w) = (0.0, [0.0; 6], [[0.0; 3]; 3], 0.0);
+        for p in 0..patch.particles() {
+            let (g, q) = (p / 8, p % 8);
+            let k = spline(math::norm(math::sub(patch.x0[8 + p], x)) / rc) * patch.cell_volume[p];
+            if k == 0.0 {
+                continue;
+            }
+            w += k;
+            d += k * patch.gauss[g].eps_p[q];
+            for c in 0..6 {
+                s[c] += k * patch.gauss[g].stress[c][q];
+            }
+            if !patch.h.is_empty() {
+                for i in 0..3 {
+                    for j in 0..3 {
+                        f[i][j] += k * patch.h[g][i][j][q];
+                    }
+                }
+            }
+        }
+        if w == 0.0 {
+            return (0.0, [0.0; 6], math::IDENTITY);
+        }
+        let mut fm = math::IDENTITY;
+        for i in 0..3 {
+            for j in 0..3 {
+                fm[i][j] += f[i][j] / w;
+            }
+        }
+        (d / w, s.map(|v| v / w), fm)
+    }
+
+    /// Volume-weighted mean damage of the particles (or, in an element not yet
+    /// enriched, the Gauss points) of the segment's two elements inside its search
+    /// cone (Eq. 35): apex at the segment's midpoint, axis `outward`, opening
+    /// `cone_angle_deg`, radius `cone_radius` x element size.
+    fn cone_damage(&self, s: &FrontSegment) -> f64 {
+        let apex = math::scale(math::add(s.a, s.b), 0.5);
+        let radius = self.model.crack.cone_radius * self.model.element_volume(s.next as usize).cbrt();
+        let cos_half = (0.5 * self.model.crack.cone_angle_deg).to_radians().cos();
+        let (mut sum, mut vol) = (0.0, 0.0);
+        let mut take = |x: Vec3, d: f64, v: f64| {
+            let r = math::sub(x, apex);
+            let l = math::norm(r);
+            if l <= radius && (l == 0.0 || math::dot(r, s.outward) >= cos_half * l) {
+                sum += d * v;
+                vol += v;
+            }
+        };
+        for e in [s.element as usize, s.next as usize] {
+            match self.state.patch_of[e] {
+                NO_PATCH => {
+                    let x = self.model.mesh.element_coords(e);
+                    for (q, xi) in GAUSS_POINTS.iter().enumerate() {
+                        let sf = shape_functions(*xi);
+                        let mut p = [0.0; 3];
+                        for a in 0..8 {
+                            p = math::add(p, math::scale(x[a], sf[a]));
+                        }
+                        take(p, self.gauss_plastic_strain(e, q), self.model.element_volume(e) / 8.0);
+                    }
+                }
+                i => {
+                    let patch = &self.state.patches[i as usize];
+                    for p in 0..patch.particles() {
+                        take(patch.x0[8 + p], patch.gauss[p / 8].eps_p[p % 8], patch.cell_volume[p]);
+                    }
+                }
+            }
+        }
+        if vol > 0.0 { sum / vol } else { 0.0 }
+    }
+}
