@@ -1,5 +1,6 @@
-//! VTK frames of a run: `frame_NNNNN.vtu` (the mesh, part 0) and
-//! `particles_NNNNN.vtu` (the SPG particles, part 1) every N-th output frame (and
+//! VTK frames of a run: `frame_NNNNN.vtu` (the mesh, part 0),
+//! `particles_NNNNN.vtu` (the SPG particles, part 1) and `cracks_NNNNN.vtu` (crack
+//! triangles in the reference configuration, part 2) every N-th output frame (and
 //! always the last one), indexed by `run.pvd` for ParaView.
 
 use solver::Simulation;
@@ -38,7 +39,7 @@ impl VtkFrames {
     }
 
     fn write(&mut self, sim: &Simulation) -> std::io::Result<()> {
-        let name = format!("frame_{:05}.vtu", self.pvd_len() / 2);
+        let name = format!("frame_{:05}.vtu", self.pvd_len() / 3);
         let ne = sim.model.mesh.elements.len();
         let mut eps = Vec::with_capacity(ne);
         let mut vm = Vec::with_capacity(ne);
@@ -66,7 +67,7 @@ impl VtkFrames {
             ],
         )?;
         self.written_step = Some(sim.state.step);
-        let frame = self.pvd_len() / 2;
+        let frame = self.pvd_len() / 3;
         self.pvd.add(sim.state.time, 0, &name)?;
         // Part 1: the SPG particles, with plastic strain and group (element) id.
         let parts = sim.particles();
@@ -84,7 +85,26 @@ impl VtkFrames {
             ],
             &[],
         )?;
-        self.pvd.add(sim.state.time, 1, &pname)
+        self.pvd.add(sim.state.time, 1, &pname)?;
+        // Part 2: the crack surfaces (reference configuration), with the crack id.
+        let (mut pts, mut tris, mut ids) = (Vec::new(), Vec::new(), Vec::new());
+        for c in &sim.state.cracks {
+            for t in &c.triangles {
+                let base = pts.len() as u32;
+                pts.extend_from_slice(t);
+                tris.push([base, base + 1, base + 2]);
+                ids.push(c.id as f64);
+            }
+        }
+        let cname = format!("cracks_{frame:05}.vtu");
+        write_vtu(
+            &self.dir.join(&cname),
+            &pts,
+            Cells::Triangles(&tris),
+            &[],
+            &[Field { name: "crack", components: 1, values: &ids }],
+        )?;
+        self.pvd.add(sim.state.time, 2, &cname)
     }
 
     fn pvd_len(&self) -> usize {

@@ -40,7 +40,7 @@ fn headless_run_writes_history_summary_and_vtk() {
 
     let pvd = std::fs::read_to_string(out.join("run.pvd")).expect("pvd");
     let files: Vec<&str> = pvd.split("file=\"").skip(1).map(|s| s.split('"').next().unwrap_or("")).collect();
-    assert_eq!(files.len(), 10, "frames 0, 5, 10, 15, 20, mesh and particles: {files:?}");
+    assert_eq!(files.len(), 15, "frames 0, 5, 10, 15, 20: mesh, particles and cracks: {files:?}");
     for f in files.iter().filter(|f| f.starts_with("frame_")) {
         let vtu = std::fs::read_to_string(out.join(f)).expect("vtu");
         assert!(vtu.contains("NumberOfPoints=\"189\" NumberOfCells=\"80\"") && vtu.contains("Name=\"plastic_strain\""));

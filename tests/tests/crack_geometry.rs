@@ -58,3 +58,60 @@ fn random_planes_through_random_hexahedra_cut_clean_polygons() {
     eprintln!("polygon sizes 3..6: {:?}", &counts[3..7]);
     assert!(counts[3] > 0 && counts[4] > 0 && counts[5] > 0 && counts[6] > 0, "{counts:?}");
 }
+
+#[test]
+fn a_crack_across_the_whole_section_separates_the_bar() {
+    // Elastic bar 6 x 2 x 2 elements pulled at x = 6; after 4 ms the middle section
+    // (x in [3, 4]) is enriched and cut by the plane x = 3.4.
+    let boundary =
+        [tests::bc("xmin", "[\"x\", \"y\", \"z\"]", None, 0.0), tests::bc("xmax", "[\"x\"]", Some(0.5), 0.001)]
+            .concat();
+    let text = format!(
+        "name = \"bar\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = [6.0, 2.0, 2.0]\ncells = [6, 2, 2]\n[material]\nyoungs_modulus = 200e9\npoisson_ratio = 0.3\ndensity = 7800.0\nyield_stress = 1e12\n{boundary}\n[time]\nend_time = 0.02\n[enrichment]\nenabled = false\nparticles_per_axis = 3\n"
+    );
+    let loaded = solver::scenario::from_text(&text, "t".into(), None, &[]).expect("valid");
+    let mut sim = tests::simulation(&loaded, None);
+    sim.advance_to(0.004, |_| {}).expect("run");
+    let before = sim.reaction("xmax").expect("set")[0];
+    let x = 3.4;
+    let plane =
+        vec![[[x, -1.0, -1.0], [x, 3.0, -1.0], [x, 3.0, 3.0]], [[x, -1.0, -1.0], [x, 3.0, 3.0], [x, -1.0, 3.0]]];
+    let section: Vec<usize> = (0..sim.model.mesh.elements.len())
+        .filter(|&e| (sim.model.mesh.element_coords(e)[0][0] - 3.0).abs() < 1e-9)
+        .collect();
+    assert_eq!(section.len(), 4);
+    for &e in &section {
+        sim.enrich_element(e).expect("enrich");
+        sim.set_patch_cracks(e, plane.clone()).expect("cut");
+    }
+    // No shape function spans the crack.
+    let parts = sim.particles();
+    let all_x: Vec<f64> = sim.model.mesh.nodes.iter().map(|p| p[0]).chain(parts.iter().map(|p| p.0[0])).collect();
+    for &e in &section {
+        let patch = section.iter().position(|&s| s == e).expect("in section");
+        for p in 0..27 {
+            let xp = parts[27 * patch + p].0[0];
+            for (node, _) in sim.patch_shape_functions(e, p).expect("patch") {
+                assert_eq!(
+                    all_x[node as usize] < x,
+                    xp < x,
+                    "element {e} particle {p} sees node {node} across the crack"
+                );
+            }
+        }
+    }
+    // The load falls to zero: the mean over 10 ms after the cut (the free half rings).
+    let mut sum = 0.0;
+    let mut count = 0;
+    sim.advance_to(0.014, |s| {
+        if s.state.time > 0.006 {
+            sum += s.reaction("xmax").expect("set")[0];
+            count += 1;
+        }
+    })
+    .expect("run");
+    let after = sum / count as f64;
+    eprintln!("separated bar: reaction {before:.4e} N before the cut, mean {after:.4e} N after");
+    assert!(before > 1e8, "the bar was loaded: {before}");
+    assert!(after.abs() < 0.05 * before, "mean reaction after the cut {after} vs {before} before");
+}

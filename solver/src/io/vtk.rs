@@ -23,6 +23,8 @@ pub enum Cells<'a> {
     Hex(&'a [[u32; 8]]),
     /// One vertex cell per point (VTK_VERTEX), for particles.
     Vertices,
+    /// Triangles (VTK_TRIANGLE), for crack surfaces.
+    Triangles(&'a [[u32; 3]]),
 }
 
 fn data_array(out: &mut String, f: &Field) {
@@ -51,6 +53,7 @@ pub fn write_vtu(
     let (n_cells, per, vtk_type) = match cells {
         Cells::Hex(h) => (h.len(), 8, 12),
         Cells::Vertices => (points.len(), 1, 1),
+        Cells::Triangles(t) => (t.len(), 3, 5),
     };
     let mut s = String::with_capacity(64 * (points.len() + n_cells));
     s.push_str("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<UnstructuredGrid>\n");
@@ -71,6 +74,11 @@ pub fn write_vtu(
         Cells::Vertices => {
             for n in 0..points.len() {
                 let _ = writeln!(s, "{n}");
+            }
+        }
+        Cells::Triangles(t) => {
+            for c in t {
+                let _ = writeln!(s, "{} {} {}", c[0], c[1], c[2]);
             }
         }
     }

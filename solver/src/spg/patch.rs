@@ -167,7 +167,7 @@ impl Patch {
         for p in 0..self.particles() {
             let xp = self.x0[8 + p];
             // Point values at the particle (masses, stabilization).
-            self.eval(xp, None, prior, &mut psi_at, &mut shepard)
+            self.eval(xp, xp, None, prior, &mut psi_at, &mut shepard)
                 .map_err(|e| format!("element {}: particle {p}: {e}", self.element + 1))?;
             flux.iter_mut().for_each(|f| *f = [0.0; 3]);
             let mut volume = 0.0;
@@ -192,7 +192,7 @@ impl Patch {
                             xf = math::add(xf, math::scale(corners[a], sf[a]));
                         }
                         let on_boundary = (xi[axis].abs() - 1.0).abs() < 1e-12;
-                        self.eval(xf, on_boundary.then_some(&sf), prior, &mut psi_face, &mut shepard)
+                        self.eval(xf, xp, on_boundary.then_some(&sf), prior, &mut psi_face, &mut shepard)
                             .map_err(|e| format!("element {}: particle {p} cell face: {e}", self.element + 1))?;
                         for k in 0..nn {
                             if psi_face[k] != 0.0 {
@@ -224,12 +224,15 @@ impl Patch {
         Ok(())
     }
 
-    /// Shape functions of the patch's nodes at `x`: the trilinear ones when `x` is on
-    /// the element's boundary (`boundary` holds them), GMF over the visible nodes
-    /// otherwise. `shepard` counts fallbacks.
+    /// Shape functions of the patch's nodes at `x`, over the nodes visible from
+    /// `from` (the particle whose cell `x` bounds, so that no gradient reaches across
+    /// a crack that cuts the cell): the trilinear ones when `x` is on the element's
+    /// boundary (`boundary` holds them; invisible corners dropped and the rest
+    /// renormalised), GMF otherwise. `shepard` counts fallbacks.
     fn eval(
         &self,
         x: Vec3,
+        from: Vec3,
         boundary: Option<&[f64; 8]>,
         prior: Prior,
         out: &mut [f64],
@@ -237,13 +240,22 @@ impl Patch {
     ) -> Result<(), String> {
         out.iter_mut().for_each(|v| *v = 0.0);
         if let Some(sf) = boundary {
-            out[..8].copy_from_slice(sf);
+            let mut sum = 0.0;
+            for a in 0..8 {
+                if visible(from, self.x0[a], &self.cracks) {
+                    out[a] = sf[a];
+                    sum += sf[a];
+                }
+            }
+            if sum > 0.0 {
+                out[..8].iter_mut().for_each(|v| *v /= sum);
+            }
             return Ok(());
         }
         let mut seen = Vec::with_capacity(self.nodes.len());
         let mut pos = Vec::with_capacity(self.nodes.len());
         for (k, xk) in self.x0.iter().enumerate() {
-            if visible(x, *xk, &self.cracks) {
+            if visible(from, *xk, &self.cracks) {
                 seen.push(k);
                 pos.push(*xk);
             }
