@@ -64,6 +64,7 @@ pub(crate) fn write(
             "elements": c.elements.len(),
             "area": c.area(),
             "merged_with": c.merged_with,
+            "merge_time": c.merge_time,
             "active_front_segments": c.front.iter().filter(|s| s.active).count(),
         })).collect::<Vec<_>>(),
         "cracks_merged": sim.state.cracks.iter().any(|c| !c.merged_with.is_empty()),

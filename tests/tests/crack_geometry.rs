@@ -115,3 +115,36 @@ fn a_crack_across_the_whole_section_separates_the_bar() {
     assert!(before > 1e8, "the bar was loaded: {before}");
     assert!(after.abs() < 0.05 * before, "mean reaction after the cut {after} vs {before} before");
 }
+
+#[test]
+fn notched_plate_cracks_start_at_both_notches_grow_and_merge() {
+    let loaded = solver::scenario::load("notched_plate", &[]).expect("built-in");
+    let mut sim = tests::simulation(&loaded, None);
+    sim.advance_to(0.07, |_| {}).expect("run");
+    let (dx, dy) = (135.0 / 23.0, 200.0 / 34.0);
+    let tips = [[6.0 * dx, 18.0 * dy], [17.0 * dx, 16.0 * dy]];
+    let cracks = &sim.state.cracks;
+    for c in cracks {
+        eprintln!(
+            "crack {}: initiated {:.1} ms, {} elements, {:.0} m^2, merged with {:?} at {:?}",
+            c.id,
+            1e3 * c.initiation_time,
+            c.elements.len(),
+            c.area(),
+            c.merged_with,
+            c.merge_time.map(|t| 1e3 * t)
+        );
+    }
+    // Each notch tip has a crack that starts within an element of it.
+    for tip in tips {
+        let near = cracks.iter().any(|c| {
+            let t = &c.triangles[0];
+            let centre = [(t[0][0] + t[1][0] + t[2][0]) / 3.0, (t[0][1] + t[1][1] + t[2][1]) / 3.0];
+            (centre[0] - tip[0]).abs() < 1.5 * dx && (centre[1] - tip[1]).abs() < 1.5 * dy
+        });
+        assert!(near, "no crack starts at the notch tip {tip:?}");
+    }
+    assert!(cracks.iter().all(|c| c.elements.len() >= 5), "every crack grows over several elements");
+    let merged = cracks.iter().filter_map(|c| c.merge_time).fold(f64::INFINITY, f64::min);
+    assert!(merged < 0.07, "the cracks should merge before 70 ms");
+}

@@ -36,6 +36,8 @@ pub struct Crack {
     pub front: Vec<FrontSegment>,
     /// Ids of the cracks it has merged with.
     pub merged_with: Vec<u32>,
+    /// Simulated time of its first merge (s).
+    pub merge_time: Option<f64>,
 }
 
 impl Crack {

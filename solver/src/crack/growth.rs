@@ -100,6 +100,7 @@ impl Simulation {
                 elements: Vec::new(),
                 front: Vec::new(),
                 merged_with: Vec::new(),
+                merge_time: None,
             });
             if self.cut_element(id, e, xd, n_ref, None)? {
                 cut += 1;
@@ -123,8 +124,11 @@ impl Simulation {
                     if owner != c as u32 {
                         let (a, b) = (c, owner as usize);
                         if !self.state.cracks[a].merged_with.contains(&(b as u32)) {
-                            self.state.cracks[a].merged_with.push(b as u32);
-                            self.state.cracks[b].merged_with.push(a as u32);
+                            let t = self.state.time;
+                            for (x, y) in [(a, b), (b, a)] {
+                                self.state.cracks[x].merged_with.push(y as u32);
+                                self.state.cracks[x].merge_time.get_or_insert(t);
+                            }
                         }
                     }
                     continue;

@@ -100,34 +100,6 @@ const MAX_ITERATIONS: usize = 200;
 /// (inside it lambda converges; a point at 1/1000 of the set's size from a hull
 /// face needs about 1000).
 const HULL_LIMIT: f64 = 2.0e3;
-/// Distance from the point (the origin of `y`) to the convex hull of the nodes with
-/// positive weight, by Frank-Wolfe iterations (an upper bound that converges).
-fn hull_distance(y: &[Vec3], wg: &[(f64, f64)]) -> f64 {
-    let nodes: Vec<Vec3> = y.iter().zip(wg).filter(|(_, (w, _))| *w > 0.0).map(|(v, _)| *v).collect();
-    let Some(&first) = nodes.first() else { return f64::INFINITY };
-    let mut p = first;
-    for _ in 0..2000 {
-        // The vertex that decreases |p|^2 fastest, and the exact line search to it.
-        let (mut best, mut best_g) = (first, f64::INFINITY);
-        for v in &nodes {
-            let g = math::dot(*v, p);
-            if g < best_g {
-                (best, best_g) = (*v, g);
-            }
-        }
-        let d = math::sub(p, best);
-        let dd = math::dot(d, d);
-        if dd == 0.0 {
-            break;
-        }
-        let t = (math::dot(p, d) / dd).clamp(0.0, 1.0);
-        if t == 0.0 {
-            break;
-        }
-        p = math::sub(p, math::scale(d, t));
-    }
-    math::norm(p)
-}
 /// Longest Newton step in `|d lambda| * node-set size`; with `MAX_ITERATIONS`
 /// steps lambda can reach twice `HULL_LIMIT`.
 const TRUST: f64 = 20.0;
@@ -242,8 +214,12 @@ pub fn gmf(nodes: &[Vec3], x: Vec3, prior: Prior) -> Result<Gmf, GmfError> {
             return Ok(shepard(&y, &wg, active));
         }
         if iterations >= MAX_ITERATIONS || !res.is_finite() {
-            // Not converged: decide by the distance from x to the hull of the nodes.
-            if res.is_finite() && hull_distance(&y, &wg) > 1e-3 * scale {
+            // Not converged: outside the hull (clear distance), or on its boundary
+            // where the max-ent functions degenerate to a face's (next to a crack):
+            // either way linear reproduction is out of reach, so Shepard functions,
+            // counted by the caller. Inside, Newton converges; an error remains for
+            // a non-finite residual.
+            if res.is_finite() {
                 return Ok(shepard(&y, &wg, active));
             }
             return Err(GmfError::NotConverged { point: x, iterations, residual: res, nodes: n });

@@ -225,7 +225,11 @@ pub struct CrackParams {
     /// Non-local damage (effective plastic strain) that initiates and advances a
     /// crack. Paper: 0.004. Must be > 0.
     pub threshold: f64,
-    /// Temperature of the damage-centre weights `exp(D / tau)` (Eq. 31), > 0. Paper: 1.
+    /// Temperature of the damage-centre weights `exp(D / tau)` (Eq. 31), > 0.
+    /// Default 0.001: the paper's 1 puts the centre at the element centroid for
+    /// damage of order 0.004, so cracks could only run along element rows; with
+    /// 0.001 the weights span a factor of about e^4 over an element and the centre
+    /// follows the damage.
     pub tau: f64,
     /// Non-local averaging radius r_c as a fraction of the element size, in (0, 1].
     pub nonlocal_radius: f64,
@@ -240,7 +244,7 @@ impl Default for CrackParams {
         CrackParams {
             enabled: true,
             threshold: 0.004,
-            tau: 1.0,
+            tau: 0.001,
             nonlocal_radius: 0.5,
             cone_angle_deg: 150.0,
             cone_radius: 1.0,
