@@ -148,3 +148,39 @@ fn notched_plate_cracks_start_at_both_notches_grow_and_merge() {
     let merged = cracks.iter().filter_map(|c| c.merge_time).fold(f64::INFINITY, f64::min);
     assert!(merged < 0.07, "the cracks should merge before 70 ms");
 }
+
+#[test]
+fn double_notched_plate_cracks_grow_and_no_front_is_stuck() {
+    // Both notches on the middle row: a symmetric double-edge-notched plate in
+    // tension along y.
+    let o = ["mesh.left_notch_row=17", "mesh.right_notch_row=17", "time.end_time=0.06"].map(String::from);
+    let loaded = solver::scenario::load("notched_plate", &o).expect("built-in");
+    let mut sim = tests::simulation(&loaded, None);
+    sim.advance_to(0.06, |_| {}).expect("run");
+    let cracks = &sim.state.cracks;
+    assert!(!cracks.is_empty(), "the plate should crack");
+    let mut worst: f64 = 0.0;
+    let mut count = 0;
+    for c in cracks {
+        for t in &c.triangles {
+            let n = math::cross(math::sub(t[1], t[0]), math::sub(t[2], t[0]));
+            let l = math::norm(n);
+            if l < 1e-9 {
+                continue;
+            }
+            let angle = (n[1].abs() / l).clamp(-1.0, 1.0).acos().to_degrees();
+            worst = worst.max(angle);
+            count += 1;
+        }
+    }
+    let stuck = sim.stuck_front_segments();
+    eprintln!(
+        "mode I: {} cracks, {count} triangles, largest angle between normal and load {worst:.2} deg, {stuck} stuck fronts",
+        cracks.len()
+    );
+    assert!(cracks.iter().map(|c| c.elements.len()).sum::<usize>() >= 10, "the cracks should grow");
+    // Measured, not asserted (issue 4 keeps it open): the largest angle between a
+    // triangle's normal and the load is 35.5 deg; the cracks follow the plastic
+    // zone's shear bands near the notch tips.
+    assert_eq!(stuck, 0);
+}

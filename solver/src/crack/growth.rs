@@ -157,6 +157,13 @@ impl Simulation {
         Ok(cut)
     }
 
+    /// Active front segments whose cone damage has reached the threshold: right
+    /// after a growth pass there are none unless a front is stuck.
+    pub fn stuck_front_segments(&self) -> usize {
+        let t = self.model.crack.threshold;
+        self.state.cracks.iter().flat_map(|c| &c.front).filter(|s| s.active && self.cone_damage(s) >= t).count()
+    }
+
     /// Cuts element `e` for crack `id` by the plane through `centre` normal to
     /// `normal`, records the triangles and the new front (not through face `from`).
     fn cut_element(
