@@ -24,6 +24,36 @@ pub enum Command {
     Scenarios,
     /// Print GMF shape functions and gradients of a node set at a point.
     ShapeFunctions(ShapeArgs),
+    /// Studies that run several simulations.
+    #[command(subcommand)]
+    Study(Study),
+}
+
+/// The studies.
+#[derive(Debug, Subcommand)]
+pub enum Study {
+    /// The jointed bars at k = 4, 5, 6 elements across: reaction-force histories (CSV, PNG).
+    Convergence(StudyArgs),
+}
+
+/// Arguments of `spgcrack study convergence`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct StudyArgs {
+    /// Mesh sizes (elements across each bar).
+    #[arg(long, value_delimiter = ',', default_values_t = vec![4, 5, 6], value_parser = clap::value_parser!(usize))]
+    pub ks: Vec<usize>,
+    /// Simulated end time (s) [default: the scenario's 10 ms].
+    #[arg(long, value_name = "SECONDS")]
+    pub end_time: Option<f64>,
+    /// Output folder.
+    #[arg(long, default_value = "out/convergence", value_name = "DIR")]
+    pub out: PathBuf,
+    /// Worker threads [default: all cores].
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1024))]
+    pub threads: Option<u16>,
+    /// No progress lines.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Arguments of `spgcrack shape-functions`.
@@ -128,6 +158,7 @@ pub fn run_cli(cli: Cli) -> anyhow::Result<()> {
         }
         Some(Command::Run(args)) => crate::run::run(&args).map(|_| ()),
         Some(Command::Bench(args)) => crate::bench::bench(&args),
+        Some(Command::Study(Study::Convergence(args))) => crate::study::convergence(&args),
         Some(Command::ShapeFunctions(args)) => crate::shape_functions::shape_functions(&args),
         Some(Command::Scenarios) => {
             for (name, text) in solver::scenario::BUILTINS {

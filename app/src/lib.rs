@@ -6,5 +6,6 @@ pub mod cli;
 mod progress;
 pub mod run;
 pub mod shape_functions;
+pub mod study;
 mod summary;
 mod vtk_frames;

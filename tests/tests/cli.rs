@@ -122,3 +122,24 @@ fn shape_functions_command_reproduces_the_reference_values() {
     let bad = parse(&["--nodes", nodes.to_str().expect("utf8"), "--at", "0.3,x", "--prior", "gaussian"]);
     assert!(spgcrack::shape_functions::render(&bad).is_err());
 }
+
+#[test]
+fn convergence_study_writes_csv_and_plot_and_the_meshes_agree_before_cracking() {
+    let out = temp_dir("cli-study");
+    cli(&["study", "convergence", "--end-time", "1.5e-3", "--out", out.to_str().expect("utf8"), "--quiet"])
+        .expect("study");
+    let (header, rows) = read_csv(&out.join("convergence.csv"));
+    assert_eq!(header, ["time", "reaction_right_end_x_k4", "reaction_right_end_x_k5", "reaction_right_end_x_k6"]);
+    assert_eq!(rows.len(), 16, "frames every 0.1 ms from 0 to 1.5 ms");
+    // Mean force after the first wave (0.2 ms on), before any crack: within 5 %.
+    let mean = |c: usize| rows[2..].iter().map(|r| r[c]).sum::<f64>() / (rows.len() - 2) as f64;
+    let (k4, k5, k6) = (mean(1), mean(2), mean(3));
+    eprintln!("mean reaction 0.2-1.5 ms: k4 {k4:.4e}, k5 {k5:.4e}, k6 {k6:.4e} N");
+    assert!(k4 > 1e7, "the joint is loaded: {k4}");
+    for (name, v) in [("k4", k4), ("k5", k5)] {
+        assert!(((v - k6) / k6).abs() < 0.05, "{name} mean {v:e} vs k6 {k6:e}");
+    }
+    let png = std::fs::read(out.join("convergence.png")).expect("png");
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(png.len() > 10_000, "a real picture: {} bytes", png.len());
+}
