@@ -73,6 +73,7 @@ impl Simulation {
             self.model.enrichment.stabilization * (mat.lambda + 2.0 * mat.mu) * patch.volume / patch.spacing.powi(2);
         patch.stab_c =
             2.0 * self.model.enrichment.stabilization_damping * (patch.stab_k * density * patch.volume).sqrt();
+        patch.dt_critical = patch.stable_step(mat.lambda, mat.mu);
         Ok(patch)
     }
 
@@ -165,6 +166,8 @@ impl Simulation {
         for (k, &node) in patch.nodes.iter().enumerate() {
             mass[node as usize] += patch.mass[k];
         }
+        let mat = &self.model.material;
+        patch.dt_critical = patch.stable_step(mat.lambda, mat.mu);
         for &node in &patch.nodes {
             let m = mass[node as usize];
             self.model.inv_mass[node as usize] = if m > 0.0 { 1.0 / m } else { 0.0 };

@@ -426,7 +426,7 @@ impl Simulation {
         for (i, o) in self.patch_out.iter().enumerate() {
             work += o.work;
             stab += o.stab_energy;
-            dt_next = dt_next.min(model.enrichment.particle_cfl * o.spacing / wave);
+            dt_next = dt_next.min(model.enrichment.particle_cfl * o.dt_critical);
             if !(o.min_jacobian > 0.0) {
                 let element = st.patches[i].element as usize + 1;
                 return Err(SolverError::InvertedElement { element, time: st.time, jacobian: o.min_jacobian });

@@ -179,10 +179,11 @@ pub struct EnrichmentParams {
     /// Damping of the stabilization as a fraction of critical (dimensionless, >= 0).
     /// Default 0.2.
     pub stabilization_damping: f64,
-    /// Courant number of the particles, `dt = particle_cfl * s / c` with s the
-    /// particle spacing, in (0, 1]. Default 0.2: the spectrum of a free patch puts
-    /// the critical value at about 0.52, 0.40 and 0.30 for n = 2, 3, 4 (the corner
-    /// nodes' Eq. 22 masses are small); `tests/tests/spg_verification.rs` checks it.
+    /// Fraction of each patch's critical step (power iteration on the patch's own
+    /// stiffness and Eq. 22 masses, recomputed when a crack changes them) used as
+    /// the particles' step, in (0, 1]. Default 0.8. For an uncut patch the critical
+    /// step is about 0.43, 0.35 and 0.28 s / c for n = 2, 3, 4 (the corner nodes'
+    /// Eq. 22 masses are small); `tests/tests/spg_verification.rs` checks it.
     pub particle_cfl: f64,
 }
 
@@ -211,7 +212,7 @@ impl Default for EnrichmentParams {
             support_factor: 2.0,
             stabilization: 0.1,
             stabilization_damping: 0.2,
-            particle_cfl: 0.2,
+            particle_cfl: 0.8,
         }
     }
 }

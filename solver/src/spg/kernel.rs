@@ -23,8 +23,9 @@ pub(crate) struct PatchOut {
     pub stab_energy: f64,
     /// Smallest `det F` over the particles.
     pub min_jacobian: f64,
-    /// Current particle spacing: cube root of the smallest current particle volume (m).
-    pub spacing: f64,
+    /// The patch's critical step now (s): the reference one scaled by the cube
+    /// root of the smallest particle Jacobian (compressed particles are stiffer).
+    pub dt_critical: f64,
 }
 
 /// Advances a patch by `dt`; `u` and `v` are the global nodal displacements
@@ -215,8 +216,7 @@ fn patch_step_body(
         }
     }
     patch.h_valid = true;
-    // Current spacing from the smallest current particle volume.
-    out.spacing = (patch.volume * out.min_jacobian).max(0.0).cbrt();
+    out.dt_critical = patch.dt_critical * out.min_jacobian.clamp(0.0, 1.0).cbrt();
 
     force[..nn].copy_from_slice(&fl[..nn]);
     out

@@ -55,6 +55,11 @@ pub(crate) struct Patch {
     pub cracks: Vec<[Vec3; 3]>,
     /// Particles whose shape functions fell back to Shepard functions.
     pub shepard_points: usize,
+    /// Nodes dropped from the approximation for a negligible mass (next to cracks).
+    pub weak_nodes: usize,
+    /// Critical time step of the patch alone in its reference state (s), from the
+    /// largest eigenvalue of `M^-1 K` (power iteration, `stable_step`).
+    pub dt_critical: f64,
     /// Stabilization stiffness (N/m) and damping (N s/m) per particle.
     pub stab_k: f64,
     pub stab_c: f64,
@@ -119,6 +124,8 @@ impl Patch {
             mass: vec![0.0; 8 + np],
             cracks: Vec::new(),
             shepard_points: 0,
+            weak_nodes: 0,
+            dt_critical: f64::INFINITY,
             stab_k: 0.0,
             stab_c: 0.0,
         }
@@ -221,6 +228,7 @@ impl Patch {
         for p in 0..self.particles() {
             self.dv0[p / 8][p % 8] = self.cell_volume[p];
         }
+        self.prune_weak_nodes(density);
         Ok(())
     }
 
@@ -268,6 +276,116 @@ impl Patch {
             out[k] = s.psi[i];
         }
         Ok(())
+    }
+
+    /// Drops nodes whose Eq. 22 mass in this patch is below `WEAK_NODE` of a
+    /// particle's (next to a crack a corner can be seen by a few particles only,
+    /// with a tiny weight: its tiny mass against a normal stiffness took the stable
+    /// step down a hundredfold). Each particle hands a dropped node's value and
+    /// gradient to its own node, which keeps the partition of unity and the zero
+    /// strain of a translation; linear reproduction is given up for those nodes.
+    fn prune_weak_nodes(&mut self, density: f64) {
+        const WEAK_NODE: f64 = 0.01;
+        let nn = self.nodes.len();
+        let limit = WEAK_NODE * density * self.volume;
+        let weak: Vec<usize> = (0..nn).filter(|&k| self.mass[k] > 0.0 && self.mass[k] < limit).collect();
+        if weak.is_empty() {
+            return;
+        }
+        for p in 0..self.particles() {
+            let (g, q) = (p / 8, p % 8);
+            let own = 8 + p;
+            for &k in &weak {
+                if k == own {
+                    continue;
+                }
+                let psi = std::mem::replace(&mut self.psi[g * nn + k][q], 0.0);
+                self.psi[g * nn + own][q] += psi;
+                for j in 0..3 {
+                    let gk = std::mem::replace(&mut self.grad[(g * nn + k) * 3 + j][q], 0.0);
+                    self.grad[(g * nn + own) * 3 + j][q] += gk;
+                }
+            }
+        }
+        self.mass.iter_mut().for_each(|m| *m = 0.0);
+        for p in 0..self.particles() {
+            let (g, q) = (p / 8, p % 8);
+            for k in 0..nn {
+                self.mass[k] += density * self.psi[g * nn + k][q] * self.cell_volume[p];
+            }
+        }
+        self.weak_nodes += weak.len();
+    }
+
+    /// The critical step `2 / sqrt(max eig(M^-1 K))` of the patch on its own: its
+    /// linear-elastic stiffness (smoothed gradients, Lame constants `lambda`, `mu`)
+    /// plus the stabilization, against its own Eq. 22 masses (a lower bound on the
+    /// masses its nodes have in the body, so the estimate errs safe). 60 power
+    /// iterations from a fixed start vector, so the result is reproducible.
+    /// Recomputed whenever the shape functions change (cracks move masses around).
+    pub fn stable_step(&self, lambda: f64, mu: f64) -> f64 {
+        let nn = self.nodes.len();
+        let np = self.particles();
+        let mut x: Vec<Vec3> =
+            (0..nn).map(|k| [1.0 + (k % 7) as f64, 1.0 + (k % 5) as f64, 1.0 + (k % 3) as f64]).collect();
+        let mut y = vec![[0.0; 3]; nn];
+        let mut eig = 0.0;
+        for _ in 0..60 {
+            y.iter_mut().for_each(|v| *v = [0.0; 3]);
+            for p in 0..np {
+                let (g, q) = (p / 8, p % 8);
+                let grad = |k: usize| [0, 1, 2].map(|j| self.grad[(g * nn + k) * 3 + j][q]);
+                let mut h = [[0.0; 3]; 3];
+                for k in 0..nn {
+                    let gk = grad(k);
+                    for i in 0..3 {
+                        for j in 0..3 {
+                            h[i][j] += x[k][i] * gk[j];
+                        }
+                    }
+                }
+                let tr = h[0][0] + h[1][1] + h[2][2];
+                let mut sig = [[0.0; 3]; 3];
+                for i in 0..3 {
+                    for j in 0..3 {
+                        sig[i][j] = mu * (h[i][j] + h[j][i]) + if i == j { lambda * tr } else { 0.0 };
+                    }
+                }
+                let v = self.cell_volume[p];
+                for k in 0..nn {
+                    let gk = grad(k);
+                    for i in 0..3 {
+                        y[k][i] += v * (sig[i][0] * gk[0] + sig[i][1] * gk[1] + sig[i][2] * gk[2]);
+                    }
+                }
+                let mut d = x[8 + p];
+                for k in 0..nn {
+                    let psi = self.psi[g * nn + k][q];
+                    d = math::sub(d, math::scale(x[k], psi));
+                }
+                y[8 + p] = math::add(y[8 + p], math::scale(d, self.stab_k));
+                for k in 0..nn {
+                    let psi = self.psi[g * nn + k][q];
+                    y[k] = math::sub(y[k], math::scale(d, self.stab_k * psi));
+                }
+            }
+            let mut norm2 = 0.0;
+            for k in 0..nn {
+                let inv = if self.mass[k] > 0.0 { 1.0 / self.mass[k] } else { 0.0 };
+                y[k] = math::scale(y[k], inv);
+                norm2 += math::dot(y[k], y[k]);
+            }
+            let xn = x.iter().map(|v| math::dot(*v, *v)).sum::<f64>().sqrt();
+            let yn = norm2.sqrt();
+            if !(yn > 0.0) {
+                return f64::INFINITY;
+            }
+            eig = yn / xn;
+            for k in 0..nn {
+                x[k] = math::scale(y[k], 1.0 / yn);
+            }
+        }
+        2.0 / eig.sqrt()
     }
 
     /// Transfers the element's state to the particles (Eqs. 29-30): kinematics by
