@@ -93,7 +93,7 @@ pub struct RunArgs {
     /// Simulated end time (s), overriding time.end_time.
     #[arg(long, value_name = "SECONDS")]
     pub end_time: Option<f64>,
-    /// Output folder [default: out/<scenario name>].
+    /// Output folder [default: `out/SCENARIO-NAME`].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Write a VTK frame every N output frames (0: none).
