@@ -3,6 +3,7 @@
 
 pub mod bench;
 pub mod cli;
+mod crack_output;
 mod progress;
 pub mod run;
 pub mod shape_functions;

@@ -76,6 +76,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
     let wall_secs = start.elapsed().as_secs_f64();
     history.finish()?;
     vtk.finish(&sim)?;
+    crate::crack_output::write(&out, &sim)?;
     let status = match &result {
         Ok(()) => "completed".to_string(),
         Err(e) => format!("failed: {e}"),

@@ -45,6 +45,9 @@ fn headless_run_writes_history_summary_and_vtk() {
         let vtu = std::fs::read_to_string(out.join(f)).expect("vtu");
         assert!(vtu.contains("NumberOfPoints=\"189\" NumberOfCells=\"80\"") && vtu.contains("Name=\"plastic_strain\""));
     }
+    for f in ["cracks_reference.obj", "cracks_deformed.obj", "cracks_reference.vtu", "cracks_deformed.vtu"] {
+        assert!(out.join(f).is_file(), "{f} is written");
+    }
     let leftovers: Vec<_> = std::fs::read_dir(&out)
         .expect("dir")
         .filter_map(|e| e.ok())

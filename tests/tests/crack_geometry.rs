@@ -74,15 +74,15 @@ fn a_crack_across_the_whole_section_separates_the_bar() {
     sim.advance_to(0.004, |_| {}).expect("run");
     let before = sim.reaction("xmax").expect("set")[0];
     let x = 3.4;
-    let plane =
-        vec![[[x, -1.0, -1.0], [x, 3.0, -1.0], [x, 3.0, 3.0]], [[x, -1.0, -1.0], [x, 3.0, 3.0], [x, -1.0, 3.0]]];
     let section: Vec<usize> = (0..sim.model.mesh.elements.len())
         .filter(|&e| (sim.model.mesh.element_coords(e)[0][0] - 3.0).abs() < 1e-9)
         .collect();
     assert_eq!(section.len(), 4);
+    let mut crack = None;
     for &e in &section {
-        sim.enrich_element(e).expect("enrich");
-        sim.set_patch_cracks(e, plane.clone()).expect("cut");
+        let c = sim.model.mesh.element_coords(e);
+        let centre = [x, 0.5 * (c[0][1] + c[6][1]), 0.5 * (c[0][2] + c[6][2])];
+        crack = Some(sim.cut_with_plane(crack, e, centre, [1.0, 0.0, 0.0]).expect("cut"));
     }
     // No shape function spans the crack.
     let parts = sim.particles();
@@ -111,6 +111,17 @@ fn a_crack_across_the_whole_section_separates_the_bar() {
     })
     .expect("run");
     let after = sum / count as f64;
+    // The two faces of the crack have come apart: the pulled half moved on.
+    let faces = sim.deformed_crack_faces();
+    assert_eq!(faces.len(), 4 * 4, "4 elements, each a square section fanned into 4 triangles");
+    let mut gap = 0.0;
+    for (_, plus, minus) in &faces {
+        for k in 0..3 {
+            gap += (plus[k][0] - minus[k][0]) / (3.0 * faces.len() as f64);
+        }
+    }
+    eprintln!("separated bar: mean crack opening {gap:.4e} m");
+    assert!(gap > 1e-4, "the faces should be apart along x: {gap}");
     eprintln!("separated bar: reaction {before:.4e} N before the cut, mean {after:.4e} N after");
     assert!(before > 1e8, "the bar was loaded: {before}");
     assert!(after.abs() < 0.05 * before, "mean reaction after the cut {after} vs {before} before");

@@ -30,6 +30,8 @@ pub struct Crack {
     pub initiation_time: f64,
     /// The triangles (reference coordinates, m).
     pub triangles: Vec<[Vec3; 3]>,
+    /// The element each triangle lies in.
+    pub triangle_elements: Vec<u32>,
     /// The elements it cuts, in the order it reached them.
     pub elements: Vec<u32>,
     /// The front.

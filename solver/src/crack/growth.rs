@@ -97,6 +97,7 @@ impl Simulation {
                 id,
                 initiation_time: self.state.time,
                 triangles: Vec::new(),
+                triangle_elements: Vec::new(),
                 elements: Vec::new(),
                 front: Vec::new(),
                 merged_with: Vec::new(),
@@ -157,6 +158,79 @@ impl Simulation {
         Ok(cut)
     }
 
+    /// Cuts enriched element `e` by the plane through `centre` normal to `normal`,
+    /// as part of crack `crack` or of a new one (`None`); returns the crack's id.
+    /// For tools and tests that place cracks by hand.
+    pub fn cut_with_plane(
+        &mut self,
+        crack: Option<u32>,
+        e: usize,
+        centre: Vec3,
+        normal: Vec3,
+    ) -> Result<u32, SolverError> {
+        let id = match crack {
+            Some(id) if (id as usize) < self.state.cracks.len() => id,
+            _ => {
+                let id = self.state.cracks.len() as u32;
+                self.state.cracks.push(Crack {
+                    id,
+                    initiation_time: self.state.time,
+                    triangles: Vec::new(),
+                    triangle_elements: Vec::new(),
+                    elements: Vec::new(),
+                    front: Vec::new(),
+                    merged_with: Vec::new(),
+                    merge_time: None,
+                });
+                id
+            }
+        };
+        if self.state.patch_of[e] == NO_PATCH {
+            self.enrich(e)?;
+            self.rebuild_assembly();
+        }
+        if !self.cut_element(id, e, centre, normal, None)? {
+            return Err(SolverError::Approximation {
+                reason: format!("the plane through {centre:?} misses element {}", e + 1),
+                time: self.state.time,
+            });
+        }
+        Ok(id)
+    }
+
+    /// Every crack triangle with its two faces in the deformed configuration: each
+    /// vertex is moved by the displacement the approximation gives on that face's
+    /// side (nodes visible from a point just off the crack on that side), so the
+    /// gap between the faces is the crack's opening. `(crack id, + side, - side)`,
+    /// `+` being the side the triangle's normal points to.
+    pub fn deformed_crack_faces(&self) -> Vec<(u32, [Vec3; 3], [Vec3; 3])> {
+        let mut out = Vec::new();
+        for c in &self.state.cracks {
+            for (t, &e) in c.triangles.iter().zip(&c.triangle_elements) {
+                let patch = &self.state.patches[self.state.patch_of[e as usize] as usize];
+                let n = math::cross(math::sub(t[1], t[0]), math::sub(t[2], t[0]));
+                let ln = math::norm(n);
+                if !(ln > 0.0) {
+                    continue;
+                }
+                let n = math::scale(n, 1.0 / ln);
+                let delta = 1e-6 * self.model.element_volume(e as usize).cbrt();
+                // Points a hair inside the triangle, so edges shared with other
+                // triangles do not decide the side.
+                let centroid = math::scale(math::add(math::add(t[0], t[1]), t[2]), 1.0 / 3.0);
+                let side = |s: f64| -> [Vec3; 3] {
+                    t.map(|v| {
+                        let inner = math::add(v, math::scale(math::sub(centroid, v), 1e-6));
+                        let probe = math::add(inner, math::scale(n, s * delta));
+                        math::add(v, patch.displacement_at(probe, &self.state.u, &self.model.enrichment))
+                    })
+                };
+                out.push((c.id, side(1.0), side(-1.0)));
+            }
+        }
+        out
+    }
+
     /// Active front segments whose cone damage has reached the threshold: right
     /// after a growth pass there are none unless a front is stuck.
     pub fn stuck_front_segments(&self) -> usize {
@@ -201,6 +275,7 @@ impl Simulation {
         }
         let crack = &mut self.state.cracks[id as usize];
         crack.triangles.extend_from_slice(&tris);
+        crack.triangle_elements.extend(std::iter::repeat_n(e as u32, tris.len()));
         crack.elements.push(e as u32);
         crack.front.extend(front);
         self.state.crack_of[e] = id;

@@ -278,6 +278,21 @@ impl Patch {
         Ok(())
     }
 
+    /// The approximated displacement at `x` (m), over the nodes visible from `x`
+    /// (Shepard functions where `x` is not inside their hull, as next to a crack).
+    pub fn displacement_at(&self, x: Vec3, u: &[Vec3], params: &EnrichmentParams) -> Vec3 {
+        let mut psi = vec![0.0; self.nodes.len()];
+        let mut shepard = 0;
+        if self.eval(x, x, None, self.prior(params), &mut psi, &mut shepard).is_err() {
+            return [f64::NAN; 3];
+        }
+        let mut d = [0.0; 3];
+        for (k, &node) in self.nodes.iter().enumerate() {
+            d = math::add(d, math::scale(u[node as usize], psi[k]));
+        }
+        d
+    }
+
     /// Drops nodes whose Eq. 22 mass in this patch is below `WEAK_NODE` of a
     /// particle's (next to a crack a corner can be seen by a few particles only,
     /// with a tiny weight: its tiny mass against a normal stiffness took the stable
