@@ -83,8 +83,7 @@ impl Simulation {
         let conn = self.model.mesh.elements[e];
         debug_assert_eq!(patch.nodes[8] as usize, self.state.u.len());
         // Momentum before: the corners as they are.
-        let st = &mut self.state;
-        let scale_before: f64 = self.model.mass.iter().zip(&st.v).map(|(m, v)| m * math::norm(*v)).sum();
+        let scale_before: f64 = self.model.mass.iter().zip(&self.state.v).map(|(m, v)| m * math::norm(*v)).sum();
         let body_before = self.momentum();
         let st = &mut self.state;
         let mut p_before = [0.0; 3];

@@ -92,17 +92,7 @@ impl Simulation {
             }
             let (_, vecs) = math::symmetric_eigen(&math::sym_to_mat(&sigma));
             let n_ref = math::mul_vec(&math::transpose(&f), vecs[0]);
-            let id = self.state.cracks.len() as u32;
-            self.state.cracks.push(Crack {
-                id,
-                initiation_time: self.state.time,
-                triangles: Vec::new(),
-                triangle_elements: Vec::new(),
-                elements: Vec::new(),
-                front: Vec::new(),
-                merged_with: Vec::new(),
-                merge_time: None,
-            });
+            let id = self.new_crack();
             if self.cut_element(id, e, xd, n_ref, None)? {
                 cut += 1;
             } else {
@@ -158,6 +148,22 @@ impl Simulation {
         Ok(cut)
     }
 
+    /// Starts an empty crack initiated now; returns its id.
+    fn new_crack(&mut self) -> u32 {
+        let id = self.state.cracks.len() as u32;
+        self.state.cracks.push(Crack {
+            id,
+            initiation_time: self.state.time,
+            triangles: Vec::new(),
+            triangle_elements: Vec::new(),
+            elements: Vec::new(),
+            front: Vec::new(),
+            merged_with: Vec::new(),
+            merge_time: None,
+        });
+        id
+    }
+
     /// Cuts enriched element `e` by the plane through `centre` normal to `normal`,
     /// as part of crack `crack` or of a new one (`None`); returns the crack's id.
     /// For tools and tests that place cracks by hand.
@@ -168,28 +174,18 @@ impl Simulation {
         centre: Vec3,
         normal: Vec3,
     ) -> Result<u32, SolverError> {
-        let id = match crack {
-            Some(id) if (id as usize) < self.state.cracks.len() => id,
-            _ => {
-                let id = self.state.cracks.len() as u32;
-                self.state.cracks.push(Crack {
-                    id,
-                    initiation_time: self.state.time,
-                    triangles: Vec::new(),
-                    triangle_elements: Vec::new(),
-                    elements: Vec::new(),
-                    front: Vec::new(),
-                    merged_with: Vec::new(),
-                    merge_time: None,
-                });
-                id
-            }
+        let (id, fresh) = match crack {
+            Some(id) if (id as usize) < self.state.cracks.len() => (id, false),
+            _ => (self.new_crack(), true),
         };
         if self.state.patch_of[e] == NO_PATCH {
             self.enrich(e)?;
             self.rebuild_assembly();
         }
         if !self.cut_element(id, e, centre, normal, None)? {
+            if fresh {
+                self.state.cracks.pop();
+            }
             return Err(SolverError::Approximation {
                 reason: format!("the plane through {centre:?} misses element {}", e + 1),
                 time: self.state.time,
