@@ -1,5 +1,5 @@
-//! Command-line interface (clap). `spgcrack` with no command runs the default
-//! benchmark (the notched plate) headless.
+//! Command-line interface (clap). `spgcrack` with no command opens the explorer
+//! on the default benchmark (the notched plate) and starts it running.
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -8,7 +8,7 @@ use std::path::PathBuf;
 #[derive(Debug, Parser)]
 #[command(name = "spgcrack", version, about)]
 pub struct Cli {
-    /// What to do; with none, runs the notched-plate benchmark headless into out/notched_plate.
+    /// What to do; with none, opens the explorer on the notched-plate benchmark.
     #[command(subcommand)]
     pub command: Option<Command>,
 }
@@ -16,6 +16,10 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Open the explorer window on a scenario (the default with no command).
+    Explore(ExploreArgs),
+    /// Run a scenario headless to a time and write a picture of the 3D view (no display needed).
+    Shot(ShotArgs),
     /// Run a scenario without a window and write history.csv, summary.json and VTK files.
     Run(RunArgs),
     /// Time the hex8 elasto-plastic step on a generated block in plastic flow.
@@ -82,6 +86,79 @@ pub struct ShapeArgs {
     pub json: bool,
 }
 
+/// Arguments of `spgcrack explore`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ExploreArgs {
+    /// A scenario file (.toml) or the name of a built-in [default: notched_plate].
+    pub scenario: Option<String>,
+    /// Override a scenario value (repeatable), as for `run`.
+    #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+    pub overrides: Vec<String>,
+    /// Open paused instead of running at once.
+    #[arg(long)]
+    pub paused: bool,
+    /// Solver threads [default: all cores].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=1024))]
+    pub threads: Option<u16>,
+    /// Save a screenshot of the window to this PNG once the simulated time passes --screenshot-at, then quit.
+    #[arg(long, value_name = "FILE.png")]
+    pub screenshot: Option<PathBuf>,
+    /// Simulated time (s) for --screenshot [default: 0].
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.0)]
+    pub screenshot_at: f64,
+    /// Window size in points, WxH.
+    #[arg(long, default_value = "1400x900", value_parser = crate::shot::parse_size)]
+    pub size: [u32; 2],
+}
+
+impl Default for ExploreArgs {
+    fn default() -> Self {
+        ExploreArgs {
+            scenario: None,
+            overrides: Vec::new(),
+            paused: false,
+            threads: None,
+            screenshot: None,
+            screenshot_at: 0.0,
+            size: [1400, 900],
+        }
+    }
+}
+
+/// Arguments of `spgcrack shot`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ShotArgs {
+    /// A scenario file (.toml) or the name of a built-in.
+    pub scenario: String,
+    /// Override a scenario value (repeatable), as for `run`.
+    #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+    pub overrides: Vec<String>,
+    /// Simulated time (s) of the picture.
+    #[arg(long, value_name = "SECONDS")]
+    pub at: f64,
+    /// The PNG to write.
+    #[arg(long, value_name = "FILE.png")]
+    pub out: PathBuf,
+    /// Picture size in pixels, WxH.
+    #[arg(long, default_value = "1280x800", value_parser = crate::shot::parse_size)]
+    pub size: [u32; 2],
+    /// View direction: iso, front, top or side.
+    #[arg(long, default_value = "iso")]
+    pub view: String,
+    /// Displacement magnification.
+    #[arg(long, default_value_t = 1.0)]
+    pub magnification: f64,
+    /// Draw element edges.
+    #[arg(long)]
+    pub edges: bool,
+    /// Solver threads [default: all cores].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=1024))]
+    pub threads: Option<u16>,
+    /// No progress line.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
 /// Arguments of `spgcrack run`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct RunArgs {
@@ -144,18 +221,9 @@ pub fn main() -> std::process::ExitCode {
 /// Runs a parsed command line.
 pub fn run_cli(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        None => {
-            let args = RunArgs {
-                scenario: "notched_plate".into(),
-                overrides: Vec::new(),
-                end_time: None,
-                out: None,
-                vtk_every: 10,
-                threads: None,
-                quiet: false,
-            };
-            crate::run::run(&args).map(|_| ())
-        }
+        None => crate::explorer::run_native(&ExploreArgs::default()),
+        Some(Command::Explore(args)) => crate::explorer::run_native(&args),
+        Some(Command::Shot(args)) => crate::shot::shot(&args),
         Some(Command::Run(args)) => crate::run::run(&args).map(|_| ()),
         Some(Command::Bench(args)) => crate::bench::bench(&args),
         Some(Command::Study(Study::Convergence(args))) => crate::study::convergence(&args),

@@ -1,12 +1,18 @@
-//! The spgcrack program: command line, headless runner, benchmark. The explorer and
-//! the Rerun output join this crate later; the numerics live in `solver`.
+//! The spgcrack program: the explorer (egui/wgpu), the command line, the headless
+//! runner, offscreen pictures and the benchmark. The numerics live in `solver`.
 
 pub mod bench;
 pub mod cli;
 mod crack_output;
+pub mod explorer;
 mod progress;
+pub mod render;
 pub mod run;
+pub mod session;
 pub mod shape_functions;
+pub mod shot;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod solver_thread;
 pub mod study;
 mod summary;
 mod vtk_frames;

@@ -40,32 +40,7 @@ impl VtkFrames {
 
     fn write(&mut self, sim: &Simulation) -> std::io::Result<()> {
         let name = format!("frame_{:05}.vtu", self.pvd_len() / 3);
-        let ne = sim.model.mesh.elements.len();
-        let mut eps = Vec::with_capacity(ne);
-        let mut vm = Vec::with_capacity(ne);
-        let mut stress = Vec::with_capacity(6 * ne);
-        for e in 0..ne {
-            let s = sim.element_stress(e);
-            eps.push(sim.element_plastic_strain(e));
-            vm.push(solver::math::von_mises(&s));
-            stress.extend_from_slice(&s);
-        }
-        let disp: Vec<f64> = sim.state.u.iter().flatten().copied().collect();
-        let vel: Vec<f64> = sim.state.v.iter().flatten().copied().collect();
-        write_vtu(
-            &self.dir.join(&name),
-            &sim.positions(),
-            Cells::Hex(&sim.model.mesh.elements),
-            &[
-                Field { name: "displacement", components: 3, values: &disp },
-                Field { name: "velocity", components: 3, values: &vel },
-            ],
-            &[
-                Field { name: "plastic_strain", components: 1, values: &eps },
-                Field { name: "von_mises", components: 1, values: &vm },
-                Field { name: "stress", components: 6, values: &stress },
-            ],
-        )?;
+        write_single(&self.dir.join(&name), sim)?;
         self.written_step = Some(sim.state.step);
         let frame = self.pvd_len() / 3;
         self.pvd.add(sim.state.time, 0, &name)?;
@@ -110,4 +85,35 @@ impl VtkFrames {
     fn pvd_len(&self) -> usize {
         self.pvd.len()
     }
+}
+
+/// Writes the mesh of the current state (displacement, velocity, element plastic
+/// strain, von Mises and stress) as one `.vtu` file.
+pub fn write_single(path: &Path, sim: &Simulation) -> std::io::Result<()> {
+    let ne = sim.model.mesh.elements.len();
+    let mut eps = Vec::with_capacity(ne);
+    let mut vm = Vec::with_capacity(ne);
+    let mut stress = Vec::with_capacity(6 * ne);
+    for e in 0..ne {
+        let s = sim.element_stress(e);
+        eps.push(sim.element_plastic_strain(e));
+        vm.push(solver::math::von_mises(&s));
+        stress.extend_from_slice(&s);
+    }
+    let disp: Vec<f64> = sim.state.u.iter().flatten().copied().collect();
+    let vel: Vec<f64> = sim.state.v.iter().flatten().copied().collect();
+    write_vtu(
+        path,
+        &sim.positions(),
+        Cells::Hex(&sim.model.mesh.elements),
+        &[
+            Field { name: "displacement", components: 3, values: &disp },
+            Field { name: "velocity", components: 3, values: &vel },
+        ],
+        &[
+            Field { name: "plastic_strain", components: 1, values: &eps },
+            Field { name: "von_mises", components: 1, values: &vm },
+            Field { name: "stress", components: 6, values: &stress },
+        ],
+    )
 }

@@ -80,6 +80,7 @@ impl Simulation {
     /// Puts a prepared patch in place of element `e`: particle kinematics, masses,
     /// momentum correction.
     fn install_patch(&mut self, e: usize, patch: Patch) {
+        self.state.structure_version += 1;
         let conn = self.model.mesh.elements[e];
         debug_assert_eq!(patch.nodes[8] as usize, self.state.u.len());
         // Momentum before: the corners as they are.
@@ -146,6 +147,7 @@ impl Simulation {
     /// `e` and rebuilds its shape functions and Eq. 22 masses over what each point
     /// can now see (the visibility hook the crack growth uses).
     pub fn set_patch_cracks(&mut self, e: usize, cracks: Vec<[Vec3; 3]>) -> Result<(), SolverError> {
+        self.state.structure_version += 1;
         let i = self.state.patch_of[e];
         if i == NO_PATCH {
             return Err(SolverError::Approximation {
@@ -189,6 +191,7 @@ impl Simulation {
 
     /// Rebuilds the node-to-force-slot table and the scratch after patches changed.
     pub(crate) fn rebuild_assembly(&mut self) {
+        self.state.structure_version += 1;
         let nn = self.state.u.len();
         let ne = self.model.mesh.elements.len();
         let slots = self.model.patch_slots();

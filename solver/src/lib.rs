@@ -11,6 +11,7 @@
 mod adapt;
 pub mod crack;
 pub mod element;
+mod frame;
 pub mod io;
 pub mod material;
 pub mod math;
@@ -23,6 +24,7 @@ pub mod simd;
 mod simulation;
 mod spg;
 
+pub use frame::{Frame, FrameBuilder, FrameCrack, FrameParticles, FrameTopology};
 pub use model::Model;
 pub use output::{history_header, history_values};
 pub use simulation::{Energies, EnrichmentRecord, Simulation, SolverError, State};

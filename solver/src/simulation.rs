@@ -110,6 +110,9 @@ pub struct State {
     pub cracks: Vec<crate::crack::Crack>,
     /// For each element, the crack that cuts it, or `u32::MAX`.
     pub(crate) crack_of: Vec<u32>,
+    /// Counts changes of the approximation's structure (a patch installed or
+    /// rebuilt, a crack cut): what a viewer caches per structure is valid while it stays.
+    pub structure_version: u64,
 }
 
 /// `patch_of` value of an element that is not enriched.
@@ -198,6 +201,7 @@ impl Simulation {
             enrichment: EnrichmentRecord::default(),
             cracks: Vec::new(),
             crack_of: vec![crate::crack::growth::NO_CRACK; ne],
+            structure_version: 0,
         };
         let mut sim = Simulation {
             model,
@@ -508,6 +512,11 @@ impl Simulation {
     /// Number of enriched elements.
     pub fn enriched_elements(&self) -> usize {
         self.state.patches.len()
+    }
+
+    /// Whether element `e` is enriched with particles.
+    pub fn is_enriched(&self, e: usize) -> bool {
+        self.state.patch_of[e] != NO_PATCH
     }
 
     /// Number of SPG particles.

@@ -200,6 +200,23 @@ impl Simulation {
     /// gap between the faces is the crack's opening. `(crack id, + side, - side)`,
     /// `+` being the side the triangle's normal points to.
     pub fn deformed_crack_faces(&self) -> Vec<(u32, [Vec3; 3], [Vec3; 3])> {
+        let u = &self.state.u;
+        self.crack_face_stencils()
+            .into_iter()
+            .map(|s| {
+                let side = |k0: usize| -> [Vec3; 3] {
+                    [0, 1, 2].map(|k| math::add(s.triangle[k], stencil_displacement(&s.weights[k0 + k], u)))
+                };
+                (s.crack, side(0), side(3))
+            })
+            .collect()
+    }
+
+    /// For every crack triangle (degenerate ones skipped), the nodal weights that
+    /// give the displacement of its vertices on each side (see
+    /// [`Self::deformed_crack_faces`]). They depend on the reference geometry only,
+    /// so they stay valid while `state.structure_version` does.
+    pub fn crack_face_stencils(&self) -> Vec<CrackFaceStencil> {
         let mut out = Vec::new();
         for c in &self.state.cracks {
             for (t, &e) in c.triangles.iter().zip(&c.triangle_elements) {
@@ -214,14 +231,13 @@ impl Simulation {
                 // Points a hair inside the triangle, so edges shared with other
                 // triangles do not decide the side.
                 let centroid = math::scale(math::add(math::add(t[0], t[1]), t[2]), 1.0 / 3.0);
-                let side = |s: f64| -> [Vec3; 3] {
-                    t.map(|v| {
-                        let inner = math::add(v, math::scale(math::sub(centroid, v), 1e-6));
-                        let probe = math::add(inner, math::scale(n, s * delta));
-                        math::add(v, patch.displacement_at(probe, &self.state.u, &self.model.enrichment))
-                    })
-                };
-                out.push((c.id, side(1.0), side(-1.0)));
+                let weights: [Vec<(u32, f64)>; 6] = std::array::from_fn(|i| {
+                    let (s, v) = (if i < 3 { 1.0 } else { -1.0 }, t[i % 3]);
+                    let inner = math::add(v, math::scale(math::sub(centroid, v), 1e-6));
+                    let probe = math::add(inner, math::scale(n, s * delta));
+                    patch.weights_at(probe, &self.model.enrichment)
+                });
+                out.push(CrackFaceStencil { crack: c.id, triangle: *t, weights });
             }
         }
         out
@@ -244,6 +260,7 @@ impl Simulation {
         normal: Vec3,
         from: Option<usize>,
     ) -> Result<bool, SolverError> {
+        self.state.structure_version += 1;
         let corners = self.model.mesh.element_coords(e);
         let Some(poly) = cut_hexahedron(&corners, centre, normal) else { return Ok(false) };
         let tris = poly.triangles();
@@ -373,4 +390,28 @@ impl Simulation {
         }
         if vol > 0.0 { sum / vol } else { 0.0 }
     }
+}
+
+/// The weights that move one crack triangle's vertices with the body, per side.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CrackFaceStencil {
+    /// The crack's id.
+    pub crack: u32,
+    /// The triangle in the reference configuration (m).
+    pub triangle: [Vec3; 3],
+    /// `(node, weight)` lists: vertices 0, 1, 2 on the `+` side, then on the `-` side.
+    /// Empty where the approximation failed (the displacement is then NaN).
+    pub weights: [Vec<(u32, f64)>; 6],
+}
+
+/// `sum w_i u_i` over a stencil (NaN for an empty one).
+pub fn stencil_displacement(weights: &[(u32, f64)], u: &[Vec3]) -> Vec3 {
+    if weights.is_empty() {
+        return [f64::NAN; 3];
+    }
+    let mut d = [0.0; 3];
+    for &(node, w) in weights {
+        d = math::add(d, math::scale(u[node as usize], w));
+    }
+    d
 }

@@ -8,3 +8,4 @@ pub(crate) mod growth;
 
 pub use cut::{CutPolygon, HEX_EDGES, cut_hexahedron};
 pub use front::{Crack, FrontSegment, triangle_area};
+pub use growth::{CrackFaceStencil, stencil_displacement};

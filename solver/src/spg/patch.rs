@@ -278,19 +278,15 @@ impl Patch {
         Ok(())
     }
 
-    /// The approximated displacement at `x` (m), over the nodes visible from `x`
-    /// (Shepard functions where `x` is not inside their hull, as next to a crack).
-    pub fn displacement_at(&self, x: Vec3, u: &[Vec3], params: &EnrichmentParams) -> Vec3 {
+    /// The `(node, shape function)` pairs of the approximation at `x` (non-zero
+    /// ones); empty if it cannot be evaluated there.
+    pub fn weights_at(&self, x: Vec3, params: &EnrichmentParams) -> Vec<(u32, f64)> {
         let mut psi = vec![0.0; self.nodes.len()];
         let mut shepard = 0;
         if self.eval(x, x, None, self.prior(params), &mut psi, &mut shepard).is_err() {
-            return [f64::NAN; 3];
+            return Vec::new();
         }
-        let mut d = [0.0; 3];
-        for (k, &node) in self.nodes.iter().enumerate() {
-            d = math::add(d, math::scale(u[node as usize], psi[k]));
-        }
-        d
+        self.nodes.iter().zip(&psi).filter(|(_, p)| **p != 0.0).map(|(&n, &p)| (n, p)).collect()
     }
 
     /// Drops nodes whose Eq. 22 mass in this patch is below `WEAK_NODE` of a

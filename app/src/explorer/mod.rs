@@ -1,0 +1,475 @@
+//! The explorer: an eframe/egui window with the 3D view, a side panel of
+//! scenario, parameters, run controls and view options, live plots and a status
+//! bar. The solver runs elsewhere ([`Driver`]): on its own thread natively, inline
+//! within a step or time budget in the browser and in the UI tests.
+
+mod dialogs;
+mod history;
+mod panel;
+pub mod params;
+mod plots;
+mod view3d;
+
+pub use history::History;
+pub use params::{Params, Resolution};
+
+use crate::session::{Budget, Command, Session, Source, Status, Update};
+use dialogs::{Pending, Purpose};
+use solver::Frame;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+use web_time::Instant;
+
+/// Where the solver runs.
+pub enum Driver {
+    /// On the native solver thread.
+    #[cfg(not(target_arch = "wasm32"))]
+    Thread(crate::solver_thread::SolverThread),
+    /// In the UI's frame loop, within this budget per frame (the browser, tests).
+    Inline {
+        /// The session.
+        session: Box<Session>,
+        /// Work per UI frame.
+        budget: Budget,
+    },
+}
+
+impl Driver {
+    fn send(&mut self, command: Command) {
+        match self {
+            #[cfg(not(target_arch = "wasm32"))]
+            Driver::Thread(t) => t.send(command),
+            Driver::Inline { session, .. } => session.apply(command),
+        }
+    }
+
+    fn poll(&mut self) -> Option<Update> {
+        match self {
+            #[cfg(not(target_arch = "wasm32"))]
+            Driver::Thread(t) => t.take(),
+            Driver::Inline { session, budget } => session.advance(*budget).then(|| session.update()),
+        }
+    }
+
+    fn is_inline_running(&self) -> bool {
+        match self {
+            #[cfg(not(target_arch = "wasm32"))]
+            Driver::Thread(_) => false,
+            Driver::Inline { session, .. } => session.is_running(),
+        }
+    }
+}
+
+/// A screenshot the command line asked for: taken once the simulated time passes `at`, then the window closes.
+#[derive(Clone, Debug)]
+pub struct AutoShot {
+    /// The PNG to write.
+    pub path: PathBuf,
+    /// Simulated time (s) to wait for.
+    pub at: f64,
+}
+
+/// Where a screenshot callback leaves its outcome.
+type ShotOutcome = Arc<Mutex<Option<Result<(), String>>>>;
+
+/// Frame-rate meter of the UI.
+#[derive(Default)]
+struct Fps {
+    last: Option<Instant>,
+    /// Frames per second, smoothed.
+    rate: f64,
+    frames: u64,
+    first: Option<Instant>,
+}
+
+impl Fps {
+    fn tick(&mut self) {
+        let now = Instant::now();
+        if let Some(last) = self.last {
+            let dt = now.duration_since(last).as_secs_f64();
+            if dt > 0.0 {
+                self.rate = if self.rate > 0.0 { 0.9 * self.rate + 0.1 / dt } else { 1.0 / dt };
+            }
+        }
+        self.first.get_or_insert(now);
+        self.frames += 1;
+        self.last = Some(now);
+    }
+
+    fn average(&self) -> f64 {
+        match (self.first, self.last) {
+            (Some(a), Some(b)) if b > a => (self.frames - 1) as f64 / b.duration_since(a).as_secs_f64(),
+            _ => 0.0,
+        }
+    }
+}
+
+/// The explorer's state.
+pub struct Explorer {
+    driver: Driver,
+    /// The scenario as chosen (no panel overrides).
+    source: Source,
+    base: solver::scenario::Scenario,
+    /// The parameters on the panel.
+    pub params: Params,
+    /// The parameters the current run was built with.
+    applied: Params,
+    run_on_restart: bool,
+    frame: Option<Arc<Frame>>,
+    status: Option<Status>,
+    /// The run's history.
+    pub history: History,
+    view: view3d::View3d,
+    speed_limited: bool,
+    speed_ms_per_s: f64,
+    dialog: Option<Pending>,
+    notice: Arc<Mutex<Option<String>>>,
+    fps: Fps,
+    auto_shot: Option<AutoShot>,
+    auto_shot_state: ShotOutcome,
+    has_renderer: bool,
+}
+
+impl Explorer {
+    /// An explorer on `session` (built from `source`, no overrides), driven by `driver`.
+    /// `render_state` is egui-wgpu's (the window's or a test's); without one the 3D view says so.
+    pub fn new(driver: Driver, source: Source, render_state: Option<&egui_wgpu::RenderState>) -> Result<Self, String> {
+        let base = solver::scenario::from_text(&source.text, source.origin.clone(), source.base_dir.clone(), &[])
+            .map_err(|e| e.to_string())?
+            .scenario;
+        if let Some(rs) = render_state {
+            view3d::register(rs);
+        }
+        let params = Params::of(&base);
+        Ok(Explorer {
+            driver,
+            source,
+            applied: params.clone(),
+            params,
+            base,
+            run_on_restart: true,
+            frame: None,
+            status: None,
+            history: History::default(),
+            view: view3d::View3d::default(),
+            speed_limited: false,
+            speed_ms_per_s: 1.0,
+            dialog: None,
+            notice: Arc::new(Mutex::new(None)),
+            fps: Fps::default(),
+            auto_shot: None,
+            auto_shot_state: Arc::new(Mutex::new(None)),
+            has_renderer: render_state.is_some(),
+        })
+    }
+
+    /// Takes a screenshot at a simulated time, then closes the window.
+    pub fn with_auto_shot(mut self, shot: Option<AutoShot>) -> Self {
+        self.auto_shot = shot;
+        self
+    }
+
+    /// The latest frame received.
+    pub fn frame(&self) -> Option<&Arc<Frame>> {
+        self.frame.as_ref()
+    }
+
+    /// The latest status received.
+    pub fn status(&self) -> Option<&Status> {
+        self.status.as_ref()
+    }
+
+    /// The UI's average frame rate so far (frames per second).
+    pub fn average_fps(&self) -> f64 {
+        self.fps.average()
+    }
+
+    /// Sends a command to the solver.
+    pub fn send(&mut self, command: Command) {
+        self.driver.send(command);
+    }
+
+    /// Restarts on `source` (a new scenario: the panel takes its parameters).
+    pub fn open(&mut self, source: Source) {
+        match solver::scenario::from_text(&source.text, source.origin.clone(), source.base_dir.clone(), &[]) {
+            Ok(l) => {
+                self.base = l.scenario;
+                self.params = Params::of(&self.base);
+                self.source = source;
+                self.view.camera = None;
+                self.restart();
+            }
+            Err(e) => self.set_notice(e.to_string()),
+        }
+    }
+
+    /// Restarts with the panel's parameters.
+    pub fn restart(&mut self) {
+        let overrides = self.params.overrides(&self.base);
+        self.applied = self.params.clone();
+        let run = self.run_on_restart;
+        self.driver.send(Command::Restart { source: self.source.clone(), overrides, run });
+    }
+
+    fn set_notice(&self, text: String) {
+        if let Ok(mut n) = self.notice.lock() {
+            *n = Some(text);
+        }
+    }
+
+    /// Takes what the solver published.
+    fn receive(&mut self) {
+        if let Some(u) = self.driver.poll() {
+            if u.restarted {
+                self.history.reset(&u.frame.topology.history_header);
+            }
+            self.history.extend(u.rows);
+            self.frame = Some(u.frame);
+            self.status = Some(u.status);
+        }
+    }
+
+    fn handle_dialog(&mut self, ctx: &egui::Context) {
+        let Some((purpose, path)) = self.dialog.as_ref().and_then(Pending::poll) else { return };
+        self.dialog = None;
+        let Some(path) = path else { return };
+        match purpose {
+            Purpose::Open => match Source::from_file(&path, &self.source) {
+                Ok(s) => self.open(s),
+                Err(e) => self.set_notice(e),
+            },
+            Purpose::Screenshot => self.screenshot(ctx, path, None),
+            Purpose::History => {
+                let r = solver::io::write_atomic(&path, self.history.to_csv().as_bytes());
+                self.set_notice(match r {
+                    Ok(()) => format!("wrote {}", path.display()),
+                    Err(e) => format!("cannot write {}: {e}", path.display()),
+                });
+            }
+            Purpose::Vtk => self.driver.send(Command::ExportVtk(path)),
+        }
+    }
+
+    fn screenshot(&self, ctx: &egui::Context, path: PathBuf, done: Option<ShotOutcome>) {
+        let notice = Arc::clone(&self.notice);
+        ctx.request_screenshot(move |image| {
+            let [w, h] = image.size;
+            let rgba: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
+            let r = crate::render::offscreen::write_png(&path, [w as u32, h as u32], &rgba)
+                .map_err(|e| format!("cannot write {}: {e}", path.display()));
+            if let Ok(mut n) = notice.lock() {
+                *n = Some(match &r {
+                    Ok(()) => format!("saved {}", path.display()),
+                    Err(e) => e.clone(),
+                });
+            }
+            if let Some(done) = done
+                && let Ok(mut d) = done.lock()
+            {
+                *d = Some(r);
+            }
+        });
+    }
+
+    fn auto_shot(&mut self, ctx: &egui::Context) {
+        let Some(shot) = self.auto_shot.clone() else { return };
+        let result = self.auto_shot_state.lock().ok().and_then(|mut s| s.take());
+        if let Some(r) = result {
+            match r {
+                Ok(()) => eprintln!(
+                    "screenshot {} at t = {:.4e} s; UI average {:.1} frames/s",
+                    shot.path.display(),
+                    self.frame.as_ref().map_or(0.0, |f| f.time),
+                    self.average_fps()
+                ),
+                Err(e) => eprintln!("error: {e}"),
+            }
+            self.auto_shot = None;
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            return;
+        }
+        let reached = self.frame.as_ref().is_some_and(|f| f.time >= shot.at)
+            || self.status.as_ref().is_some_and(|s| s.finished || s.error.is_some());
+        if reached && !self.auto_shot_pending() {
+            self.screenshot(ctx, shot.path.clone(), Some(Arc::clone(&self.auto_shot_state)));
+            if let Ok(mut s) = self.auto_shot_state.lock() {
+                *s = None;
+            }
+            if let Some(s) = self.auto_shot.as_mut() {
+                s.at = f64::INFINITY;
+            }
+        }
+    }
+
+    fn auto_shot_pending(&self) -> bool {
+        self.auto_shot.as_ref().is_some_and(|s| s.at.is_infinite())
+    }
+
+    /// Draws the whole UI (the window's and the tests' entry point).
+    pub fn ui(&mut self, ui: &mut egui::Ui) {
+        self.fps.tick();
+        let ctx = ui.ctx().clone();
+        self.receive();
+        self.handle_dialog(&ctx);
+        self.auto_shot(&ctx);
+        self.top_bar(ui);
+        self.status_bar(ui);
+        egui::Panel::left("controls").resizable(true).default_size(300.0).show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| self.side_panel(ui));
+        });
+        egui::Panel::bottom("plots").resizable(false).show(ui, |ui| {
+            plots::show(ui, &self.history, 160.0);
+        });
+        egui::CentralPanel::no_frame().show(ui, |ui| match (&self.frame, self.has_renderer) {
+            (Some(frame), true) => {
+                let frame = Arc::clone(frame);
+                self.view.show(ui, &frame);
+            }
+            (_, false) => {
+                ui.centered_and_justified(|ui| ui.label("The 3D view needs the wgpu renderer."));
+            }
+            (None, true) => {
+                ui.centered_and_justified(|ui| ui.label("Starting the solver..."));
+            }
+        });
+        if self.driver.is_inline_running() || self.dialog.is_some() || self.auto_shot.is_some() {
+            ctx.request_repaint();
+        } else if self.status.as_ref().is_some_and(|s| s.running) {
+            // Between solver updates the view still turns smoothly under the mouse
+            // (input repaints at once); this keeps the clock and plots ticking.
+            ctx.request_repaint_after(std::time::Duration::from_millis(33));
+        }
+    }
+
+    fn top_bar(&mut self, ui: &mut egui::Ui) {
+        egui::Panel::top("menu").show(ui, |ui| {
+            ui.horizontal(|ui| {
+                ui.strong("spgcrack");
+                ui.separator();
+                let idle = self.dialog.is_none();
+                if ui.add_enabled(idle, egui::Button::new("Open...")).clicked() {
+                    self.dialog = Some(Pending::open(Purpose::Open));
+                }
+                if ui.add_enabled(idle, egui::Button::new("Save screenshot...")).clicked() {
+                    self.dialog = Some(Pending::open(Purpose::Screenshot));
+                }
+                if ui.add_enabled(idle, egui::Button::new("Export CSV...")).clicked() {
+                    self.dialog = Some(Pending::open(Purpose::History));
+                }
+                if ui.add_enabled(idle, egui::Button::new("Export VTK...")).clicked() {
+                    self.dialog = Some(Pending::open(Purpose::Vtk));
+                }
+                let notice = self.notice.lock().ok().and_then(|n| n.clone());
+                if let Some(n) = notice {
+                    ui.separator();
+                    ui.label(n);
+                    if ui.small_button("x").clicked()
+                        && let Ok(mut n) = self.notice.lock()
+                    {
+                        *n = None;
+                    }
+                }
+            });
+        });
+    }
+
+    fn status_bar(&mut self, ui: &mut egui::Ui) {
+        egui::Panel::bottom("status").show(ui, |ui| {
+            ui.horizontal(|ui| {
+                let (Some(f), Some(s)) = (&self.frame, &self.status) else {
+                    ui.label("starting...");
+                    return;
+                };
+                let state = if s.error.is_some() {
+                    "stopped"
+                } else if s.finished {
+                    "finished"
+                } else if s.running {
+                    "running"
+                } else {
+                    "paused"
+                };
+                ui.label(format!("{state}  t = {:.3} / {:.1} ms", f.time * 1e3, s.end_time * 1e3));
+                ui.separator();
+                ui.label(format!("dt = {:.3e} s", f.dt));
+                ui.separator();
+                ui.label(match &self.driver {
+                    Driver::Inline { budget: Budget::Steps(n), .. } => format!("{n} steps/frame"),
+                    _ => format!("{:.0} steps/s", s.steps_per_second),
+                });
+                ui.separator();
+                ui.label(format!("step {}", f.step));
+                ui.separator();
+                ui.label(format!("{} enriched, {} particles", f.enriched_elements(), f.particles.reference.len()));
+                ui.separator();
+                ui.label(format!(
+                    "{} cracks, {} triangles, {:.1} m^2",
+                    f.cracks.len(),
+                    f.crack_triangles(),
+                    f.crack_area
+                ));
+                if !matches!(self.driver, Driver::Inline { budget: Budget::Steps(_), .. }) {
+                    ui.separator();
+                    ui.label(format!("UI {:.0} fps", self.fps.rate));
+                }
+            });
+        });
+    }
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+impl eframe::App for Explorer {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        Explorer::ui(self, ui);
+    }
+}
+
+/// Opens the explorer window (`spgcrack` with no arguments, `spgcrack explore`).
+#[cfg(not(target_arch = "wasm32"))]
+pub fn run_native(args: &crate::cli::ExploreArgs) -> anyhow::Result<()> {
+    let name = args.scenario.clone().unwrap_or_else(|| "notched_plate".into());
+    let source = match Source::builtin(name.trim_end_matches(".toml")) {
+        Some(s) if !std::path::Path::new(&name).is_file() => s,
+        _ => Source::from_file(std::path::Path::new(&name), &Source::builtin("notched_plate").expect("built-in"))
+            .map_err(anyhow::Error::msg)?,
+    };
+    let threads = args.threads.map(usize::from);
+    let mut session = Session::new(&source, &args.overrides, threads).map_err(anyhow::Error::msg)?;
+    if !args.paused {
+        session.apply(Command::Run);
+    }
+    let [w, h] = args.size;
+    let options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default().with_title("spgcrack").with_inner_size([w as f32, h as f32]),
+        renderer: eframe::Renderer::Wgpu,
+        ..Default::default()
+    };
+    let shot = args.screenshot.clone().map(|path| AutoShot { path, at: args.screenshot_at });
+    let overrides = args.overrides.clone();
+    eframe::run_native(
+        "spgcrack",
+        options,
+        Box::new(move |cc| {
+            let ctx = cc.egui_ctx.clone();
+            let thread = crate::solver_thread::SolverThread::spawn(session, move || ctx.request_repaint())?;
+            let mut app = Explorer::new(Driver::Thread(thread), source, cc.wgpu_render_state.as_ref())?;
+            if !overrides.is_empty() {
+                // The panel shows the values the run was built with.
+                if let Ok(l) =
+                    solver::scenario::from_text(&app.source.text, app.source.origin.clone(), None, &overrides)
+                {
+                    app.params = Params::of(&l.scenario);
+                    app.applied = app.params.clone();
+                }
+            }
+            Ok(Box::new(app.with_auto_shot(shot)))
+        }),
+    )
+    .map_err(|e| {
+        anyhow::anyhow!(
+            "cannot open the explorer window: {e}\n\
+             (no display? `spgcrack run SCENARIO` and `spgcrack shot SCENARIO` work headless, \
+             or run the window under `xvfb-run -a`)"
+        )
+    })
+}

@@ -1,0 +1,173 @@
+//! The side panel: scenario picker, run controls, parameters and view options.
+
+use super::{Explorer, Resolution};
+use crate::render::{Colormap, ParticleColour, StrainRange, ViewPreset};
+use crate::session::{Command, Source};
+use egui::{Color32, RichText, Slider};
+
+impl Explorer {
+    pub(super) fn side_panel(&mut self, ui: &mut egui::Ui) {
+        ui.add_space(4.0);
+        self.scenario_picker(ui);
+        ui.separator();
+        self.run_controls(ui);
+        if let Some(e) = self.status.as_ref().and_then(|s| s.error.clone()) {
+            ui.label(RichText::new(e).color(Color32::from_rgb(220, 60, 60)));
+        }
+        if let Some(m) = self.status.as_ref().and_then(|s| s.message.clone()) {
+            ui.label(m);
+        }
+        ui.separator();
+        self.parameters(ui);
+        ui.separator();
+        self.view_options(ui);
+    }
+
+    fn scenario_picker(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Scenario");
+        let current = self.status.as_ref().map_or_else(String::new, |s| s.name.clone());
+        let mut chosen = None;
+        egui::ComboBox::from_id_salt("scenario").width(260.0).selected_text(&current).show_ui(ui, |ui| {
+            for (name, text) in solver::scenario::BUILTINS {
+                let title = text.lines().find_map(|l| l.strip_prefix("name = ")).unwrap_or(name).trim_matches('"');
+                if ui.selectable_label(self.source.origin == format!("built-in {name}"), title).clicked() {
+                    chosen = Source::builtin(name);
+                }
+            }
+        });
+        if let Some(s) = chosen {
+            self.open(s);
+        }
+        ui.label(RichText::new(&self.source.origin).small().weak());
+    }
+
+    fn run_controls(&mut self, ui: &mut egui::Ui) {
+        let running = self.status.as_ref().is_some_and(|s| s.running);
+        let finished = self.status.as_ref().is_some_and(|s| s.finished);
+        ui.horizontal(|ui| {
+            if running {
+                if ui.button("Pause").clicked() {
+                    self.send(Command::Pause);
+                }
+            } else if ui.add_enabled(!finished, egui::Button::new("Run")).clicked() {
+                self.send(Command::Run);
+            }
+            if ui.add_enabled(!running && !finished, egui::Button::new("Step")).clicked() {
+                self.send(Command::Step);
+            }
+            if ui.button("Restart").clicked() {
+                self.run_on_restart = running || !finished;
+                self.restart();
+            }
+        });
+        ui.horizontal(|ui| {
+            let before = (self.speed_limited, self.speed_ms_per_s);
+            ui.checkbox(&mut self.speed_limited, "Limit speed");
+            ui.add_enabled(
+                self.speed_limited,
+                Slider::new(&mut self.speed_ms_per_s, 0.01..=100.0).logarithmic(true).suffix(" ms/s"),
+            );
+            if before != (self.speed_limited, self.speed_ms_per_s) {
+                let speed = self.speed_limited.then_some(self.speed_ms_per_s * 1e-3);
+                self.send(Command::SetSpeed(speed));
+            }
+        });
+    }
+
+    fn parameters(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Parameters");
+        let before = (self.params.adapt_threshold, self.params.crack_threshold);
+        let p = &mut self.params;
+        ui.label("Adaptivity threshold (plastic strain)");
+        ui.add(Slider::new(&mut p.adapt_threshold, 1e-4..=0.05).logarithmic(true).max_decimals(5));
+        ui.label("Crack threshold (damage)");
+        ui.add(Slider::new(&mut p.crack_threshold, 1e-4..=0.1).logarithmic(true).max_decimals(5));
+        if before != (p.adapt_threshold, p.crack_threshold) {
+            // The crack threshold may not fall below the adaptivity threshold.
+            if p.crack_threshold < p.adapt_threshold {
+                p.crack_threshold = p.adapt_threshold;
+            }
+            let (adapt, crack) = (p.adapt_threshold, p.crack_threshold);
+            self.applied.adapt_threshold = adapt;
+            self.applied.crack_threshold = crack;
+            self.send(Command::SetThresholds { adapt, crack });
+        }
+        let p = &mut self.params;
+        ui.label("Particles per axis (restart)");
+        ui.add(Slider::new(&mut p.particles_per_axis, 2..=6));
+        ui.label("Yield stress (restart)");
+        ui.add(Slider::new(&mut p.yield_stress_mpa, 50.0..=1000.0).suffix(" MPa"));
+        ui.label("Loading velocity (restart)");
+        ui.add(Slider::new(&mut p.velocity, 0.1..=50.0).logarithmic(true).suffix(" m/s"));
+        ui.label("Mesh resolution (restart)");
+        match &mut p.resolution {
+            Resolution::Factor(f) => {
+                ui.add(Slider::new(f, 1..=3).prefix("x"));
+            }
+            Resolution::BarsK(k) => {
+                ui.add(Slider::new(k, 2..=8).suffix(" elements across"));
+            }
+            Resolution::Fixed => {
+                ui.label(RichText::new("fixed by the mesh file").weak());
+            }
+        }
+        if self.params.needs_restart(&self.applied) {
+            ui.horizontal(|ui| {
+                ui.label(RichText::new("Changes need a restart.").color(Color32::from_rgb(230, 160, 40)));
+                if ui.button("Restart now").clicked() {
+                    self.run_on_restart = true;
+                    self.restart();
+                }
+            });
+        }
+    }
+
+    fn view_options(&mut self, ui: &mut egui::Ui) {
+        ui.heading("View");
+        let o = &mut self.view.options;
+        ui.horizontal(|ui| {
+            ui.label("Magnification");
+            ui.add(Slider::new(&mut o.magnification, 0.0..=50.0).logarithmic(true).suffix(" x"));
+        });
+        ui.horizontal(|ui| {
+            ui.checkbox(&mut o.particles, "Particles");
+            ui.checkbox(&mut o.cracks, "Cracks");
+            ui.checkbox(&mut o.edges, "Edges");
+        });
+        ui.horizontal(|ui| {
+            ui.label("Particles by");
+            ui.selectable_value(&mut o.particle_colour, ParticleColour::PlasticStrain, "strain");
+            ui.selectable_value(&mut o.particle_colour, ParticleColour::Group, "group");
+        });
+        ui.horizontal(|ui| {
+            ui.label("Colormap");
+            for c in Colormap::ALL {
+                ui.selectable_value(&mut o.colormap, c, c.name());
+            }
+        });
+        ui.horizontal(|ui| {
+            let mut fixed = matches!(o.range, StrainRange::Fixed(..));
+            ui.checkbox(&mut fixed, "Fixed range");
+            match (fixed, &mut o.range) {
+                (true, StrainRange::Fixed(lo, hi)) => {
+                    ui.add(egui::DragValue::new(lo).speed(1e-4).range(0.0..=*hi).max_decimals(4));
+                    ui.add(egui::DragValue::new(hi).speed(1e-4).range(*lo..=10.0).max_decimals(4));
+                }
+                (true, r) => *r = StrainRange::Fixed(0.0, 0.01),
+                (false, r) => *r = StrainRange::Auto,
+            }
+        });
+        ui.horizontal(|ui| {
+            for (preset, name) in ViewPreset::ALL {
+                if ui.button(name).clicked()
+                    && let Some(f) = self.frame.clone()
+                {
+                    self.view.reset(&f, preset);
+                }
+            }
+        });
+        ui.label(
+            RichText::new("Drag: orbit · shift/right drag: pan · scroll: zoom · double-click: reset").small().weak(),
+        );
+    }
+}

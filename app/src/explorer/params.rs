@@ -1,0 +1,148 @@
+//! The parameters the side panel edits, read from a scenario and turned back
+//! into `--set` overrides. Thresholds apply while running; the rest need a restart.
+
+use solver::scenario::{BoundaryKind, MeshSpec, Scenario};
+
+/// What the mesh-resolution slider means for the scenario's mesh.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Resolution {
+    /// A generated plate or block: every cell count (and the notch geometry) times this factor.
+    Factor(usize),
+    /// The jointed bars: elements across each bar (k).
+    BarsK(usize),
+    /// A mesh file: fixed.
+    Fixed,
+}
+
+/// The editable parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Params {
+    /// Enrichment threshold on average plastic strain (-).
+    pub adapt_threshold: f64,
+    /// Crack threshold on cone damage (-).
+    pub crack_threshold: f64,
+    /// Particles per axis of an enriched element (2 to 6).
+    pub particles_per_axis: usize,
+    /// Initial yield stress (MPa).
+    pub yield_stress_mpa: f64,
+    /// Loading speed (m/s): the magnitude of every non-zero prescribed velocity.
+    pub velocity: f64,
+    /// Mesh resolution.
+    pub resolution: Resolution,
+}
+
+impl Params {
+    /// The parameters of `sc` (resolution factor 1 for generated meshes).
+    pub fn of(sc: &Scenario) -> Params {
+        let velocity = sc
+            .boundary
+            .iter()
+            .filter(|b| b.kind == BoundaryKind::Velocity)
+            .map(|b| b.velocity.abs())
+            .fold(0.0, f64::max);
+        Params {
+            adapt_threshold: sc.enrichment.adapt_threshold,
+            crack_threshold: sc.crack.threshold,
+            particles_per_axis: sc.enrichment.particles_per_axis,
+            yield_stress_mpa: sc.material.yield_stress / 1e6,
+            velocity,
+            resolution: match &sc.mesh {
+                MeshSpec::Block(_) | MeshSpec::NotchedPlate(_) => Resolution::Factor(1),
+                MeshSpec::JointedBars(b) => Resolution::BarsK(b.k),
+                MeshSpec::File { .. } => Resolution::Fixed,
+            },
+        }
+    }
+
+    /// Whether going from `applied` to `self` needs a restart (anything but the thresholds).
+    pub fn needs_restart(&self, applied: &Params) -> bool {
+        self.particles_per_axis != applied.particles_per_axis
+            || self.yield_stress_mpa != applied.yield_stress_mpa
+            || self.velocity != applied.velocity
+            || self.resolution != applied.resolution
+    }
+
+    /// The overrides that turn `base` (the scenario as loaded) into these parameters.
+    pub fn overrides(&self, base: &Scenario) -> Vec<String> {
+        let mut o = vec![
+            format!("enrichment.adapt_threshold={:e}", self.adapt_threshold),
+            format!("crack.threshold={:e}", self.crack_threshold),
+            format!("enrichment.particles_per_axis={}", self.particles_per_axis),
+            format!("material.yield_stress={:e}", self.yield_stress_mpa * 1e6),
+        ];
+        for (i, b) in base.boundary.iter().enumerate() {
+            if b.kind == BoundaryKind::Velocity && b.velocity != 0.0 {
+                o.push(format!("boundary.{i}.velocity={:e}", b.velocity.signum() * self.velocity));
+            }
+        }
+        let list = |v: &[usize]| format!("[{}]", v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", "));
+        match (&base.mesh, self.resolution) {
+            (MeshSpec::Block(m), Resolution::Factor(f)) if f != 1 => {
+                o.push(format!("mesh.cells={}", list(&m.cells.map(|c| c * f))));
+            }
+            (MeshSpec::NotchedPlate(m), Resolution::Factor(f)) if f != 1 => {
+                // Through the thickness the cell count stays: the notches are planar.
+                o.push(format!("mesh.cells={}", list(&[m.cells[0] * f, m.cells[1] * f, m.cells[2]])));
+                o.push(format!("mesh.notch_depth_cells={}", m.notch_depth_cells * f));
+                o.push(format!("mesh.left_notch_row={}", m.left_notch_row * f));
+                o.push(format!("mesh.right_notch_row={}", m.right_notch_row * f));
+            }
+            (MeshSpec::JointedBars(_), Resolution::BarsK(k)) => o.push(format!("mesh.k={k}")),
+            _ => {}
+        }
+        o
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plate() -> solver::scenario::LoadedScenario {
+        solver::scenario::load("notched_plate", &[]).expect("built-in")
+    }
+
+    #[test]
+    fn the_overrides_of_unchanged_parameters_give_back_the_scenario() {
+        for name in ["notched_plate", "jointed_bars", "tension_bar"] {
+            let l = solver::scenario::load(name, &[]).expect("built-in");
+            let p = Params::of(&l.scenario);
+            let again = solver::scenario::from_text(&l.text, l.origin.clone(), None, &p.overrides(&l.scenario))
+                .expect("valid overrides");
+            assert_eq!(again.scenario, l.scenario, "{name}");
+        }
+    }
+
+    #[test]
+    fn a_doubled_plate_keeps_its_notches_where_they_were() {
+        let l = plate();
+        let mut p = Params::of(&l.scenario);
+        p.resolution = Resolution::Factor(2);
+        p.velocity = 2.0;
+        let s = solver::scenario::from_text(&l.text, l.origin.clone(), None, &p.overrides(&l.scenario))
+            .expect("valid")
+            .scenario;
+        let MeshSpec::NotchedPlate(m) = &s.mesh else { panic!("still a plate") };
+        let MeshSpec::NotchedPlate(m0) = &l.scenario.mesh else { panic!("a plate") };
+        assert_eq!(m.cells, [46, 68, 2]);
+        let y = |row: usize, m: &solver::mesh::PlateParams| row as f64 * m.height / m.cells[1] as f64;
+        assert_eq!(y(m.left_notch_row, m), y(m0.left_notch_row, m0));
+        assert_eq!(y(m.right_notch_row, m), y(m0.right_notch_row, m0));
+        assert_eq!(m.notch_depth_cells as f64 / m.cells[0] as f64, m0.notch_depth_cells as f64 / m0.cells[0] as f64);
+        let v: Vec<f64> = s.boundary.iter().map(|b| b.velocity).collect();
+        assert_eq!(v, vec![-2.0, 2.0]);
+        assert!(p.needs_restart(&Params::of(&l.scenario)));
+    }
+
+    #[test]
+    fn only_thresholds_change_without_a_restart() {
+        let l = plate();
+        let a = Params::of(&l.scenario);
+        let mut b = a.clone();
+        b.adapt_threshold *= 0.5;
+        b.crack_threshold *= 2.0;
+        assert!(!b.needs_restart(&a));
+        b.particles_per_axis = 3;
+        assert!(b.needs_restart(&a));
+    }
+}

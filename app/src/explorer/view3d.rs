@@ -1,0 +1,154 @@
+//! The 3D view in the window: camera interaction, the paint callback that draws
+//! the scene with [`SceneRenderer`], and the colorbar legend on top.
+
+use crate::render::{Camera, Scene, SceneRenderer, ViewOptions, ViewPreset};
+use egui::{Color32, Rect, Sense, Stroke, pos2, vec2};
+use solver::Frame;
+use std::sync::Arc;
+
+/// The view's state between frames.
+pub struct View3d {
+    /// The camera (fitted to the first frame).
+    pub camera: Option<Camera>,
+    /// What to draw.
+    pub options: ViewOptions,
+    scene: Arc<Scene>,
+    generation: u64,
+    built_for: Option<(u64, f64, ViewOptions)>,
+}
+
+impl Default for View3d {
+    fn default() -> Self {
+        View3d {
+            camera: None,
+            options: ViewOptions::default(),
+            scene: Arc::new(Scene::default()),
+            generation: 0,
+            built_for: None,
+        }
+    }
+}
+
+/// Registers the renderer with egui-wgpu (once per render state).
+pub fn register(render_state: &egui_wgpu::RenderState) {
+    // A GPU error is reported, not a crash: the view may then stay blank.
+    render_state.device.on_uncaptured_error(std::sync::Arc::new(|e| eprintln!("error: graphics: {e}")));
+    let renderer = SceneRenderer::new(&render_state.device, render_state.target_format);
+    render_state.renderer.write().callback_resources.insert(renderer);
+}
+
+struct ViewCallback {
+    scene: Arc<Scene>,
+    generation: u64,
+    camera: Camera,
+    size: [u32; 2],
+}
+
+impl egui_wgpu::CallbackTrait for ViewCallback {
+    fn prepare(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        _screen: &egui_wgpu::ScreenDescriptor,
+        encoder: &mut wgpu::CommandEncoder,
+        resources: &mut egui_wgpu::CallbackResources,
+    ) -> Vec<wgpu::CommandBuffer> {
+        if let Some(r) = resources.get_mut::<SceneRenderer>() {
+            r.render_if_changed(device, queue, encoder, (&self.scene, self.generation), &self.camera, self.size);
+        }
+        Vec::new()
+    }
+
+    fn paint(
+        &self,
+        _info: egui::PaintCallbackInfo,
+        pass: &mut wgpu::RenderPass<'static>,
+        resources: &egui_wgpu::CallbackResources,
+    ) {
+        if let Some(r) = resources.get::<SceneRenderer>() {
+            r.blit(pass);
+        }
+    }
+}
+
+impl View3d {
+    /// Fits the camera to `frame` from `preset`.
+    pub fn reset(&mut self, frame: &Frame, preset: ViewPreset) {
+        let (lo, hi) = frame.bounds();
+        self.camera = Some(Camera::fit(lo, hi, preset));
+    }
+
+    /// Shows the view of `frame` filling `ui`'s remaining space.
+    pub fn show(&mut self, ui: &mut egui::Ui, frame: &Frame) {
+        let rect = ui.available_rect_before_wrap();
+        let response = ui.allocate_rect(rect, Sense::click_and_drag());
+        if self.camera.is_none() || response.double_clicked() {
+            self.reset(frame, ViewPreset::Iso);
+        }
+        let Some(camera) = self.camera.as_mut() else { return };
+        let h = rect.height().max(1.0);
+        let d = response.drag_delta() / h;
+        let pan = response.dragged_by(egui::PointerButton::Secondary)
+            || response.dragged_by(egui::PointerButton::Middle)
+            || (response.dragged_by(egui::PointerButton::Primary) && ui.input(|i| i.modifiers.shift));
+        if pan {
+            camera.pan(d.x, d.y);
+        } else if response.dragged_by(egui::PointerButton::Primary) {
+            camera.orbit(d.x, d.y);
+        }
+        if response.hovered() {
+            let (scroll, zoom) = ui.input(|i| (i.smooth_scroll_delta.y, i.zoom_delta()));
+            camera.zoom(zoom * (scroll / 400.0).exp());
+        }
+        let camera = *camera;
+        let key = (frame.step, frame.time, self.options);
+        if self.built_for != Some(key) {
+            let mut scene = Arc::try_unwrap(std::mem::take(&mut self.scene)).unwrap_or_default();
+            scene.rebuild(frame, &self.options);
+            self.scene = Arc::new(scene);
+            self.built_for = Some(key);
+            self.generation += 1;
+        }
+        let ppp = ui.ctx().pixels_per_point();
+        let size = [(rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32];
+        ui.painter().add(egui_wgpu::Callback::new_paint_callback(
+            rect,
+            ViewCallback { scene: Arc::clone(&self.scene), generation: self.generation, camera, size },
+        ));
+        self.legend(ui, rect, frame);
+    }
+
+    fn legend(&self, ui: &egui::Ui, view: Rect, frame: &Frame) {
+        let (lo, hi) = self.options.strain_range(frame);
+        let bar =
+            Rect::from_min_size(view.right_top() + vec2(-74.0, 34.0), vec2(18.0, (view.height() * 0.4).min(260.0)));
+        let painter = ui.painter_at(view);
+        let n = 48;
+        for i in 0..n {
+            let t = i as f32 / (n - 1) as f32;
+            let c = self.options.colormap.sample(t);
+            let y1 = bar.bottom() - bar.height() * i as f32 / n as f32;
+            let y0 = bar.bottom() - bar.height() * (i + 1) as f32 / n as f32;
+            painter.rect_filled(
+                Rect::from_min_max(pos2(bar.left(), y0), pos2(bar.right(), y1)),
+                0.0,
+                Color32::from_rgb(c[0], c[1], c[2]),
+            );
+        }
+        painter.rect_stroke(bar, 0.0, Stroke::new(1.0, Color32::from_gray(40)), egui::StrokeKind::Outside);
+        let font = egui::FontId::proportional(12.0);
+        let ink = Color32::from_gray(20);
+        for k in 0..=4 {
+            let t = k as f32 / 4.0;
+            let y = bar.bottom() - bar.height() * t;
+            painter.text(
+                pos2(bar.right() + 4.0, y),
+                egui::Align2::LEFT_CENTER,
+                format!("{:.4}", lo + t * (hi - lo)),
+                font.clone(),
+                ink,
+            );
+        }
+        painter.text(bar.center_top() - vec2(0.0, 8.0), egui::Align2::CENTER_BOTTOM, "plastic strain", font, ink);
+    }
+}

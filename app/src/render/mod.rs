@@ -1,0 +1,15 @@
+//! The 3D view: colormaps, the orbit camera, the scene geometry built from a
+//! [`solver::Frame`], and the wgpu renderer shared by the window (through an egui
+//! paint callback) and the offscreen `spgcrack shot` path.
+
+pub mod camera;
+pub mod colormap;
+pub mod gpu;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod offscreen;
+pub mod scene;
+
+pub use camera::{Camera, ViewPreset};
+pub use colormap::Colormap;
+pub use gpu::SceneRenderer;
+pub use scene::{ParticleColour, Scene, StrainRange, ViewOptions};

@@ -1,0 +1,218 @@
+//! The drawable geometry of a [`Frame`]: lit triangles (the boundary surface and
+//! the crack faces), round particle sprites and edge lines, built on the CPU for
+//! given [`ViewOptions`]. The GPU side ([`super::gpu`]) only uploads and draws it.
+
+use super::colormap::Colormap;
+use bytemuck::{Pod, Zeroable};
+use solver::Frame;
+
+/// What a particle's colour shows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ParticleColour {
+    /// Effective plastic strain, on the surface's colour scale.
+    #[default]
+    PlasticStrain,
+    /// The enriched element (group) it belongs to.
+    Group,
+}
+
+/// The strain range the colours span.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum StrainRange {
+    /// 0 to the frame's largest plastic strain.
+    #[default]
+    Auto,
+    /// A fixed range (-).
+    Fixed(f32, f32),
+}
+
+/// How to draw a frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ViewOptions {
+    /// Displacement magnification (-): vertices drawn at `X + s u`.
+    pub magnification: f32,
+    /// Draw the SPG particles (the faces of enriched elements are always left open).
+    pub particles: bool,
+    /// What the particles' colour shows.
+    pub particle_colour: ParticleColour,
+    /// Draw the crack faces.
+    pub cracks: bool,
+    /// Draw element edges on the surface.
+    pub edges: bool,
+    /// The colormap of plastic strain.
+    pub colormap: Colormap,
+    /// The strain range of the colormap.
+    pub range: StrainRange,
+}
+
+impl Default for ViewOptions {
+    fn default() -> Self {
+        ViewOptions {
+            magnification: 1.0,
+            particles: true,
+            particle_colour: ParticleColour::PlasticStrain,
+            cracks: true,
+            edges: false,
+            colormap: Colormap::Viridis,
+            range: StrainRange::Auto,
+        }
+    }
+}
+
+impl ViewOptions {
+    /// The strain range `(lo, hi)` used for `frame` (hi > lo).
+    pub fn strain_range(&self, frame: &Frame) -> (f32, f32) {
+        let (lo, hi) = match self.range {
+            StrainRange::Auto => (0.0, frame.max_plastic_strain()),
+            StrainRange::Fixed(lo, hi) => (lo, hi),
+        };
+        (lo, if hi > lo { hi } else { lo + 1e-3 })
+    }
+}
+
+/// The colour of crack faces (sRGB): a red that none of the strain maps use.
+pub const CRACK_COLOUR: [u8; 3] = [235, 30, 80];
+/// The colour of element edges (sRGB).
+pub const EDGE_COLOUR: [u8; 3] = [20, 20, 20];
+
+/// A lit triangle vertex.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct MeshVertex {
+    /// Position (m).
+    pub position: [f32; 3],
+    /// Unit normal (either orientation: lighting is two-sided).
+    pub normal: [f32; 3],
+    /// sRGB colour, alpha 255.
+    pub colour: [u8; 4],
+}
+
+/// A particle sprite.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct PointInstance {
+    /// Centre (m).
+    pub centre: [f32; 3],
+    /// Radius (m).
+    pub radius: f32,
+    /// sRGB colour, alpha 255.
+    pub colour: [u8; 4],
+}
+
+/// A line vertex (pairs make segments).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct LineVertex {
+    /// Position (m).
+    pub position: [f32; 3],
+    /// sRGB colour.
+    pub colour: [u8; 4],
+}
+
+/// Everything to draw for one frame.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Scene {
+    /// Triangles, three vertices each.
+    pub triangles: Vec<MeshVertex>,
+    /// Particle sprites.
+    pub points: Vec<PointInstance>,
+    /// Line segments, two vertices each.
+    pub lines: Vec<LineVertex>,
+}
+
+fn rgba(c: [u8; 3]) -> [u8; 4] {
+    [c[0], c[1], c[2], 255]
+}
+
+fn moved(x: [f32; 3], u: [f32; 3], s: f32) -> [f32; 3] {
+    [x[0] + s * u[0], x[1] + s * u[1], x[2] + s * u[2]]
+}
+
+fn normal(a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> [f32; 3] {
+    let (u, v) = (glam::Vec3::from(b) - glam::Vec3::from(a), glam::Vec3::from(c) - glam::Vec3::from(a));
+    u.cross(v).try_normalize().unwrap_or(glam::Vec3::Z).into()
+}
+
+/// A stable, well-spread colour for group `g` (golden-angle hues).
+pub fn group_colour(g: u32) -> [u8; 3] {
+    let h = (g as f32 * 0.618_034).fract() * 6.0;
+    let x = 1.0 - (h % 2.0 - 1.0).abs();
+    let (r, gr, b) = match h as u32 {
+        0 => (1.0, x, 0.0),
+        1 => (x, 1.0, 0.0),
+        2 => (0.0, 1.0, x),
+        3 => (0.0, x, 1.0),
+        4 => (x, 0.0, 1.0),
+        _ => (1.0, 0.0, x),
+    };
+    [r, gr, b].map(|c: f32| (60.0 + 180.0 * c) as u8)
+}
+
+impl Scene {
+    /// Builds the scene of `frame` as `opt` says.
+    pub fn build(frame: &Frame, opt: &ViewOptions) -> Scene {
+        let mut scene = Scene::default();
+        scene.rebuild(frame, opt);
+        scene
+    }
+
+    /// Rebuilds into the existing buffers (no allocation once they are large enough).
+    pub fn rebuild(&mut self, frame: &Frame, opt: &ViewOptions) {
+        self.triangles.clear();
+        self.points.clear();
+        self.lines.clear();
+        let topo = &frame.topology;
+        let s = opt.magnification;
+        let (lo, hi) = opt.strain_range(frame);
+        let colour = |eps: f32| rgba(opt.colormap.sample((eps - lo) / (hi - lo)));
+        let at = |n: u32| moved(topo.nodes[n as usize], frame.displacement[n as usize], s);
+        for (q, &e) in topo.quads.iter().zip(&topo.quad_element) {
+            // Enriched elements are open windows: their particles and crack faces show through.
+            if frame.enriched[e as usize] {
+                continue;
+            }
+            let p = q.map(at);
+            let c = colour(frame.element_strain[e as usize]);
+            for tri in [[0, 1, 2], [0, 2, 3]] {
+                let n = normal(p[tri[0]], p[tri[1]], p[tri[2]]);
+                for k in tri {
+                    self.triangles.push(MeshVertex { position: p[k], normal: n, colour: c });
+                }
+            }
+            if opt.edges {
+                for k in 0..4 {
+                    for v in [p[k], p[(k + 1) % 4]] {
+                        self.lines.push(LineVertex { position: v, colour: rgba(EDGE_COLOUR) });
+                    }
+                }
+            }
+        }
+        if opt.particles {
+            let pt = &frame.particles;
+            for i in 0..pt.reference.len() {
+                let c = match opt.particle_colour {
+                    ParticleColour::PlasticStrain => colour(pt.plastic_strain[i]),
+                    ParticleColour::Group => rgba(group_colour(pt.element[i])),
+                };
+                self.points.push(PointInstance {
+                    centre: moved(pt.reference[i], pt.displacement[i], s),
+                    radius: pt.radius[i],
+                    colour: c,
+                });
+            }
+        }
+        if opt.cracks {
+            for crack in &frame.cracks {
+                for side in [&crack.displacement_plus, &crack.displacement_minus] {
+                    for t in 0..crack.reference.len() / 3 {
+                        let p: [[f32; 3]; 3] = [0, 1, 2].map(|k| moved(crack.reference[3 * t + k], side[3 * t + k], s));
+                        let n = normal(p[0], p[1], p[2]);
+                        for v in p {
+                            self.triangles.push(MeshVertex { position: v, normal: n, colour: rgba(CRACK_COLOUR) });
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

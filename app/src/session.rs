@@ -1,0 +1,347 @@
+//! A solver session: one simulation, the commands that steer it, and the updates
+//! it publishes. It owns no thread: the native explorer drives it from a solver
+//! thread ([`crate::solver_thread`]), the browser and the UI tests from the UI's
+//! own frame loop, both through [`Session::apply`] and [`Session::advance`].
+
+use solver::scenario::LoadedScenario;
+use solver::{Frame, FrameBuilder, Simulation};
+use std::path::PathBuf;
+use std::sync::Arc;
+use web_time::{Duration, Instant};
+
+/// Where a scenario comes from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Source {
+    /// The scenario's TOML text.
+    pub text: String,
+    /// The file path, or `built-in NAME` (named in errors).
+    pub origin: String,
+    /// Folder that relative mesh paths are resolved against.
+    pub base_dir: Option<PathBuf>,
+}
+
+impl Source {
+    /// A built-in scenario by name.
+    pub fn builtin(name: &str) -> Option<Source> {
+        let text = solver::scenario::builtin_text(name)?;
+        Some(Source { text: text.to_string(), origin: format!("built-in {name}"), base_dir: None })
+    }
+
+    /// A scenario file (`.toml`), or a mesh file (`.inp`, `.k`) run with the
+    /// parameters of `template` (material, boundary conditions on its node sets, times).
+    pub fn from_file(path: &std::path::Path, template: &Source) -> Result<Source, String> {
+        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+        match ext.as_str() {
+            "toml" => {
+                let text =
+                    std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+                Ok(Source { text, origin: path.display().to_string(), base_dir: path.parent().map(Into::into) })
+            }
+            "inp" | "k" => {
+                let mut table: toml::Table = toml::from_str(&template.text).map_err(|e| e.to_string())?;
+                let mut mesh = toml::Table::new();
+                mesh.insert("generator".into(), "file".into());
+                mesh.insert("path".into(), path.display().to_string().into());
+                table.insert("mesh".into(), mesh.into());
+                let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+                table.insert("name".into(), name.into());
+                Ok(Source {
+                    text: toml::to_string(&table).map_err(|e| e.to_string())?,
+                    origin: path.display().to_string(),
+                    base_dir: None,
+                })
+            }
+            _ => Err(format!("{}: unknown file type (allowed: .toml scenarios, .inp or .k meshes)", path.display())),
+        }
+    }
+}
+
+/// How much work one [`Session::advance`] call may do.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Budget {
+    /// Step until this much wall time has passed (the native thread, the browser).
+    Wall(Duration),
+    /// Exactly this many steps (tests, for reproducible pictures).
+    Steps(u32),
+}
+
+/// A command from the UI to the solver.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Command {
+    /// Start or continue stepping.
+    Run,
+    /// Stop stepping.
+    Pause,
+    /// Take one step, then pause.
+    Step,
+    /// Build a new simulation from this scenario and these `--set` overrides; it
+    /// starts paused or running as `run` says.
+    Restart {
+        /// The scenario.
+        source: Source,
+        /// `key.path=value` overrides.
+        overrides: Vec<String>,
+        /// Start stepping at once.
+        run: bool,
+    },
+    /// Change the thresholds while running: adaptivity and crack (damage, -).
+    SetThresholds {
+        /// Enrichment threshold on average plastic strain (-).
+        adapt: f64,
+        /// Crack threshold on cone damage (-).
+        crack: f64,
+    },
+    /// Limit the stepping to this much simulated time per wall second (s/s); `None`: as fast as possible.
+    SetSpeed(Option<f64>),
+    /// Write the current state as a VTK file (`.vtu`).
+    ExportVtk(PathBuf),
+}
+
+/// What the session reports with each frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Status {
+    /// Scenario name.
+    pub name: String,
+    /// Where it came from.
+    pub origin: String,
+    /// The scenario text, overrides applied.
+    pub text: String,
+    /// Simulated end time (s).
+    pub end_time: f64,
+    /// Stepping now.
+    pub running: bool,
+    /// Reached the end time.
+    pub finished: bool,
+    /// The last error (a failed restart, a failed step, a failed export), readable.
+    pub error: Option<String>,
+    /// The last message that is not an error (e.g. an export written).
+    pub message: Option<String>,
+    /// Steps per wall second over the last advance calls.
+    pub steps_per_second: f64,
+    /// Current thresholds: adaptivity, crack (-).
+    pub thresholds: (f64, f64),
+}
+
+/// What the session publishes: the latest frame, the history rows recorded since
+/// the last update (none are lost when updates are merged), and the status.
+#[derive(Clone, Debug)]
+pub struct Update {
+    /// The current state.
+    pub frame: Arc<Frame>,
+    /// History rows since the previous update, in time order.
+    pub rows: Vec<Vec<f64>>,
+    /// True when this update starts a new run (the UI clears its plots).
+    pub restarted: bool,
+    /// The status.
+    pub status: Status,
+}
+
+impl Update {
+    /// Folds `newer` into `self` (latest frame and status win, rows accumulate).
+    pub fn merge(&mut self, newer: Update) {
+        if newer.restarted {
+            *self = newer;
+            return;
+        }
+        self.rows.extend(newer.rows);
+        self.frame = newer.frame;
+        self.status = newer.status;
+    }
+}
+
+/// History rows recorded per scenario output interval (for smooth plots).
+const ROWS_PER_FRAME_INTERVAL: f64 = 4.0;
+
+/// One simulation and its steering.
+pub struct Session {
+    loaded: LoadedScenario,
+    sim: Simulation,
+    frames: FrameBuilder,
+    threads: Option<usize>,
+    running: bool,
+    error: Option<String>,
+    message: Option<String>,
+    speed: Option<f64>,
+    speed_anchor: Option<(Instant, f64)>,
+    row_interval: f64,
+    next_row: f64,
+    rows: Vec<Vec<f64>>,
+    restarted: bool,
+    rate: f64,
+    dirty: bool,
+}
+
+impl Session {
+    /// Builds a session on `source` with `overrides`, paused, `threads` solver threads (`None`: all cores).
+    pub fn new(source: &Source, overrides: &[String], threads: Option<usize>) -> Result<Session, String> {
+        let loaded =
+            solver::scenario::from_text(&source.text, source.origin.clone(), source.base_dir.clone(), overrides)
+                .map_err(|e| e.to_string())?;
+        let sim = Simulation::new(&loaded, threads).map_err(|e| e.to_string())?;
+        let frames = FrameBuilder::new(&sim);
+        let row_interval = loaded.scenario.frame_interval() / ROWS_PER_FRAME_INTERVAL;
+        let rows = vec![solver::history_values(&sim)];
+        Ok(Session {
+            loaded,
+            sim,
+            frames,
+            threads,
+            running: false,
+            error: None,
+            message: None,
+            speed: None,
+            speed_anchor: None,
+            row_interval,
+            next_row: row_interval,
+            rows,
+            restarted: true,
+            rate: 0.0,
+            dirty: true,
+        })
+    }
+
+    /// The simulation (read only).
+    pub fn simulation(&self) -> &Simulation {
+        &self.sim
+    }
+
+    /// Whether the session wants [`Self::advance`] calls (running and not finished).
+    pub fn is_running(&self) -> bool {
+        self.running && !self.finished()
+    }
+
+    fn finished(&self) -> bool {
+        self.sim.state.time >= self.loaded.scenario.time.end_time
+    }
+
+    /// Applies a command. Errors (a scenario that does not load) become the status's error.
+    pub fn apply(&mut self, command: Command) {
+        self.dirty = true;
+        match command {
+            Command::Run => {
+                self.running = true;
+                self.speed_anchor = None;
+            }
+            Command::Pause => self.running = false,
+            Command::Step => {
+                self.running = false;
+                self.step_once();
+            }
+            Command::Restart { source, overrides, run } => match Session::new(&source, &overrides, self.threads) {
+                Ok(mut s) => {
+                    s.speed = self.speed;
+                    s.running = run;
+                    *self = s;
+                }
+                Err(e) => self.error = Some(e),
+            },
+            Command::SetThresholds { adapt, crack } => {
+                let mut sc = self.loaded.scenario.clone();
+                sc.enrichment.adapt_threshold = adapt;
+                sc.crack.threshold = crack;
+                match sc.validate() {
+                    Ok(()) => {
+                        self.sim.model.enrichment.adapt_threshold = adapt;
+                        self.sim.model.crack.threshold = crack;
+                        self.loaded.scenario = sc;
+                    }
+                    Err(m) => self.error = Some(m),
+                }
+            }
+            Command::SetSpeed(speed) => {
+                self.speed = speed.filter(|s| *s > 0.0 && s.is_finite());
+                self.speed_anchor = None;
+            }
+            Command::ExportVtk(path) => match crate::vtk_frames::write_single(&path, &self.sim) {
+                Ok(()) => self.message = Some(format!("wrote {}", path.display())),
+                Err(e) => self.error = Some(format!("{}: {e}", path.display())),
+            },
+        }
+    }
+
+    fn step_once(&mut self) -> bool {
+        if self.finished() {
+            return false;
+        }
+        let end = self.loaded.scenario.time.end_time;
+        let max_dt = end - self.sim.state.time;
+        if let Err(e) = self.sim.step_at_most(max_dt) {
+            self.error = Some(format!("the solver stopped at t = {:.4e} s: {e}", self.sim.state.time));
+            self.running = false;
+            return false;
+        }
+        let t = self.sim.state.time;
+        if t >= self.next_row || t >= end {
+            self.rows.push(solver::history_values(&self.sim));
+            while self.next_row <= t {
+                self.next_row += self.row_interval;
+            }
+        }
+        self.dirty = true;
+        true
+    }
+
+    /// Steps within `budget` if running; returns whether anything changed.
+    pub fn advance(&mut self, budget: Budget) -> bool {
+        if !self.is_running() {
+            if self.running && self.finished() {
+                self.running = false;
+                self.dirty = true;
+            }
+            return std::mem::take(&mut self.dirty);
+        }
+        let start = Instant::now();
+        let anchor = *self.speed_anchor.get_or_insert((start, self.sim.state.time));
+        let mut steps = 0u32;
+        loop {
+            if let Some(speed) = self.speed {
+                let allowed = anchor.1 + speed * anchor.0.elapsed().as_secs_f64();
+                if self.sim.state.time >= allowed {
+                    break;
+                }
+            }
+            if !self.step_once() {
+                break;
+            }
+            steps += 1;
+            let done = match budget {
+                Budget::Wall(d) => start.elapsed() >= d,
+                Budget::Steps(n) => steps >= n,
+            };
+            if done {
+                break;
+            }
+        }
+        let secs = start.elapsed().as_secs_f64();
+        if steps > 0 && secs > 0.0 {
+            let r = steps as f64 / secs;
+            self.rate = if self.rate > 0.0 { 0.8 * self.rate + 0.2 * r } else { r };
+        }
+        if self.finished() {
+            self.running = false;
+        }
+        std::mem::take(&mut self.dirty) || steps > 0
+    }
+
+    /// The update to publish now: a frame of the current state and the rows since the last one.
+    pub fn update(&mut self) -> Update {
+        let sc = &self.loaded.scenario;
+        Update {
+            frame: Arc::new(self.frames.capture(&self.sim)),
+            rows: std::mem::take(&mut self.rows),
+            restarted: std::mem::take(&mut self.restarted),
+            status: Status {
+                name: sc.name.clone(),
+                origin: self.loaded.origin.clone(),
+                text: self.loaded.text.clone(),
+                end_time: sc.time.end_time,
+                running: self.is_running(),
+                finished: self.finished(),
+                error: self.error.clone(),
+                message: self.message.clone(),
+                steps_per_second: self.rate,
+                thresholds: (self.sim.model.enrichment.adapt_threshold, self.sim.model.crack.threshold),
+            },
+        }
+    }
+}

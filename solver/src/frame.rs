@@ -1,0 +1,213 @@
+//! [`Frame`]: a self-contained snapshot of a simulation for viewers (the explorer's
+//! 3D view, the offscreen renderer, the Rerun recording). Plain data in `f32`, cheap
+//! to send to another thread; the parts that never change during a run (reference
+//! positions, the surface quads) are shared behind an [`Arc`].
+//!
+//! Every drawable part carries its reference position and its displacement, so a
+//! viewer can draw `X + s * u` for any displacement magnification `s`.
+
+use crate::math::Vec3;
+use crate::simulation::Simulation;
+use std::sync::Arc;
+
+/// The parts of a frame that are fixed for a model: built once per run.
+#[derive(Clone, Debug)]
+pub struct FrameTopology {
+    /// Reference positions of the mesh nodes (m).
+    pub nodes: Vec<[f32; 3]>,
+    /// Boundary quads: four node indices, counter-clockwise seen from outside.
+    pub quads: Vec<[u32; 4]>,
+    /// The element each boundary quad belongs to (0-based).
+    pub quad_element: Vec<u32>,
+    /// Element connectivity (for the element-edge overlay).
+    pub elements: Vec<[u32; 8]>,
+    /// Names of the history columns, as in `history.csv`.
+    pub history_header: Vec<String>,
+    /// Names of the reaction sets, in the history's order.
+    pub reaction_sets: Vec<String>,
+}
+
+impl FrameTopology {
+    /// The fixed parts of `sim`'s frames.
+    pub fn new(sim: &Simulation) -> Self {
+        use crate::element::HEX_FACES;
+        let mesh = &sim.model.mesh;
+        let faces = mesh.boundary_faces();
+        let quads = faces.iter().map(|&(e, f)| HEX_FACES[f as usize].map(|a| mesh.elements[e as usize][a])).collect();
+        FrameTopology {
+            nodes: mesh.nodes.iter().map(|x| x.map(|c| c as f32)).collect(),
+            quads,
+            quad_element: faces.iter().map(|&(e, _)| e).collect(),
+            elements: mesh.elements.clone(),
+            history_header: crate::history_header(sim),
+            reaction_sets: sim.model.reaction_sets.clone(),
+        }
+    }
+}
+
+/// The SPG particles of a frame, as parallel arrays.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FrameParticles {
+    /// Reference positions (m).
+    pub reference: Vec<[f32; 3]>,
+    /// Displacements (m).
+    pub displacement: Vec<[f32; 3]>,
+    /// Effective plastic strain (-).
+    pub plastic_strain: Vec<f32>,
+    /// The 0-based element each particle enriches (its group).
+    pub element: Vec<u32>,
+    /// A drawing radius (m): 0.35 of the particle spacing of its element.
+    pub radius: Vec<f32>,
+}
+
+/// One crack's surface: every triangle twice, one face per side, each moved by
+/// the displacement on its own side, so the gap between them is the opening.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FrameCrack {
+    /// The crack's id.
+    pub id: u32,
+    /// Reference vertices, three per triangle (m).
+    pub reference: Vec<[f32; 3]>,
+    /// Displacement of each vertex on the `+` side (the side the normal points to) (m).
+    pub displacement_plus: Vec<[f32; 3]>,
+    /// Displacement of each vertex on the `-` side (m).
+    pub displacement_minus: Vec<[f32; 3]>,
+}
+
+/// A snapshot of a simulation.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    /// The fixed parts.
+    pub topology: Arc<FrameTopology>,
+    /// Simulated time (s).
+    pub time: f64,
+    /// Steps taken.
+    pub step: u64,
+    /// The last step's size (s).
+    pub dt: f64,
+    /// Nodal displacements (m).
+    pub displacement: Vec<[f32; 3]>,
+    /// Effective plastic strain of each element (-): its Gauss points' mean, or
+    /// its particles' mean once enriched.
+    pub element_strain: Vec<f32>,
+    /// Whether each element is enriched with particles.
+    pub enriched: Vec<bool>,
+    /// The particles.
+    pub particles: FrameParticles,
+    /// The cracks, in id order.
+    pub cracks: Vec<FrameCrack>,
+    /// The history row of this state, in `topology.history_header`'s order.
+    pub history: Vec<f64>,
+    /// Total crack area (m^2, reference configuration).
+    pub crack_area: f64,
+}
+
+fn f32x3(v: Vec3) -> [f32; 3] {
+    v.map(|c| c as f32)
+}
+
+/// Captures frames of one run, caching what only changes with the structure
+/// (the crack faces' stencils: GMF solves), so a frame costs a copy of the state.
+pub struct FrameBuilder {
+    topology: Arc<FrameTopology>,
+    stencils: Vec<crate::crack::CrackFaceStencil>,
+    stencil_version: Option<u64>,
+}
+
+impl FrameBuilder {
+    /// A builder for `sim`'s run.
+    pub fn new(sim: &Simulation) -> Self {
+        FrameBuilder { topology: Arc::new(FrameTopology::new(sim)), stencils: Vec::new(), stencil_version: None }
+    }
+
+    /// The fixed parts.
+    pub fn topology(&self) -> &Arc<FrameTopology> {
+        &self.topology
+    }
+
+    /// Captures `sim` now (the same run the builder was made for).
+    pub fn capture(&mut self, sim: &Simulation) -> Frame {
+        let st = &sim.state;
+        if self.stencil_version != Some(st.structure_version) {
+            self.stencils = sim.crack_face_stencils();
+            self.stencil_version = Some(st.structure_version);
+        }
+        let ne = sim.model.mesh.elements.len();
+        let mut particles = FrameParticles::default();
+        for p in &st.patches {
+            let n = sim.model.enrichment.particles_per_axis.max(1) as f64;
+            let radius = (0.35 * sim.model.element_volume(p.element as usize).cbrt() / n) as f32;
+            for i in 0..p.particles() {
+                particles.reference.push(f32x3(p.x0[8 + i]));
+                particles.displacement.push(f32x3(st.u[p.nodes[8 + i] as usize]));
+                particles.plastic_strain.push(p.gauss[i / 8].eps_p[i % 8] as f32);
+                particles.element.push(p.element);
+                particles.radius.push(radius);
+            }
+        }
+        let mut cracks: Vec<FrameCrack> =
+            st.cracks.iter().map(|c| FrameCrack { id: c.id, ..FrameCrack::default() }).collect();
+        for s in &self.stencils {
+            let Some(crack) = cracks.iter_mut().find(|c| c.id == s.crack) else { continue };
+            for k in 0..3 {
+                crack.reference.push(f32x3(s.triangle[k]));
+                crack.displacement_plus.push(f32x3(crate::crack::stencil_displacement(&s.weights[k], &st.u)));
+                crack.displacement_minus.push(f32x3(crate::crack::stencil_displacement(&s.weights[3 + k], &st.u)));
+            }
+        }
+        Frame {
+            topology: Arc::clone(&self.topology),
+            time: st.time,
+            step: st.step,
+            dt: st.dt_prev,
+            displacement: st.u.iter().map(|&u| f32x3(u)).collect(),
+            element_strain: (0..ne).map(|e| sim.element_damage(e) as f32).collect(),
+            enriched: (0..ne).map(|e| sim.is_enriched(e)).collect(),
+            particles,
+            cracks,
+            history: crate::history_values(sim),
+            crack_area: st.cracks.iter().map(|c| c.area()).sum(),
+        }
+    }
+}
+
+impl Frame {
+    /// Captures `sim` now, without a cache (one-off pictures; runs use [`FrameBuilder`]).
+    pub fn capture(sim: &Simulation) -> Self {
+        FrameBuilder::new(sim).capture(sim)
+    }
+
+    /// The value of history column `name`, if the model has it.
+    pub fn history_value(&self, name: &str) -> Option<f64> {
+        let i = self.topology.history_header.iter().position(|h| h == name)?;
+        self.history.get(i).copied()
+    }
+
+    /// Number of crack triangles (each counted once, not per face).
+    pub fn crack_triangles(&self) -> usize {
+        self.cracks.iter().map(|c| c.reference.len() / 3).sum()
+    }
+
+    /// Number of enriched elements.
+    pub fn enriched_elements(&self) -> usize {
+        self.enriched.iter().filter(|&&e| e).count()
+    }
+
+    /// The largest element or particle plastic strain (-).
+    pub fn max_plastic_strain(&self) -> f32 {
+        self.element_strain.iter().chain(&self.particles.plastic_strain).fold(0.0, |a, &b| a.max(b))
+    }
+
+    /// Bounding box of the reference nodes (m): `(min, max)`.
+    pub fn bounds(&self) -> ([f32; 3], [f32; 3]) {
+        let mut lo = [f32::INFINITY; 3];
+        let mut hi = [f32::NEG_INFINITY; 3];
+        for x in &self.topology.nodes {
+            for c in 0..3 {
+                lo[c] = lo[c].min(x[c]);
+                hi[c] = hi[c].max(x[c]);
+            }
+        }
+        (lo, hi)
+    }
+}

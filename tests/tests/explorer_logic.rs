@@ -1,0 +1,245 @@
+//! The explorer's logic without rendering: frames reflect the solver's state,
+//! commands reach the solver (inline and over the solver thread), a restart with
+//! new parameters takes effect, errors come back as messages.
+
+use egui_kittest::kittest::Queryable;
+use solver::{Frame, FrameBuilder, Simulation, history_values};
+use spgcrack::explorer::{Driver, Explorer, Params};
+use spgcrack::session::{Budget, Command, Session, Source, Update};
+use spgcrack::solver_thread::SolverThread;
+use std::time::{Duration, Instant};
+
+fn plate() -> Source {
+    Source::builtin("notched_plate").expect("built-in")
+}
+
+fn bar() -> Source {
+    Source::builtin("tension_bar").expect("built-in")
+}
+
+fn f32x3(v: [f64; 3]) -> [f32; 3] {
+    v.map(|c| c as f32)
+}
+
+#[test]
+fn a_frame_is_the_solver_state_in_f32() {
+    let loaded = solver::scenario::load("notched_plate", &[]).expect("built-in");
+    let mut sim = Simulation::new(&loaded, Some(1)).expect("builds");
+    for _ in 0..5 {
+        sim.step().expect("steps");
+    }
+    // An element near each notch tip enriched, and a crack cut across one of them.
+    let e = sim.model.mesh.elements.len() / 2;
+    sim.enrich_element(e).expect("enriches");
+    let c = sim.model.mesh.element_coords(e);
+    let centre = [0, 1, 2].map(|k| c.iter().map(|p| p[k]).sum::<f64>() / 8.0);
+    sim.cut_with_plane(None, e, centre, [0.0, 1.0, 0.0]).expect("cuts");
+    for _ in 0..3 {
+        sim.step().expect("steps");
+    }
+    let mut builder = FrameBuilder::new(&sim);
+    let f = builder.capture(&sim);
+    assert_eq!(f.time, sim.state.time);
+    assert_eq!(f.step, sim.state.step);
+    assert_eq!(f.displacement, sim.state.u.iter().map(|&u| f32x3(u)).collect::<Vec<_>>());
+    assert_eq!(f.history, history_values(&sim));
+    assert_eq!(f.enriched_elements(), sim.enriched_elements());
+    assert_eq!(f.particles.reference.len(), sim.particle_count());
+    let parts = sim.particles();
+    for (i, (x, eps, group)) in parts.iter().enumerate() {
+        let p = &f.particles;
+        let moved: [f32; 3] = std::array::from_fn(|k| p.reference[i][k] + p.displacement[i][k]);
+        for k in 0..3 {
+            assert!((moved[k] - x[k] as f32).abs() <= 1e-4 * x[k].abs().max(1.0) as f32, "particle {i}");
+        }
+        assert_eq!(p.plastic_strain[i], *eps as f32);
+        assert_eq!(p.element[i] + 1, *group);
+    }
+    for el in 0..sim.model.mesh.elements.len() {
+        assert_eq!(f.element_strain[el], sim.element_damage(el) as f32);
+    }
+    // The crack faces: as the solver's deformed faces, cached stencils or not.
+    let faces = sim.deformed_crack_faces();
+    assert!(!faces.is_empty());
+    assert_eq!(f.crack_triangles(), faces.len());
+    let crack = &f.cracks[0];
+    for (t, (_, plus, minus)) in faces.iter().enumerate() {
+        for k in 0..3 {
+            for j in 0..3 {
+                let r = crack.reference[3 * t + k][j];
+                let tol = 1e-4 * r.abs().max(1.0);
+                assert!((r + crack.displacement_plus[3 * t + k][j] - plus[k][j] as f32).abs() <= tol);
+                assert!((r + crack.displacement_minus[3 * t + k][j] - minus[k][j] as f32).abs() <= tol);
+            }
+        }
+    }
+    // A second capture after more steps reuses the stencils and still matches a fresh one.
+    sim.step().expect("steps");
+    let cached = builder.capture(&sim);
+    let fresh = Frame::capture(&sim);
+    assert_eq!(cached.cracks, fresh.cracks);
+    assert_eq!(cached.displacement, fresh.displacement);
+}
+
+#[test]
+fn inline_commands_run_pause_step_and_change_thresholds() {
+    let mut s = Session::new(&bar(), &[], Some(1)).expect("builds");
+    assert!(s.advance(Budget::Steps(10)), "the first call publishes the initial state");
+    assert_eq!(s.simulation().state.step, 0, "paused at start");
+    s.apply(Command::Run);
+    s.advance(Budget::Steps(7));
+    assert_eq!(s.simulation().state.step, 7);
+    s.apply(Command::Pause);
+    assert!(!s.is_running());
+    s.advance(Budget::Steps(7));
+    assert_eq!(s.simulation().state.step, 7);
+    s.apply(Command::Step);
+    assert_eq!(s.simulation().state.step, 8);
+    s.apply(Command::SetThresholds { adapt: 0.002, crack: 0.01 });
+    assert_eq!(s.simulation().model.enrichment.adapt_threshold, 0.002);
+    assert_eq!(s.simulation().model.crack.threshold, 0.01);
+    assert_eq!(s.update().status.thresholds, (0.002, 0.01));
+    // Not allowed: crack below adaptivity. Refused with a message naming the parameter.
+    s.apply(Command::SetThresholds { adapt: 0.02, crack: 0.01 });
+    assert_eq!(s.simulation().model.enrichment.adapt_threshold, 0.002);
+    let err = s.update().status.error.expect("an error");
+    assert!(err.contains("adapt_threshold"), "{err}");
+}
+
+#[test]
+fn rows_are_recorded_at_the_plot_interval_and_none_are_lost_when_updates_merge() {
+    let mut s = Session::new(&plate(), &[], Some(1)).expect("builds");
+    let mut first = s.update();
+    assert!(first.restarted);
+    assert_eq!(first.rows.len(), 1, "the initial row");
+    s.apply(Command::Run);
+    s.advance(Budget::Steps(10));
+    let second = s.update();
+    s.advance(Budget::Steps(10));
+    let third = s.update();
+    let n = second.rows.len() + third.rows.len();
+    assert!(n >= 10, "the plate's steps are longer than the row interval: a row per step, got {n}");
+    first.merge(second);
+    first.merge(third.clone());
+    assert_eq!(first.rows.len(), 1 + n);
+    assert_eq!(first.frame.step, 20);
+    assert!(first.rows.windows(2).all(|w| w[1][0] > w[0][0]), "time order");
+    assert_eq!(first.rows.last(), third.rows.last());
+    assert!(first.restarted, "a merged restart stays a restart");
+}
+
+#[test]
+fn a_restart_with_new_parameters_takes_effect_and_a_bad_one_keeps_the_run() {
+    let mut s = Session::new(&bar(), &[], Some(1)).expect("builds");
+    s.apply(Command::Run);
+    s.advance(Budget::Steps(3));
+    let overrides = vec!["material.yield_stress=3e8".to_string(), "enrichment.particles_per_axis=3".to_string()];
+    s.apply(Command::Restart { source: bar(), overrides, run: false });
+    assert_eq!(s.simulation().state.step, 0);
+    assert_eq!(s.simulation().model.enrichment.particles_per_axis, 3);
+    let u: Update = s.update();
+    assert!(u.restarted);
+    let text = solver::scenario::from_text(&u.status.text, "echo".into(), None, &[]).expect("echo parses");
+    assert_eq!(text.scenario.material.yield_stress, 3e8);
+    assert!(!u.status.running);
+
+    s.apply(Command::Run);
+    s.advance(Budget::Steps(2));
+    let bad = Source { text: "name = 'x'\nunits = 'SI'\n".into(), origin: "bad.toml".into(), base_dir: None };
+    s.apply(Command::Restart { source: bad, overrides: Vec::new(), run: true });
+    assert_eq!(s.simulation().state.step, 2, "the old run goes on");
+    let err = s.update().status.error.expect("reported");
+    assert!(err.starts_with("bad.toml"), "{err}");
+}
+
+#[test]
+fn an_export_writes_a_vtk_file_or_reports_why_not() {
+    let dir = tests::temp_dir("explorer_export");
+    let mut s = Session::new(&bar(), &[], Some(1)).expect("builds");
+    let path = dir.join("state.vtu");
+    s.apply(Command::ExportVtk(path.clone()));
+    let text = std::fs::read_to_string(&path).expect("written");
+    assert!(text.contains("<VTKFile") && text.contains("plastic_strain"));
+    assert!(s.update().status.message.expect("said").contains("state.vtu"));
+    s.apply(Command::ExportVtk(dir.join("no/such/folder/state.vtu")));
+    assert!(s.update().status.error.is_some());
+}
+
+fn wait_for(thread: &SolverThread, what: &str, mut ok: impl FnMut(&Update) -> bool) -> Update {
+    let start = Instant::now();
+    let mut merged: Option<Update> = None;
+    loop {
+        if let Some(u) = thread.take() {
+            match merged.as_mut() {
+                Some(m) => m.merge(u),
+                None => merged = Some(u),
+            }
+            if ok(merged.as_ref().expect("set")) {
+                return merged.expect("set");
+            }
+        }
+        assert!(start.elapsed() < Duration::from_secs(60), "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+#[test]
+fn the_solver_thread_publishes_frames_and_obeys_commands() {
+    let session = Session::new(&bar(), &[], Some(1)).expect("builds");
+    let thread = SolverThread::spawn(session, || {}).expect("spawns");
+    let first = wait_for(&thread, "the initial frame", |_| true);
+    assert_eq!(first.frame.step, 0);
+    thread.send(Command::Run);
+    let running = wait_for(&thread, "steps", |u| u.frame.step >= 20);
+    assert!(running.rows.len() >= 2, "rows come with the frames");
+    thread.send(Command::Pause);
+    let paused = wait_for(&thread, "the pause", |u| !u.status.running);
+    let at = paused.frame.step;
+    std::thread::sleep(Duration::from_millis(100));
+    if let Some(u) = thread.take() {
+        assert_eq!(u.frame.step, at, "no steps while paused");
+    }
+    thread.send(Command::Restart { source: bar(), overrides: vec!["material.yield_stress=4e8".into()], run: false });
+    let restarted = wait_for(&thread, "the restart", |u| u.restarted && u.frame.step == 0);
+    assert!(restarted.status.text.contains("4e8") || restarted.status.text.contains("400000000"));
+    drop(thread); // joins
+}
+
+#[test]
+fn the_explorer_takes_frames_and_restarts_with_the_panel_parameters() {
+    let mut session = Session::new(&bar(), &[], Some(1)).expect("builds");
+    session.apply(Command::Run);
+    let driver = Driver::Inline { session: Box::new(session), budget: Budget::Steps(3) };
+    let explorer = Explorer::new(driver, bar(), None).expect("explorer");
+    let mut harness = egui_kittest::Harness::builder()
+        .with_size([1000.0, 700.0])
+        .build_ui_state(|ui, app: &mut Explorer| app.ui(ui), explorer);
+    for _ in 0..4 {
+        harness.step();
+    }
+    let step = harness.state().frame().expect("a frame").step;
+    assert!(step >= 9, "three steps per UI frame: {step}");
+    let rows = &harness.state().history.rows;
+    assert!(rows.len() >= 2 && rows.windows(2).all(|w| w[1][0] > w[0][0]), "rows in time order");
+
+    // The Pause button reaches the solver.
+    harness.get_by_label("Pause").click();
+    harness.step();
+    harness.step();
+    let paused_at = harness.state().frame().expect("frame").step;
+    harness.step();
+    assert_eq!(harness.state().frame().expect("frame").step, paused_at);
+    assert!(!harness.state().status().expect("status").running);
+
+    // New parameters from the panel, then a restart.
+    let before = Params::of(&solver::scenario::load("tension_bar", &[]).expect("built-in").scenario);
+    harness.state_mut().params.yield_stress_mpa = 321.0;
+    assert!(harness.state().params.needs_restart(&before));
+    harness.state_mut().restart();
+    harness.step();
+    let app = harness.state();
+    let echo = solver::scenario::from_text(&app.status().expect("status").text, "echo".into(), None, &[])
+        .expect("echo parses");
+    assert_eq!(echo.scenario.material.yield_stress, 321e6);
+    assert!(app.history.rows.first().is_some_and(|r| r[0] == 0.0), "plots start again at t = 0");
+}

@@ -1,0 +1,118 @@
+//! Screenshot tests, compared with golden PNGs in `tests/snapshots/` (regenerate
+//! with `UPDATE_SNAPSHOTS=1`): offscreen renders of the 3D view of the notched
+//! plate at rest, after enrichment and after cracking, and egui_kittest snapshots
+//! of the whole explorer after a fixed number of solver steps. They need a wgpu
+//! adapter: Mesa's lavapipe, which `.ci/run` installs, is enough.
+
+use egui_kittest::SnapshotOptions;
+use egui_kittest::wgpu::{WgpuTestRenderer, create_render_state, default_wgpu_setup};
+use solver::{Frame, Simulation};
+use spgcrack::explorer::{Driver, Explorer};
+use spgcrack::render::offscreen::Offscreen;
+use spgcrack::render::scene::CRACK_COLOUR;
+use spgcrack::render::{Camera, Scene, ViewOptions, ViewPreset};
+use spgcrack::session::{Budget, Command, Session, Source};
+
+const SIZE: [u32; 2] = [480, 320];
+
+fn options() -> SnapshotOptions {
+    SnapshotOptions::new()
+        .output_path(concat!(env!("CARGO_MANIFEST_DIR"), "/snapshots"))
+        .threshold(0.6)
+        .max_failed_pixels(20)
+}
+
+/// The plate run to `t` (s), drawn from `view` with `options`.
+fn plate_at(t: f64, view: ViewPreset, options: ViewOptions) -> (Frame, image::RgbaImage) {
+    let loaded = solver::scenario::load("notched_plate", &[]).expect("built-in");
+    let mut sim = Simulation::new(&loaded, Some(2)).expect("builds");
+    sim.advance_to(t, |_| {}).expect("runs");
+    let frame = Frame::capture(&sim);
+    let scene = Scene::build(&frame, &options);
+    let (lo, hi) = frame.bounds();
+    let camera = Camera::fit(lo, hi, view);
+    let mut gpu = Offscreen::new().expect("a wgpu adapter (lavapipe: apt-get install mesa-vulkan-drivers)");
+    let rgba = gpu.render(&scene, &camera, SIZE).expect("renders");
+    (frame, image::RgbaImage::from_raw(SIZE[0], SIZE[1], rgba).expect("size"))
+}
+
+/// Pixels close to the crack colour at any shade the lighting gives it.
+fn crack_pixels(img: &image::RgbaImage) -> usize {
+    let [r, g, b] = CRACK_COLOUR.map(f32::from);
+    img.pixels()
+        .filter(|p| {
+            let s = p[0] as f32 / r;
+            s > 0.3 && (p[1] as f32 - s * g).abs() < 12.0 && (p[2] as f32 - s * b).abs() < 12.0
+        })
+        .count()
+}
+
+/// The fraction of the picture that shows the background.
+fn background_fraction(img: &image::RgbaImage) -> f64 {
+    let bg = spgcrack::render::gpu::BACKGROUND.map(|c| (c * 255.0).round() as i32);
+    let n = img.pixels().filter(|p| (0..3).all(|k| (p[k] as i32 - bg[k]).abs() <= 1)).count();
+    n as f64 / (img.width() * img.height()) as f64
+}
+
+#[test]
+fn the_plate_at_rest() {
+    let (frame, img) = plate_at(0.0, ViewPreset::Front, ViewOptions::default());
+    assert_eq!(frame.enriched_elements(), 0);
+    assert_eq!(crack_pixels(&img), 0);
+    // Face on, the 135 x 200 plate fills its share of the picture: the camera
+    // fits the bounding sphere (radius 0.5 |diagonal|) with 15 % margin in a 30 degree view.
+    let (lo, hi) = frame.bounds();
+    let d = (0..3).map(|k| (hi[k] - lo[k]) as f64).map(|x| x * x).sum::<f64>().sqrt();
+    let visible_height = 2.0 * 1.15 * 0.5 * d / 15f64.to_radians().sin() * 15f64.to_radians().tan();
+    let body = 135.0 * 200.0 / (visible_height * visible_height * SIZE[0] as f64 / SIZE[1] as f64);
+    let seen = 1.0 - background_fraction(&img);
+    assert!((seen - body).abs() < 0.1 * body, "body covers {seen:.3} of the picture, expected about {body:.3}");
+    egui_kittest::image_snapshot_options(&img, "plate_t0", &options());
+}
+
+#[test]
+fn the_plate_after_enrichment() {
+    let (frame, img) = plate_at(0.0284, ViewPreset::Front, ViewOptions::default());
+    assert!(frame.enriched_elements() > 0 && frame.cracks.is_empty(), "enriched, not yet cracked");
+    egui_kittest::image_snapshot_options(&img, "plate_enriched", &options());
+}
+
+#[test]
+fn the_plate_after_cracking() {
+    // Particles off: the crack faces inside the open enriched elements show.
+    let (frame, img) = plate_at(0.030, ViewPreset::Iso, ViewOptions { particles: false, ..ViewOptions::default() });
+    assert!(frame.crack_triangles() > 0);
+    assert!(crack_pixels(&img) > 20, "the crack faces show: {} pixels", crack_pixels(&img));
+    egui_kittest::image_snapshot_options(&img, "plate_cracked", &options());
+}
+
+/// The whole explorer on `name`, after `frames` UI frames of `steps` solver steps each.
+fn explorer_snapshot(name: &str, frames: usize, steps: u32) -> u64 {
+    let source = Source::builtin(name).expect("built-in");
+    let mut session = Session::new(&source, &[], Some(2)).expect("builds");
+    session.apply(Command::Run);
+    let render_state = create_render_state(default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
+    let driver = Driver::Inline { session: Box::new(session), budget: Budget::Steps(steps) };
+    let explorer = Explorer::new(driver, source, Some(&render_state)).expect("explorer");
+    let mut harness = egui_kittest::Harness::builder()
+        .with_size([1280.0, 800.0])
+        .renderer(WgpuTestRenderer::from_render_state(render_state))
+        .build_ui_state(|ui, app: &mut Explorer| app.ui(ui), explorer);
+    for _ in 0..frames {
+        harness.step();
+    }
+    let step = harness.state().frame().expect("a frame").step;
+    harness.snapshot_options(format!("explorer_{name}"), &options());
+    step
+}
+
+#[test]
+fn the_explorer_on_the_plate_after_enrichment() {
+    let step = explorer_snapshot("notched_plate", 12, 3);
+    assert!(step >= 32, "past the first enrichment (step 31): {step}");
+}
+
+#[test]
+fn the_explorer_on_the_jointed_bars() {
+    explorer_snapshot("jointed_bars", 6, 10);
+}
