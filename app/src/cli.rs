@@ -109,6 +109,9 @@ pub struct ExploreArgs {
     /// Window size in points, WxH.
     #[arg(long, default_value = "1400x900", value_parser = crate::shot::parse_size)]
     pub size: [u32; 2],
+    /// For --screenshot: zoom to the SPG particles first.
+    #[arg(long)]
+    pub screenshot_focus: bool,
 }
 
 impl Default for ExploreArgs {
@@ -121,6 +124,7 @@ impl Default for ExploreArgs {
             screenshot: None,
             screenshot_at: 0.0,
             size: [1400, 900],
+            screenshot_focus: false,
         }
     }
 }

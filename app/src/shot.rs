@@ -38,7 +38,7 @@ pub fn shot(args: &ShotArgs) -> anyhow::Result<()> {
     let options = ViewOptions { magnification: args.magnification as f32, edges: args.edges, ..ViewOptions::default() };
     let scene = Scene::build(&frame, &options);
     let (lo, hi) = frame.bounds();
-    let camera = Camera::fit(lo, hi, view);
+    let camera = Camera::fit(lo, hi, view, args.size[0] as f32 / args.size[1] as f32);
     let mut gpu = offscreen::Offscreen::new().map_err(anyhow::Error::msg)?;
     let rgba = gpu.render(&scene, &camera, args.size).map_err(anyhow::Error::msg)?;
     offscreen::write_png(&args.out, args.size, &rgba)

@@ -146,3 +146,21 @@ fn convergence_study_writes_csv_and_plot_and_the_meshes_agree_before_cracking() 
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     assert!(png.len() > 10_000, "a real picture: {} bytes", png.len());
 }
+
+#[test]
+fn shot_writes_a_png_of_the_asked_size_and_rejects_bad_arguments() {
+    let dir = tests::temp_dir("cli_shot");
+    let out = dir.join("bar.png");
+    let o = out.to_str().expect("utf-8");
+    cli(&["shot", "tension_bar", "--at", "1e-4", "--out", o, "--size", "200x120", "--view", "side", "--quiet"])
+        .expect("renders");
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&out).expect("written")));
+    let info = decoder.read_info().expect("a png").info().clone();
+    assert_eq!((info.width, info.height), (200, 120));
+    let e = cli(&["shot", "tension_bar", "--at", "5", "--out", o, "--quiet"]).expect_err("past the end");
+    assert!(format!("{e:#}").contains("--at 5"), "{e:#}");
+    let e = cli(&["shot", "tension_bar", "--at", "0", "--out", o, "--view", "diagonal"]).expect_err("bad view");
+    assert!(format!("{e:#}").contains("iso, front, top, side"), "{e:#}");
+    assert!(spgcrack::shot::parse_size("10x10").expect_err("too small").contains("16..=8192"));
+    assert!(spgcrack::shot::parse_size("800").is_err());
+}

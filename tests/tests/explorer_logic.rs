@@ -243,3 +243,26 @@ fn the_explorer_takes_frames_and_restarts_with_the_panel_parameters() {
     assert_eq!(echo.scenario.material.yield_stress, 321e6);
     assert!(app.history.rows.first().is_some_and(|r| r[0] == 0.0), "plots start again at t = 0");
 }
+
+#[test]
+fn opening_a_file_restarts_on_it_and_a_wrong_file_says_why() {
+    let dir = tests::temp_dir("explorer_open");
+    let text = solver::scenario::builtin_text("tension_bar").expect("built-in").replace("Tension bar", "My bar");
+    let path = dir.join("mine.toml");
+    std::fs::write(&path, text).expect("written");
+    let session = Session::new(&plate(), &[], Some(1)).expect("builds");
+    let driver = Driver::Inline { session: Box::new(session), budget: Budget::Steps(1) };
+    let mut app = Explorer::new(driver, plate(), None).expect("explorer");
+    let mut harness =
+        egui_kittest::Harness::builder().with_size([900.0, 600.0]).build_ui_state(|ui, a: &mut Explorer| a.ui(ui), {
+            app.open_path(&path);
+            app
+        });
+    harness.step();
+    assert_eq!(harness.state().status().expect("status").name, "My bar");
+    harness.state_mut().open_path(&dir.join("notes.txt"));
+    let notice = harness.state().notice().expect("a notice");
+    assert!(notice.contains("notes.txt") && notice.contains(".toml"), "{notice}");
+    harness.state_mut().open_path(&dir.join("missing.toml"));
+    assert!(harness.state().notice().expect("a notice").contains("cannot read"));
+}

@@ -30,7 +30,7 @@ fn plate_at(t: f64, view: ViewPreset, options: ViewOptions) -> (Frame, image::Rg
     let frame = Frame::capture(&sim);
     let scene = Scene::build(&frame, &options);
     let (lo, hi) = frame.bounds();
-    let camera = Camera::fit(lo, hi, view);
+    let camera = Camera::fit(lo, hi, view, SIZE[0] as f32 / SIZE[1] as f32);
     let mut gpu = Offscreen::new().expect("a wgpu adapter (lavapipe: apt-get install mesa-vulkan-drivers)");
     let rgba = gpu.render(&scene, &camera, SIZE).expect("renders");
     (frame, image::RgbaImage::from_raw(SIZE[0], SIZE[1], rgba).expect("size"))
@@ -59,14 +59,12 @@ fn the_plate_at_rest() {
     let (frame, img) = plate_at(0.0, ViewPreset::Front, ViewOptions::default());
     assert_eq!(frame.enriched_elements(), 0);
     assert_eq!(crack_pixels(&img), 0);
-    // Face on, the 135 x 200 plate fills its share of the picture: the camera
-    // fits the bounding sphere (radius 0.5 |diagonal|) with 15 % margin in a 30 degree view.
-    let (lo, hi) = frame.bounds();
-    let d = (0..3).map(|k| (hi[k] - lo[k]) as f64).map(|x| x * x).sum::<f64>().sqrt();
-    let visible_height = 2.0 * 1.15 * 0.5 * d / 15f64.to_radians().sin() * 15f64.to_radians().tan();
-    let body = 135.0 * 200.0 / (visible_height * visible_height * SIZE[0] as f64 / SIZE[1] as f64);
+    // Face on, the camera fits the plate's front face (135 x 200, the nearer
+    // one) to 90 % of the picture's height: it covers 0.9^2 * (135/200) / aspect.
+    let aspect = SIZE[0] as f64 / SIZE[1] as f64;
+    let body = 0.81 * (135.0 / 200.0) / aspect;
     let seen = 1.0 - background_fraction(&img);
-    assert!((seen - body).abs() < 0.1 * body, "body covers {seen:.3} of the picture, expected about {body:.3}");
+    assert!((seen - body).abs() < 0.05 * body, "body covers {seen:.3} of the picture, expected about {body:.3}");
     egui_kittest::image_snapshot_options(&img, "plate_t0", &options());
 }
 

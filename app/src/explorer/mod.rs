@@ -67,6 +67,8 @@ pub struct AutoShot {
     pub path: PathBuf,
     /// Simulated time (s) to wait for.
     pub at: f64,
+    /// Zoom to the particles first.
+    pub focus: bool,
 }
 
 /// Where a screenshot callback leaves its outcome.
@@ -128,6 +130,8 @@ pub struct Explorer {
     auto_shot: Option<AutoShot>,
     auto_shot_state: ShotOutcome,
     has_renderer: bool,
+    /// The panel's path field (where no file dialog is available).
+    path_input: String,
 }
 
 impl Explorer {
@@ -160,6 +164,7 @@ impl Explorer {
             auto_shot: None,
             auto_shot_state: Arc::new(Mutex::new(None)),
             has_renderer: render_state.is_some(),
+            path_input: String::new(),
         })
     }
 
@@ -177,6 +182,11 @@ impl Explorer {
     /// The latest status received.
     pub fn status(&self) -> Option<&Status> {
         self.status.as_ref()
+    }
+
+    /// The message shown in the top bar, if any.
+    pub fn notice(&self) -> Option<String> {
+        self.notice.lock().ok().and_then(|n| n.clone())
     }
 
     /// The UI's average frame rate so far (frames per second).
@@ -211,6 +221,14 @@ impl Explorer {
         self.driver.send(Command::Restart { source: self.source.clone(), overrides, run });
     }
 
+    /// Opens a scenario (`.toml`) or mesh (`.inp`, `.k`) file.
+    pub fn open_path(&mut self, path: &std::path::Path) {
+        match Source::from_file(path, &self.source) {
+            Ok(s) => self.open(s),
+            Err(e) => self.set_notice(e),
+        }
+    }
+
     fn set_notice(&self, text: String) {
         if let Ok(mut n) = self.notice.lock() {
             *n = Some(text);
@@ -232,12 +250,14 @@ impl Explorer {
     fn handle_dialog(&mut self, ctx: &egui::Context) {
         let Some((purpose, path)) = self.dialog.as_ref().and_then(Pending::poll) else { return };
         self.dialog = None;
-        let Some(path) = path else { return };
+        let Some(path) = path else {
+            if purpose == Purpose::Open {
+                self.set_notice("no file chosen (or no file dialog here: type a path in the panel)".into());
+            }
+            return;
+        };
         match purpose {
-            Purpose::Open => match Source::from_file(&path, &self.source) {
-                Ok(s) => self.open(s),
-                Err(e) => self.set_notice(e),
-            },
+            Purpose::Open => self.open_path(&path),
             Purpose::Screenshot => self.screenshot(ctx, path, None),
             Purpose::History => {
                 let r = solver::io::write_atomic(&path, self.history.to_csv().as_bytes());
@@ -291,6 +311,11 @@ impl Explorer {
         let reached = self.frame.as_ref().is_some_and(|f| f.time >= shot.at)
             || self.status.as_ref().is_some_and(|s| s.finished || s.error.is_some());
         if reached && !self.auto_shot_pending() {
+            if shot.focus
+                && let Some(f) = self.frame.clone()
+            {
+                self.view.focus_particles(&f);
+            }
             self.screenshot(ctx, shot.path.clone(), Some(Arc::clone(&self.auto_shot_state)));
             if let Ok(mut s) = self.auto_shot_state.lock() {
                 *s = None;
@@ -444,7 +469,8 @@ pub fn run_native(args: &crate::cli::ExploreArgs) -> anyhow::Result<()> {
         renderer: eframe::Renderer::Wgpu,
         ..Default::default()
     };
-    let shot = args.screenshot.clone().map(|path| AutoShot { path, at: args.screenshot_at });
+    let shot =
+        args.screenshot.clone().map(|path| AutoShot { path, at: args.screenshot_at, focus: args.screenshot_focus });
     let overrides = args.overrides.clone();
     eframe::run_native(
         "spgcrack",

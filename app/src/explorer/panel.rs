@@ -39,6 +39,18 @@ impl Explorer {
             self.open(s);
         }
         ui.label(RichText::new(&self.source.origin).small().weak());
+        ui.horizontal(|ui| {
+            let field = ui.add(
+                egui::TextEdit::singleline(&mut self.path_input)
+                    .hint_text("path to .toml, .inp or .k")
+                    .desired_width(200.0),
+            );
+            let enter = field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+            if (ui.button("Load").clicked() || enter) && !self.path_input.trim().is_empty() {
+                let path = std::path::PathBuf::from(self.path_input.trim());
+                self.open_path(&path);
+            }
+        });
     }
 
     fn run_controls(&mut self, ui: &mut egui::Ui) {
@@ -164,6 +176,11 @@ impl Explorer {
                 {
                     self.view.reset(&f, preset);
                 }
+            }
+            if ui.button("particles").on_hover_text("Zoom to the SPG particles").clicked()
+                && let Some(f) = self.frame.clone()
+            {
+                self.view.focus_particles(&f);
             }
         });
         ui.label(

@@ -15,6 +15,7 @@ pub struct View3d {
     scene: Arc<Scene>,
     generation: u64,
     built_for: Option<(u64, f64, ViewOptions)>,
+    aspect: f32,
 }
 
 impl Default for View3d {
@@ -25,6 +26,7 @@ impl Default for View3d {
             scene: Arc::new(Scene::default()),
             generation: 0,
             built_for: None,
+            aspect: 1.5,
         }
     }
 }
@@ -75,13 +77,35 @@ impl View3d {
     /// Fits the camera to `frame` from `preset`.
     pub fn reset(&mut self, frame: &Frame, preset: ViewPreset) {
         let (lo, hi) = frame.bounds();
-        self.camera = Some(Camera::fit(lo, hi, preset));
+        self.camera = Some(Camera::fit(lo, hi, preset, self.aspect));
+    }
+
+    /// Fits the camera to the particles (the whole body if there are none), keeping the direction.
+    pub fn focus_particles(&mut self, frame: &Frame) {
+        let p = &frame.particles;
+        if p.reference.is_empty() {
+            return self.reset(frame, ViewPreset::Iso);
+        }
+        let mut lo = [f32::INFINITY; 3];
+        let mut hi = [f32::NEG_INFINITY; 3];
+        for (x, u) in p.reference.iter().zip(&p.displacement) {
+            for k in 0..3 {
+                lo[k] = lo[k].min(x[k] + u[k]);
+                hi[k] = hi[k].max(x[k] + u[k]);
+            }
+        }
+        let mut cam = Camera::fit(lo, hi, ViewPreset::Iso, self.aspect);
+        if let Some(old) = self.camera {
+            (cam.yaw, cam.pitch) = (old.yaw, old.pitch);
+        }
+        self.camera = Some(cam);
     }
 
     /// Shows the view of `frame` filling `ui`'s remaining space.
     pub fn show(&mut self, ui: &mut egui::Ui, frame: &Frame) {
         let rect = ui.available_rect_before_wrap();
         let response = ui.allocate_rect(rect, Sense::click_and_drag());
+        self.aspect = rect.width().max(1.0) / rect.height().max(1.0);
         if self.camera.is_none() || response.double_clicked() {
             self.reset(frame, ViewPreset::Iso);
         }
@@ -123,6 +147,9 @@ impl View3d {
         let bar =
             Rect::from_min_size(view.right_top() + vec2(-74.0, 34.0), vec2(18.0, (view.height() * 0.4).min(260.0)));
         let painter = ui.painter_at(view);
+        // A light card behind the legend, so its text reads over any body colour.
+        let card = Rect::from_min_max(bar.left_top() - vec2(44.0, 26.0), bar.right_bottom() + vec2(62.0, 10.0));
+        painter.rect_filled(card, 4.0, Color32::from_rgba_unmultiplied(235, 238, 242, 220));
         let n = 48;
         for i in 0..n {
             let t = i as f32 / (n - 1) as f32;

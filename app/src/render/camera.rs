@@ -53,13 +53,33 @@ pub struct Camera {
 }
 
 impl Camera {
-    /// A camera that shows the box `lo..hi` whole from `preset`.
-    pub fn fit(lo: [f32; 3], hi: [f32; 3], preset: ViewPreset) -> Camera {
+    /// A camera that shows the box `lo..hi` whole from `preset` in a view of
+    /// `aspect` (width / height), filling about 90 % of it.
+    pub fn fit(lo: [f32; 3], hi: [f32; 3], preset: ViewPreset, aspect: f32) -> Camera {
         let (lo, hi) = (Vec3::from(lo), Vec3::from(hi));
         let radius = (0.5 * (hi - lo).length()).max(1e-6);
         let fov_y = 30f32.to_radians();
         let (yaw, pitch) = preset.angles();
-        Camera { target: 0.5 * (lo + hi), yaw, pitch, distance: 1.15 * radius / (0.5 * fov_y).sin(), fov_y }
+        // Far enough for the bounding sphere, then closer until the box's
+        // projection (not the sphere's) fills the view.
+        let mut cam =
+            Camera { target: 0.5 * (lo + hi), yaw, pitch, distance: 1.15 * radius / (0.5 * fov_y).sin(), fov_y };
+        for _ in 0..4 {
+            let m = cam.view_projection(aspect);
+            let extent = (0..8)
+                .map(|i| {
+                    let p = Vec3::new([lo.x, hi.x][i & 1], [lo.y, hi.y][(i >> 1) & 1], [lo.z, hi.z][i >> 2]);
+                    let q = m.project_point3(p);
+                    q.x.abs().max(q.y.abs())
+                })
+                .fold(0.0f32, f32::max);
+            if !(extent > 0.0) {
+                break;
+            }
+            let d = cam.distance * extent / 0.9;
+            cam.distance = d.max(1.05 * radius);
+        }
+        cam
     }
 
     /// Unit vector from the target to the eye.
@@ -120,7 +140,7 @@ mod tests {
     fn the_target_projects_to_the_centre_and_the_fitted_box_is_inside_the_view() {
         let (lo, hi) = ([0.0, 0.0, 0.0], [135.0, 200.0, 15.0]);
         for (preset, _) in ViewPreset::ALL {
-            let cam = Camera::fit(lo, hi, preset);
+            let cam = Camera::fit(lo, hi, preset, 1.0);
             let m = cam.view_projection(1.0);
             let c = m.project_point3(cam.target);
             assert!(c.x.abs() < 1e-5 && c.y.abs() < 1e-5, "{preset:?}: {c}");
@@ -129,12 +149,21 @@ mod tests {
                 let q = m.project_point3(p);
                 assert!(q.x.abs() < 1.0 && q.y.abs() < 1.0 && q.z > 0.0 && q.z < 1.0, "{preset:?}: corner {p} -> {q}");
             }
+            // ... and fills it: some corner reaches past 80 % of the half-width.
+            let reach = (0..8)
+                .map(|i| {
+                    let p = Vec3::new([lo[0], hi[0]][i & 1], [lo[1], hi[1]][(i >> 1) & 1], [lo[2], hi[2]][i >> 2]);
+                    let q = m.project_point3(p);
+                    q.x.abs().max(q.y.abs())
+                })
+                .fold(0.0f32, f32::max);
+            assert!(reach > 0.8, "{preset:?}: {reach}");
         }
     }
 
     #[test]
     fn front_view_has_x_to_the_right_and_y_up() {
-        let cam = Camera::fit([0.0; 3], [1.0; 3], ViewPreset::Front);
+        let cam = Camera::fit([0.0; 3], [1.0; 3], ViewPreset::Front, 1.0);
         let m = cam.view_projection(1.0);
         let o = m.project_point3(cam.target);
         assert!(m.project_point3(cam.target + Vec3::X * 0.1).x > o.x);
