@@ -6,12 +6,27 @@ use std::path::PathBuf;
 
 /// Three-dimensional ductile crack propagation with h-adaptive meshfree-enriched FEM.
 #[derive(Debug, Parser)]
-#[command(name = "spgcrack", version, about)]
+#[command(name = "spgcrack", version, about, args_conflicts_with_subcommands = true)]
 pub struct Cli {
-    /// What to do; with none, opens the explorer on the notched-plate benchmark.
+    /// What to do; with none, opens the explorer on the notched-plate benchmark
+    /// (or, with a --rerun flag, runs headless into the recording).
     #[command(subcommand)]
     pub command: Option<Command>,
+    /// Without a command: the scenario to open or record [default: notched_plate].
+    #[arg(value_name = "SCENARIO")]
+    pub scenario: Option<String>,
+    /// Without a command: override a scenario value (repeatable).
+    #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+    pub overrides: Vec<String>,
+    /// Without a command, with a --rerun flag: simulated end time (s).
+    #[arg(long, value_name = "SECONDS")]
+    pub end_time: Option<f64>,
+    /// Rerun output (without a command: a headless run).
+    #[command(flatten)]
+    pub rerun: RerunArgs,
 }
+
+pub use crate::recording_args::RerunArgs;
 
 /// The subcommands.
 #[derive(Debug, Subcommand)]
@@ -186,6 +201,9 @@ pub struct RunArgs {
     /// No progress line.
     #[arg(long)]
     pub quiet: bool,
+    /// Rerun output.
+    #[command(flatten)]
+    pub rerun: RerunArgs,
 }
 
 /// Arguments of `spgcrack bench`.
@@ -225,7 +243,24 @@ pub fn main() -> std::process::ExitCode {
 /// Runs a parsed command line.
 pub fn run_cli(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        None => crate::explorer::run_native(&ExploreArgs::default()),
+        None if cli.rerun.any() => {
+            let args = RunArgs {
+                scenario: cli.scenario.unwrap_or_else(|| "notched_plate".into()),
+                overrides: cli.overrides,
+                end_time: cli.end_time,
+                out: None,
+                vtk_every: 0,
+                threads: None,
+                quiet: false,
+                rerun: cli.rerun,
+            };
+            crate::run::run(&args).map(|_| ())
+        }
+        None => crate::explorer::run_native(&ExploreArgs {
+            scenario: cli.scenario,
+            overrides: cli.overrides,
+            ..ExploreArgs::default()
+        }),
         Some(Command::Explore(args)) => crate::explorer::run_native(&args),
         Some(Command::Shot(args)) => crate::shot::shot(&args),
         Some(Command::Run(args)) => crate::run::run(&args).map(|_| ()),

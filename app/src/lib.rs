@@ -5,7 +5,11 @@ pub mod bench;
 pub mod cli;
 mod crack_output;
 pub mod explorer;
+mod interrupt;
 mod progress;
+#[cfg(all(feature = "rerun", not(target_arch = "wasm32")))]
+pub mod recording;
+pub mod recording_args;
 pub mod render;
 pub mod run;
 pub mod session;

@@ -8,6 +8,30 @@ use solver::{Simulation, history_header, history_values};
 use std::path::PathBuf;
 use std::time::Instant;
 
+#[cfg(feature = "rerun")]
+use crate::recording::Recorder;
+
+/// Without the `rerun` feature: asking for a recording is an error.
+#[cfg(not(feature = "rerun"))]
+struct Recorder;
+
+#[cfg(not(feature = "rerun"))]
+impl Recorder {
+    fn start(
+        args: &crate::recording_args::RerunArgs,
+        _: &solver::scenario::LoadedScenario,
+        _: &solver::Frame,
+    ) -> anyhow::Result<Option<Recorder>> {
+        if args.any() { anyhow::bail!("this spgcrack was built without the `rerun` feature") } else { Ok(None) }
+    }
+    fn log(&mut self, _: &solver::Frame) -> anyhow::Result<()> {
+        Ok(())
+    }
+    fn finish(self) -> anyhow::Result<()> {
+        Ok(())
+    }
+}
+
 /// What a finished run reports.
 #[derive(Debug, Clone)]
 pub struct RunReport {
@@ -50,6 +74,16 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
         );
     }
 
+    crate::interrupt::install();
+    let mut frames_out = solver::FrameBuilder::new(&sim);
+    let mut recorder = Recorder::start(&args.rerun, &loaded, &frames_out.capture(&sim))?;
+    let mut record = |sim: &Simulation, rec: &mut Option<Recorder>| -> anyhow::Result<()> {
+        match rec {
+            Some(r) => r.log(&frames_out.capture(sim)),
+            None => Ok(()),
+        }
+    };
+    record(&sim, &mut recorder)?;
     let header = history_header(&sim);
     let mut history = solver::io::HistoryWriter::create(&out.join("history.csv"), &header)
         .with_context(|| format!("cannot write {}", out.join("history.csv").display()))?;
@@ -60,8 +94,13 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
     let mut progress = Progress::new(end, !args.quiet);
     let start = Instant::now();
     let mut result = Ok(());
+    let mut interrupted = false;
     let mut k = 1u64;
     while sim.state.time < end {
+        if crate::interrupt::requested() {
+            interrupted = true;
+            break;
+        }
         let target = (k as f64 * interval).min(end);
         k += 1;
         if let Err(e) = sim.advance_to(target, |s| progress.update(s.state.time, s.state.step)) {
@@ -70,6 +109,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
         }
         history.row(&history_values(&sim))?;
         vtk.frame(&sim)?;
+        record(&sim, &mut recorder)?;
         frames += 1;
     }
     progress.finish();
@@ -78,11 +118,23 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
     vtk.finish(&sim)?;
     crate::crack_output::write(&out, &sim)?;
     let status = match &result {
+        Ok(()) if interrupted => format!("interrupted at t = {:e} s", sim.state.time),
         Ok(()) => "completed".to_string(),
         Err(e) => format!("failed: {e}"),
     };
     crate::summary::write(&out.join("summary.json"), &loaded, &sim, frames, wall_secs, threads, &status)?;
+    if let Some(r) = recorder {
+        r.finish()?;
+        if !args.quiet
+            && let Some(p) = &args.rerun.rerun_save
+        {
+            eprintln!("recording: {} ({} bytes)", p.display(), std::fs::metadata(p).map_or(0, |m| m.len()));
+        }
+    }
     result.with_context(|| format!("{} stopped; what it computed so far is in {}", loaded.origin, out.display()))?;
+    if interrupted {
+        anyhow::bail!("interrupted at t = {:e} s; what was computed so far is in {}", sim.state.time, out.display());
+    }
     if !args.quiet {
         eprintln!(
             "done: {} steps in {wall_secs:.2} s ({:.0} steps/s), {frames} frames in {}",

@@ -27,6 +27,7 @@ pub fn convergence(args: &StudyArgs) -> anyhow::Result<()> {
             vtk_every: 0,
             threads: args.threads,
             quiet: args.quiet,
+            rerun: Default::default(),
         };
         crate::run::run(&run).with_context(|| format!("jointed bars, k = {k}"))?;
         series.push((k, read_force(&dir.join("history.csv"))?));

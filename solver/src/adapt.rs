@@ -79,8 +79,9 @@ impl Simulation {
 
     /// Puts a prepared patch in place of element `e`: particle kinematics, masses,
     /// momentum correction.
-    fn install_patch(&mut self, e: usize, patch: Patch) {
+    fn install_patch(&mut self, e: usize, mut patch: Patch) {
         self.state.structure_version += 1;
+        patch.revision = self.state.structure_version;
         let conn = self.model.mesh.elements[e];
         debug_assert_eq!(patch.nodes[8] as usize, self.state.u.len());
         // Momentum before: the corners as they are.
@@ -156,6 +157,7 @@ impl Simulation {
             });
         }
         let patch = &mut self.state.patches[i as usize];
+        patch.revision = self.state.structure_version;
         let mass = &mut self.model.mass;
         for (k, &node) in patch.nodes.iter().enumerate() {
             mass[node as usize] -= patch.mass[k];

@@ -106,11 +106,16 @@ fn f32x3(v: Vec3) -> [f32; 3] {
     v.map(|c| c as f32)
 }
 
+/// A crack triangle's stencil with the (element, patch revision) it was made for
+/// (`None`: a degenerate triangle).
+type CachedStencil = ((u32, u64), Option<crate::crack::CrackFaceStencil>);
+
 /// Captures frames of one run, caching what only changes with the structure
 /// (the crack faces' stencils: GMF solves), so a frame costs a copy of the state.
 pub struct FrameBuilder {
     topology: Arc<FrameTopology>,
-    stencils: Vec<crate::crack::CrackFaceStencil>,
+    /// Per crack, per triangle: the (element, patch revision) a stencil was made for, and the stencil.
+    stencils: Vec<Vec<Option<CachedStencil>>>,
     stencil_version: Option<u64>,
 }
 
@@ -129,7 +134,18 @@ impl FrameBuilder {
     pub fn capture(&mut self, sim: &Simulation) -> Frame {
         let st = &sim.state;
         if self.stencil_version != Some(st.structure_version) {
-            self.stencils = sim.crack_face_stencils();
+            // Only the triangles whose patch changed get new stencils (GMF solves).
+            self.stencils.resize_with(st.cracks.len(), Vec::new);
+            for (c, crack) in st.cracks.iter().enumerate() {
+                let cache = &mut self.stencils[c];
+                cache.resize_with(crack.triangles.len(), || None);
+                for (t, slot) in cache.iter_mut().enumerate() {
+                    let key = sim.crack_triangle_revision(c, t);
+                    if slot.as_ref().map(|s| Some(s.0)) != Some(key) {
+                        *slot = key.map(|k| (k, sim.crack_face_stencil(c, t)));
+                    }
+                }
+            }
             self.stencil_version = Some(st.structure_version);
         }
         let ne = sim.model.mesh.elements.len();
@@ -147,12 +163,13 @@ impl FrameBuilder {
         }
         let mut cracks: Vec<FrameCrack> =
             st.cracks.iter().map(|c| FrameCrack { id: c.id, ..FrameCrack::default() }).collect();
-        for s in &self.stencils {
-            let Some(crack) = cracks.iter_mut().find(|c| c.id == s.crack) else { continue };
-            for k in 0..3 {
-                crack.reference.push(f32x3(s.triangle[k]));
-                crack.displacement_plus.push(f32x3(crate::crack::stencil_displacement(&s.weights[k], &st.u)));
-                crack.displacement_minus.push(f32x3(crate::crack::stencil_displacement(&s.weights[3 + k], &st.u)));
+        for (crack, cache) in cracks.iter_mut().zip(&self.stencils) {
+            for s in cache.iter().flatten().filter_map(|(_, s)| s.as_ref()) {
+                for k in 0..3 {
+                    crack.reference.push(f32x3(s.triangle[k]));
+                    crack.displacement_plus.push(f32x3(crate::crack::stencil_displacement(&s.weights[k], &st.u)));
+                    crack.displacement_minus.push(f32x3(crate::crack::stencil_displacement(&s.weights[3 + k], &st.u)));
+                }
             }
         }
         Frame {

@@ -133,3 +133,38 @@ pub fn stiffness(sim: &mut solver::Simulation, eps: f64) -> Vec<Vec<f64>> {
     sim.state = saved;
     k
 }
+
+/// The Rerun SDK version the recordings are written with (the `rerun` crate's, as
+/// pinned in the workspace; `recording.rs` checks Cargo.lock agrees).
+pub const RERUN_VERSION: &str = "0.36.3";
+
+/// A Python virtual environment with PyPI's `rerun-sdk` at [`RERUN_VERSION`]:
+/// `$SPGCRACK_TOOLS/rerun-sdk-VERSION` (default tools folder
+/// `/var/tmp/spgcrack-tools`, kept between runs), created with `python3 -m venv`
+/// and pip on first use.
+pub fn rerun_sdk() -> std::path::PathBuf {
+    let tools: std::path::PathBuf =
+        std::env::var_os("SPGCRACK_TOOLS").map_or_else(|| "/var/tmp/spgcrack-tools".into(), Into::into);
+    let venv = tools.join(format!("rerun-sdk-{RERUN_VERSION}"));
+    let python = venv.join("bin/python");
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
+    let ready = venv.join(".installed");
+    if !ready.exists() {
+        std::fs::create_dir_all(&tools).expect("tools folder");
+        let run = |cmd: &mut std::process::Command| {
+            let out = cmd.output().unwrap_or_else(|e| panic!("cannot run {cmd:?}: {e}"));
+            assert!(out.status.success(), "{cmd:?} failed:\n{}", String::from_utf8_lossy(&out.stderr));
+        };
+        run(std::process::Command::new("python3").args(["-m", "venv"]).arg(&venv));
+        run(std::process::Command::new(&python).args([
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            &format!("rerun-sdk=={RERUN_VERSION}"),
+        ]));
+        std::fs::write(&ready, RERUN_VERSION).expect("marker");
+    }
+    venv
+}

@@ -4,7 +4,7 @@
 
 use super::colormap::Colormap;
 use bytemuck::{Pod, Zeroable};
-use solver::Frame;
+use solver::{Frame, FrameCrack};
 
 /// What a particle's colour shows.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -148,6 +148,31 @@ pub fn group_colour(g: u32) -> [u8; 3] {
     [r, gr, b].map(|c: f32| (60.0 + 180.0 * c) as u8)
 }
 
+/// The boundary quads drawn for `frame` with the element each belongs to: all
+/// but those of enriched elements, which are left open so their particles and
+/// crack faces show (shared by the 3D view and the Rerun recording).
+pub fn visible_quads(frame: &Frame) -> impl Iterator<Item = (&[u32; 4], u32)> + '_ {
+    let topo = &frame.topology;
+    topo.quads.iter().zip(topo.quad_element.iter().copied()).filter(|(_, e)| !frame.enriched[*e as usize])
+}
+
+/// The two triangles of a boundary quad, as corner indices.
+pub const QUAD_TRIANGLES: [[usize; 3]; 2] = [[0, 1, 2], [0, 2, 3]];
+
+/// Both faces of every triangle of `crack` at magnification `s`: the `+` faces,
+/// then the `-` faces, three vertices each.
+pub fn crack_face_positions(crack: &FrameCrack, s: f32) -> impl Iterator<Item = [f32; 3]> + '_ {
+    [&crack.displacement_plus, &crack.displacement_minus]
+        .into_iter()
+        .flat_map(move |side| crack.reference.iter().zip(side.iter()).map(move |(&x, &u)| moved(x, u, s)))
+}
+
+/// Particle centres at magnification `s`.
+pub fn particle_positions(frame: &Frame, s: f32) -> impl Iterator<Item = [f32; 3]> + '_ {
+    let p = &frame.particles;
+    p.reference.iter().zip(&p.displacement).map(move |(&x, &u)| moved(x, u, s))
+}
+
 impl Scene {
     /// Builds the scene of `frame` as `opt` says.
     pub fn build(frame: &Frame, opt: &ViewOptions) -> Scene {
@@ -166,14 +191,10 @@ impl Scene {
         let (lo, hi) = opt.strain_range(frame);
         let colour = |eps: f32| rgba(opt.colormap.sample((eps - lo) / (hi - lo)));
         let at = |n: u32| moved(topo.nodes[n as usize], frame.displacement[n as usize], s);
-        for (q, &e) in topo.quads.iter().zip(&topo.quad_element) {
-            // Enriched elements are open windows: their particles and crack faces show through.
-            if frame.enriched[e as usize] {
-                continue;
-            }
+        for (q, e) in visible_quads(frame) {
             let p = q.map(at);
             let c = colour(frame.element_strain[e as usize]);
-            for tri in [[0, 1, 2], [0, 2, 3]] {
+            for tri in QUAD_TRIANGLES {
                 let n = normal(p[tri[0]], p[tri[1]], p[tri[2]]);
                 for k in tri {
                     self.triangles.push(MeshVertex { position: p[k], normal: n, colour: c });
@@ -189,26 +210,23 @@ impl Scene {
         }
         if opt.particles {
             let pt = &frame.particles;
-            for i in 0..pt.reference.len() {
+            for (i, centre) in particle_positions(frame, s).enumerate() {
                 let c = match opt.particle_colour {
                     ParticleColour::PlasticStrain => colour(pt.plastic_strain[i]),
                     ParticleColour::Group => rgba(group_colour(pt.element[i])),
                 };
-                self.points.push(PointInstance {
-                    centre: moved(pt.reference[i], pt.displacement[i], s),
-                    radius: pt.radius[i],
-                    colour: c,
-                });
+                self.points.push(PointInstance { centre, radius: pt.radius[i], colour: c });
             }
         }
         if opt.cracks {
             for crack in &frame.cracks {
-                for side in [&crack.displacement_plus, &crack.displacement_minus] {
-                    for t in 0..crack.reference.len() / 3 {
-                        let p: [[f32; 3]; 3] = [0, 1, 2].map(|k| moved(crack.reference[3 * t + k], side[3 * t + k], s));
+                let mut p = [[0.0; 3]; 3];
+                for (k, v) in crack_face_positions(crack, s).enumerate() {
+                    p[k % 3] = v;
+                    if k % 3 == 2 {
                         let n = normal(p[0], p[1], p[2]);
-                        for v in p {
-                            self.triangles.push(MeshVertex { position: v, normal: n, colour: rgba(CRACK_COLOUR) });
+                        for position in p {
+                            self.triangles.push(MeshVertex { position, normal: n, colour: rgba(CRACK_COLOUR) });
                         }
                     }
                 }

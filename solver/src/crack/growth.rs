@@ -218,29 +218,44 @@ impl Simulation {
     /// so they stay valid while `state.structure_version` does.
     pub fn crack_face_stencils(&self) -> Vec<CrackFaceStencil> {
         let mut out = Vec::new();
-        for c in &self.state.cracks {
-            for (t, &e) in c.triangles.iter().zip(&c.triangle_elements) {
-                let patch = &self.state.patches[self.state.patch_of[e as usize] as usize];
-                let n = math::cross(math::sub(t[1], t[0]), math::sub(t[2], t[0]));
-                let ln = math::norm(n);
-                if !(ln > 0.0) {
-                    continue;
-                }
-                let n = math::scale(n, 1.0 / ln);
-                let delta = 1e-6 * self.model.element_volume(e as usize).cbrt();
-                // Points a hair inside the triangle, so edges shared with other
-                // triangles do not decide the side.
-                let centroid = math::scale(math::add(math::add(t[0], t[1]), t[2]), 1.0 / 3.0);
-                let weights: [Vec<(u32, f64)>; 6] = std::array::from_fn(|i| {
-                    let (s, v) = (if i < 3 { 1.0 } else { -1.0 }, t[i % 3]);
-                    let inner = math::add(v, math::scale(math::sub(centroid, v), 1e-6));
-                    let probe = math::add(inner, math::scale(n, s * delta));
-                    patch.weights_at(probe, &self.model.enrichment)
-                });
-                out.push(CrackFaceStencil { crack: c.id, triangle: *t, weights });
+        for c in 0..self.state.cracks.len() {
+            for t in 0..self.state.cracks[c].triangles.len() {
+                out.extend(self.crack_face_stencil(c, t));
             }
         }
         out
+    }
+
+    /// The revision of triangle `t` of crack `c`'s approximation: its element's
+    /// patch revision. [`Self::crack_face_stencil`] of it is unchanged while this is.
+    pub fn crack_triangle_revision(&self, c: usize, t: usize) -> Option<(u32, u64)> {
+        let e = *self.state.cracks.get(c)?.triangle_elements.get(t)?;
+        let p = self.state.patches.get(*self.state.patch_of.get(e as usize)? as usize)?;
+        Some((e, p.revision))
+    }
+
+    /// The stencil of triangle `t` of the `c`-th crack (`None` for a degenerate triangle).
+    pub fn crack_face_stencil(&self, c: usize, t: usize) -> Option<CrackFaceStencil> {
+        let crack = &self.state.cracks[c];
+        let (tri, e) = (&crack.triangles[t], crack.triangle_elements[t]);
+        let patch = &self.state.patches[self.state.patch_of[e as usize] as usize];
+        let n = math::cross(math::sub(tri[1], tri[0]), math::sub(tri[2], tri[0]));
+        let ln = math::norm(n);
+        if !(ln > 0.0) {
+            return None;
+        }
+        let n = math::scale(n, 1.0 / ln);
+        let delta = 1e-6 * self.model.element_volume(e as usize).cbrt();
+        // Points a hair inside the triangle, so edges shared with other
+        // triangles do not decide the side.
+        let centroid = math::scale(math::add(math::add(tri[0], tri[1]), tri[2]), 1.0 / 3.0);
+        let weights: [Vec<(u32, f64)>; 6] = std::array::from_fn(|i| {
+            let (s, v) = (if i < 3 { 1.0 } else { -1.0 }, tri[i % 3]);
+            let inner = math::add(v, math::scale(math::sub(centroid, v), 1e-6));
+            let probe = math::add(inner, math::scale(n, s * delta));
+            patch.weights_at(probe, &self.model.enrichment)
+        });
+        Some(CrackFaceStencil { crack: crack.id, triangle: *tri, weights })
     }
 
     /// Active front segments whose cone damage has reached the threshold: right

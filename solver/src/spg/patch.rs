@@ -57,6 +57,9 @@ pub(crate) struct Patch {
     pub shepard_points: usize,
     /// Nodes dropped from the approximation for a negligible mass (next to cracks).
     pub weak_nodes: usize,
+    /// `State::structure_version` when the shape functions were last built: what
+    /// depends on them (crack-face stencils) is current while it stays.
+    pub revision: u64,
     /// Critical time step of the patch alone in its reference state (s), from the
     /// largest eigenvalue of `M^-1 K` (power iteration, `stable_step`).
     pub dt_critical: f64,
@@ -125,6 +128,7 @@ impl Patch {
             cracks: Vec::new(),
             shepard_points: 0,
             weak_nodes: 0,
+            revision: 0,
             dt_critical: f64::INFINITY,
             stab_k: 0.0,
             stab_c: 0.0,
