@@ -1,22 +1,38 @@
 //! The spgcrack program: the explorer (egui/wgpu), the command line, the headless
-//! runner, offscreen pictures and the benchmark. The numerics live in `solver`.
+//! runner, offscreen pictures, Rerun recordings and the benchmark. The numerics
+//! live in `solver`. The browser build (wasm32) has the explorer, the session and
+//! the renderer; everything that needs threads, files or a terminal is native only.
 
-pub mod bench;
-pub mod cli;
-mod crack_output;
 pub mod explorer;
+pub mod render;
+pub mod session;
+mod vtk_frames;
+#[cfg(target_arch = "wasm32")]
+pub mod web;
+
+#[cfg(not(target_arch = "wasm32"))]
+pub mod bench;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod cli;
+#[cfg(not(target_arch = "wasm32"))]
+mod crack_output;
+#[cfg(not(target_arch = "wasm32"))]
 mod interrupt;
+#[cfg(not(target_arch = "wasm32"))]
 mod progress;
 #[cfg(all(feature = "rerun", not(target_arch = "wasm32")))]
 pub mod recording;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod recording_args;
-pub mod render;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod run;
-pub mod session;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod shape_functions;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod shot;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod solver_thread;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod study;
+#[cfg(not(target_arch = "wasm32"))]
 mod summary;
-mod vtk_frames;

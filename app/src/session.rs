@@ -18,42 +18,73 @@ pub struct Source {
     pub origin: String,
     /// Folder that relative mesh paths are resolved against.
     pub base_dir: Option<PathBuf>,
+    /// A mesh file's name and text, when it came without a file system (the
+    /// browser's Open...): used instead of the scenario's mesh.
+    pub mesh_text: Option<(String, String)>,
 }
 
 impl Source {
     /// A built-in scenario by name.
     pub fn builtin(name: &str) -> Option<Source> {
         let text = solver::scenario::builtin_text(name)?;
-        Some(Source { text: text.to_string(), origin: format!("built-in {name}"), base_dir: None })
+        Some(Source { text: text.to_string(), origin: format!("built-in {name}"), base_dir: None, mesh_text: None })
     }
 
     /// A scenario file (`.toml`), or a mesh file (`.inp`, `.k`) run with the
     /// parameters of `template` (material, boundary conditions on its node sets, times).
     pub fn from_file(path: &std::path::Path, template: &Source) -> Result<Source, String> {
-        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
-        match ext.as_str() {
+        match extension(path).as_str() {
             "toml" => {
                 let text =
                     std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-                Ok(Source { text, origin: path.display().to_string(), base_dir: path.parent().map(Into::into) })
-            }
-            "inp" | "k" => {
-                let mut table: toml::Table = toml::from_str(&template.text).map_err(|e| e.to_string())?;
-                let mut mesh = toml::Table::new();
-                mesh.insert("generator".into(), "file".into());
-                mesh.insert("path".into(), path.display().to_string().into());
-                table.insert("mesh".into(), mesh.into());
-                let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-                table.insert("name".into(), name.into());
                 Ok(Source {
-                    text: toml::to_string(&table).map_err(|e| e.to_string())?,
+                    text,
                     origin: path.display().to_string(),
-                    base_dir: None,
+                    base_dir: path.parent().map(Into::into),
+                    mesh_text: None,
                 })
             }
+            "inp" | "k" => Self::mesh_scenario(path, template),
             _ => Err(format!("{}: unknown file type (allowed: .toml scenarios, .inp or .k meshes)", path.display())),
         }
     }
+
+    /// A file's contents without a path on disk (the browser's Open...): a
+    /// scenario (`.toml`) or a mesh (`.inp`, `.k`) run with `template`'s parameters.
+    pub fn from_bytes(name: &str, bytes: &[u8], template: &Source) -> Result<Source, String> {
+        let text = String::from_utf8(bytes.to_vec()).map_err(|_| format!("{name}: not a text file (UTF-8)"))?;
+        let path = std::path::Path::new(name);
+        match extension(path).as_str() {
+            "toml" => Ok(Source { text, origin: name.to_string(), base_dir: None, mesh_text: None }),
+            "inp" | "k" => {
+                let mut s = Self::mesh_scenario(path, template)?;
+                s.mesh_text = Some((name.to_string(), text));
+                Ok(s)
+            }
+            _ => Err(format!("{name}: unknown file type (allowed: .toml scenarios, .inp or .k meshes)")),
+        }
+    }
+
+    /// `template` with its mesh replaced by the file at `path`.
+    fn mesh_scenario(path: &std::path::Path, template: &Source) -> Result<Source, String> {
+        let mut table: toml::Table = toml::from_str(&template.text).map_err(|e| e.to_string())?;
+        let mut mesh = toml::Table::new();
+        mesh.insert("generator".into(), "file".into());
+        mesh.insert("path".into(), path.display().to_string().into());
+        table.insert("mesh".into(), mesh.into());
+        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        table.insert("name".into(), name.into());
+        Ok(Source {
+            text: toml::to_string(&table).map_err(|e| e.to_string())?,
+            origin: path.display().to_string(),
+            base_dir: None,
+            mesh_text: None,
+        })
+    }
+}
+
+fn extension(path: &std::path::Path) -> String {
+    path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase()
 }
 
 /// How much work one [`Session::advance`] call may do.
@@ -63,6 +94,10 @@ pub enum Budget {
     Wall(Duration),
     /// Exactly this many steps (tests, for reproducible pictures).
     Steps(u32),
+    /// Until this much wall time has passed or this many steps are taken (the
+    /// browser: the cap keeps a frame short when the page's clock stands still
+    /// while code runs, as under headless Chromium's virtual time).
+    WallOrSteps(Duration, u32),
 }
 
 /// A command from the UI to the solver.
@@ -177,7 +212,14 @@ impl Session {
         let loaded =
             solver::scenario::from_text(&source.text, source.origin.clone(), source.base_dir.clone(), overrides)
                 .map_err(|e| e.to_string())?;
-        let sim = Simulation::new(&loaded, threads).map_err(|e| e.to_string())?;
+        let sim = match &source.mesh_text {
+            None => Simulation::new(&loaded, threads).map_err(|e| e.to_string())?,
+            Some((name, text)) => {
+                let mesh = solver::io::read_mesh_text(text, std::path::Path::new(name)).map_err(|e| e.to_string())?;
+                let model = solver::Model::from_mesh(mesh, &loaded.scenario).map_err(|e| e.to_string())?;
+                Simulation::from_model(model, threads).map_err(|e| format!("{name}: {e}"))?
+            }
+        };
         let frames = FrameBuilder::new(&sim);
         let row_interval = loaded.scenario.frame_interval() / ROWS_PER_FRAME_INTERVAL;
         let rows = vec![solver::history_values(&sim)];
@@ -306,6 +348,7 @@ impl Session {
             steps += 1;
             let done = match budget {
                 Budget::Wall(d) => start.elapsed() >= d,
+                Budget::WallOrSteps(d, n) => start.elapsed() >= d || steps >= n,
                 Budget::Steps(n) => steps >= n,
             };
             if done {

@@ -4,9 +4,14 @@
 //! always the last one), indexed by `run.pvd` for ParaView.
 
 use solver::Simulation;
-use solver::io::{Cells, Field, PvdWriter, write_vtu};
-use std::path::{Path, PathBuf};
+#[cfg(not(target_arch = "wasm32"))]
+use solver::io::PvdWriter;
+use solver::io::{Cells, Field, write_vtu};
+use std::path::Path;
+#[cfg(not(target_arch = "wasm32"))]
+use std::path::PathBuf;
 
+#[cfg(not(target_arch = "wasm32"))]
 pub(crate) struct VtkFrames {
     dir: PathBuf,
     every: usize,
@@ -15,6 +20,7 @@ pub(crate) struct VtkFrames {
     pvd: PvdWriter,
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 impl VtkFrames {
     pub fn new(dir: &Path, every: usize) -> Self {
         VtkFrames {

@@ -34,7 +34,7 @@ impl Simulation {
             let base = self.state.u.len();
             let this = &*self;
             let built: Vec<Result<Patch, SolverError>> = {
-                use rayon::prelude::*;
+                use crate::par::*;
                 due.par_iter().enumerate().map(|(i, &e)| this.prepare_patch(e, (base + i * np) as u32)).collect()
             };
             built.into_iter().zip(due.iter()).try_for_each(|(p, &e)| p.map(|p| self.install_patch(e, p)))

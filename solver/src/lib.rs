@@ -19,6 +19,7 @@ pub mod mesh;
 pub mod meshfree;
 mod model;
 mod output;
+mod par;
 pub mod scenario;
 pub mod simd;
 mod simulation;

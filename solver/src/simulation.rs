@@ -15,10 +15,10 @@
 use crate::element::kernel::{GaussState, KernelOut, KernelScratch, hex8_step};
 use crate::math::Vec3;
 use crate::model::Model;
+use crate::par::*;
 use crate::scenario::{LoadedScenario, ScenarioError};
 use crate::spg::kernel::{PatchOut, patch_step};
 use crate::spg::patch::Patch;
-use rayon::prelude::*;
 
 /// Numerical trouble that stops a run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -161,6 +161,7 @@ pub struct Simulation {
     /// Elements found due for enrichment (reused buffer).
     pub(crate) adapt_due: Vec<usize>,
     /// Always `Some` between calls; an `Option` so `in_pool` can lend it out.
+    #[cfg(feature = "parallel")]
     pool: Option<rayon::ThreadPool>,
 }
 
@@ -177,13 +178,19 @@ impl Simulation {
     pub fn from_model(model: Model, threads: Option<usize>) -> Result<Self, SolverError> {
         let nn = model.mesh.nodes.len();
         let ne = model.mesh.elements.len();
-        let t = threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(t)
-            .thread_name(|i| format!("spgcrack-solver-{i}"))
-            .build()
-            .map_err(|e| SolverError::Threads { threads: t, reason: e.to_string() })?;
-        let pool = Some(pool);
+        #[cfg(feature = "parallel")]
+        let pool = {
+            let t = threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .thread_name(|i| format!("spgcrack-solver-{i}"))
+                .build()
+                .map_err(|e| SolverError::Threads { threads: t, reason: e.to_string() })?;
+            Some(pool)
+        };
+        // Without threads the count does not matter: the numbers are the same.
+        #[cfg(not(feature = "parallel"))]
+        let _ = threads;
         let state = State {
             time: 0.0,
             step: 0,
@@ -212,6 +219,7 @@ impl Simulation {
             patch_out: Vec::new(),
             adapt_due: Vec::with_capacity(ne),
             partial: vec![0.0; nn.div_ceil(NODE_CHUNK)],
+            #[cfg(feature = "parallel")]
             pool,
         };
         // Forces and stable step of the initial configuration.
@@ -223,6 +231,9 @@ impl Simulation {
     /// queues a job (and the queue allocates a block every 63 entries), so the public
     /// stepping calls enter once and everything inside runs on the workers.
     pub(crate) fn in_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
+        #[cfg(not(feature = "parallel"))]
+        return f(self);
+        #[cfg(feature = "parallel")]
         match self.pool.take() {
             Some(pool) => {
                 let r = pool.install(|| f(self));

@@ -95,6 +95,11 @@ fn inline_commands_run_pause_step_and_change_thresholds() {
     assert_eq!(s.simulation().state.step, 7);
     s.apply(Command::Step);
     assert_eq!(s.simulation().state.step, 8);
+    // The browser's budget: a step cap however much time is left.
+    s.apply(Command::Run);
+    s.advance(Budget::WallOrSteps(Duration::from_secs(3600), 4));
+    assert_eq!(s.simulation().state.step, 12);
+    s.apply(Command::Pause);
     s.apply(Command::SetThresholds { adapt: 0.002, crack: 0.01 });
     assert_eq!(s.simulation().model.enrichment.adapt_threshold, 0.002);
     assert_eq!(s.simulation().model.crack.threshold, 0.01);
@@ -145,7 +150,12 @@ fn a_restart_with_new_parameters_takes_effect_and_a_bad_one_keeps_the_run() {
 
     s.apply(Command::Run);
     s.advance(Budget::Steps(2));
-    let bad = Source { text: "name = 'x'\nunits = 'SI'\n".into(), origin: "bad.toml".into(), base_dir: None };
+    let bad = Source {
+        text: "name = 'x'\nunits = 'SI'\n".into(),
+        origin: "bad.toml".into(),
+        base_dir: None,
+        mesh_text: None,
+    };
     s.apply(Command::Restart { source: bad, overrides: Vec::new(), run: true });
     assert_eq!(s.simulation().state.step, 2, "the old run goes on");
     let err = s.update().status.error.expect("reported");

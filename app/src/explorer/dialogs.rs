@@ -1,11 +1,12 @@
-//! File dialogs (rfd) that never block the UI: each runs on its own thread and
-//! hands its answer back through a channel the UI polls every frame.
+//! File dialogs (rfd) that never block the UI. Natively each runs on its own
+//! thread and answers with a path; in the browser the open dialog is rfd's
+//! async one and answers with the file's name and contents. The UI polls.
 
 use std::path::PathBuf;
-use std::sync::mpsc::{Receiver, TryRecvError, channel};
 
-/// What a chosen path is for.
+/// What a chosen file is for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(target_arch = "wasm32", allow(dead_code))]
 pub enum Purpose {
     /// Open a scenario or mesh.
     Open,
@@ -17,43 +18,86 @@ pub enum Purpose {
     Vtk,
 }
 
+/// The user's choice.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Picked {
+    /// A path on disk (native).
+    #[cfg_attr(target_arch = "wasm32", allow(dead_code))]
+    Path(PathBuf),
+    /// A file's name and contents (browser).
+    #[cfg_attr(not(target_arch = "wasm32"), allow(dead_code))]
+    File {
+        /// The file name.
+        name: String,
+        /// Its bytes.
+        bytes: Vec<u8>,
+    },
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+type Slot = std::sync::mpsc::Receiver<Option<Picked>>;
+#[cfg(target_arch = "wasm32")]
+type Slot = std::rc::Rc<std::cell::RefCell<Option<Option<Picked>>>>;
+
 /// A dialog in flight.
 pub struct Pending {
     purpose: Purpose,
-    answer: Receiver<Option<PathBuf>>,
+    answer: Slot,
 }
 
 impl Pending {
     /// Opens the dialog for `purpose`.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn open(purpose: Purpose) -> Pending {
-        let (tx, answer) = channel();
-        let spawned = std::thread::Builder::new().name("spgcrack-dialog".into()).spawn(move || {
-            let d = rfd::FileDialog::new();
-            let path = match purpose {
-                Purpose::Open => d
-                    .add_filter("Scenario or mesh", &["toml", "inp", "k"])
-                    .set_title("Open a scenario (.toml) or a mesh (.inp, .k)")
-                    .pick_file(),
-                Purpose::Screenshot => d.add_filter("PNG", &["png"]).set_file_name("spgcrack.png").save_file(),
-                Purpose::History => d.add_filter("CSV", &["csv"]).set_file_name("history.csv").save_file(),
-                Purpose::Vtk => d.add_filter("VTK", &["vtu"]).set_file_name("frame.vtu").save_file(),
-            };
-            let _ = tx.send(path);
+        let (tx, answer) = std::sync::mpsc::channel();
+        let spawned = std::thread::Builder::new().name("spgcrack-dialog".into()).spawn({
+            let tx = tx.clone();
+            move || {
+                let d = rfd::FileDialog::new();
+                let path = match purpose {
+                    Purpose::Open => d
+                        .add_filter("Scenario or mesh", &["toml", "inp", "k"])
+                        .set_title("Open a scenario (.toml) or a mesh (.inp, .k)")
+                        .pick_file(),
+                    Purpose::Screenshot => d.add_filter("PNG", &["png"]).set_file_name("spgcrack.png").save_file(),
+                    Purpose::History => d.add_filter("CSV", &["csv"]).set_file_name("history.csv").save_file(),
+                    Purpose::Vtk => d.add_filter("VTK", &["vtu"]).set_file_name("frame.vtu").save_file(),
+                };
+                let _ = tx.send(path.map(Picked::Path));
+            }
         });
         if spawned.is_err() {
-            let (tx, rx) = channel();
             let _ = tx.send(None);
-            return Pending { purpose, answer: rx };
         }
         Pending { purpose, answer }
     }
 
-    /// The answer once the user has chosen: `Some((purpose, path or None if cancelled))`.
-    pub fn poll(&self) -> Option<(Purpose, Option<PathBuf>)> {
-        match self.answer.try_recv() {
+    /// Opens the browser's file picker (only [`Purpose::Open`] needs one there).
+    #[cfg(target_arch = "wasm32")]
+    pub fn open(purpose: Purpose) -> Pending {
+        let answer: Slot = Default::default();
+        let slot = std::rc::Rc::clone(&answer);
+        wasm_bindgen_futures::spawn_local(async move {
+            let file =
+                rfd::AsyncFileDialog::new().add_filter("Scenario or mesh", &["toml", "inp", "k"]).pick_file().await;
+            let picked = match file {
+                Some(f) => Some(Picked::File { name: f.file_name(), bytes: f.read().await }),
+                None => None,
+            };
+            *slot.borrow_mut() = Some(picked);
+        });
+        Pending { purpose, answer }
+    }
+
+    /// The answer once the user has chosen: `Some((purpose, choice or None if cancelled))`.
+    pub fn poll(&self) -> Option<(Purpose, Option<Picked>)> {
+        #[cfg(not(target_arch = "wasm32"))]
+        return match self.answer.try_recv() {
             Ok(p) => Some((self.purpose, p)),
-            Err(TryRecvError::Empty) => None,
-            Err(TryRecvError::Disconnected) => Some((self.purpose, None)),
-        }
+            Err(std::sync::mpsc::TryRecvError::Empty) => None,
+            Err(std::sync::mpsc::TryRecvError::Disconnected) => Some((self.purpose, None)),
+        };
+        #[cfg(target_arch = "wasm32")]
+        return self.answer.borrow_mut().take().map(|p| (self.purpose, p));
     }
 }

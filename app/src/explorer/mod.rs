@@ -14,7 +14,7 @@ pub use history::History;
 pub use params::{Params, Resolution};
 
 use crate::session::{Budget, Command, Session, Source, Status, Update};
-use dialogs::{Pending, Purpose};
+use dialogs::{Pending, Picked, Purpose};
 use solver::Frame;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
@@ -69,6 +69,32 @@ pub struct AutoShot {
     pub at: f64,
     /// Zoom to the particles first.
     pub focus: bool,
+}
+
+/// Where a screenshot goes.
+enum ShotTarget {
+    /// A PNG file (native).
+    #[cfg_attr(target_arch = "wasm32", allow(dead_code))]
+    File(PathBuf),
+    /// A browser download with this name.
+    #[cfg_attr(not(target_arch = "wasm32"), allow(dead_code))]
+    Download(&'static str),
+}
+
+impl ShotTarget {
+    /// Encodes RGBA rows as PNG and stores them; says what was written.
+    fn write(&self, size: [u32; 2], rgba: &[u8]) -> Result<String, String> {
+        let png = crate::render::png::encode(size, rgba).map_err(|e| format!("cannot encode the screenshot: {e}"))?;
+        match self {
+            ShotTarget::File(path) => solver::io::write_atomic(path, &png)
+                .map(|()| path.display().to_string())
+                .map_err(|e| format!("cannot write {}: {e}", path.display())),
+            #[cfg(target_arch = "wasm32")]
+            ShotTarget::Download(name) => crate::web::download(name, &png, "image/png").map(|()| name.to_string()),
+            #[cfg(not(target_arch = "wasm32"))]
+            ShotTarget::Download(name) => Err(format!("{name}: downloads are for the browser build")),
+        }
+    }
 }
 
 /// Where a screenshot callback leaves its outcome.
@@ -248,45 +274,49 @@ impl Explorer {
     }
 
     fn handle_dialog(&mut self, ctx: &egui::Context) {
-        let Some((purpose, path)) = self.dialog.as_ref().and_then(Pending::poll) else { return };
+        let Some((purpose, picked)) = self.dialog.as_ref().and_then(Pending::poll) else { return };
         self.dialog = None;
-        let Some(path) = path else {
+        let Some(picked) = picked else {
             if purpose == Purpose::Open {
                 self.set_notice("no file chosen (or no file dialog here: type a path in the panel)".into());
             }
             return;
         };
-        match purpose {
-            Purpose::Open => self.open_path(&path),
-            Purpose::Screenshot => self.screenshot(ctx, path, None),
-            Purpose::History => {
+        match (purpose, picked) {
+            (Purpose::Open, Picked::Path(path)) => self.open_path(&path),
+            (Purpose::Open, Picked::File { name, bytes }) => match Source::from_bytes(&name, &bytes, &self.source) {
+                Ok(s) => self.open(s),
+                Err(e) => self.set_notice(e),
+            },
+            (Purpose::Screenshot, Picked::Path(path)) => self.screenshot(ctx, ShotTarget::File(path), None),
+            (Purpose::History, Picked::Path(path)) => {
                 let r = solver::io::write_atomic(&path, self.history.to_csv().as_bytes());
                 self.set_notice(match r {
                     Ok(()) => format!("wrote {}", path.display()),
                     Err(e) => format!("cannot write {}: {e}", path.display()),
                 });
             }
-            Purpose::Vtk => self.driver.send(Command::ExportVtk(path)),
+            (Purpose::Vtk, Picked::Path(path)) => self.driver.send(Command::ExportVtk(path)),
+            (_, Picked::File { .. }) => {}
         }
     }
 
-    fn screenshot(&self, ctx: &egui::Context, path: PathBuf, done: Option<ShotOutcome>) {
+    fn screenshot(&self, ctx: &egui::Context, target: ShotTarget, done: Option<ShotOutcome>) {
         let notice = Arc::clone(&self.notice);
         ctx.request_screenshot(move |image| {
             let [w, h] = image.size;
             let rgba: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
-            let r = crate::render::offscreen::write_png(&path, [w as u32, h as u32], &rgba)
-                .map_err(|e| format!("cannot write {}: {e}", path.display()));
+            let r = target.write([w as u32, h as u32], &rgba);
             if let Ok(mut n) = notice.lock() {
                 *n = Some(match &r {
-                    Ok(()) => format!("saved {}", path.display()),
+                    Ok(what) => format!("saved {what}"),
                     Err(e) => e.clone(),
                 });
             }
             if let Some(done) = done
                 && let Ok(mut d) = done.lock()
             {
-                *d = Some(r);
+                *d = Some(r.map(|_| ()));
             }
         });
     }
@@ -316,7 +346,7 @@ impl Explorer {
             {
                 self.view.focus_particles(&f);
             }
-            self.screenshot(ctx, shot.path.clone(), Some(Arc::clone(&self.auto_shot_state)));
+            self.screenshot(ctx, ShotTarget::File(shot.path.clone()), Some(Arc::clone(&self.auto_shot_state)));
             if let Ok(mut s) = self.auto_shot_state.lock() {
                 *s = None;
             }
@@ -357,6 +387,18 @@ impl Explorer {
                 ui.centered_and_justified(|ui| ui.label("Starting the solver..."));
             }
         });
+        #[cfg(target_arch = "wasm32")]
+        if let (Some(f), Some(st)) = (&self.frame, &self.status) {
+            crate::web::set_status(&format!(
+                "{} t = {:.3} ms, {:.0} steps/s, {} enriched, {} particles, {} cracks",
+                st.name,
+                f.time * 1e3,
+                st.steps_per_second,
+                f.enriched_elements(),
+                f.particles.reference.len(),
+                f.cracks.len()
+            ));
+        }
         if self.driver.is_inline_running() || self.dialog.is_some() || self.auto_shot.is_some() {
             ctx.request_repaint();
         } else if self.status.as_ref().is_some_and(|s| s.running) {
@@ -375,14 +417,27 @@ impl Explorer {
                 if ui.add_enabled(idle, egui::Button::new("Open...")).clicked() {
                     self.dialog = Some(Pending::open(Purpose::Open));
                 }
-                if ui.add_enabled(idle, egui::Button::new("Save screenshot...")).clicked() {
-                    self.dialog = Some(Pending::open(Purpose::Screenshot));
+                #[cfg(not(target_arch = "wasm32"))]
+                {
+                    if ui.add_enabled(idle, egui::Button::new("Save screenshot...")).clicked() {
+                        self.dialog = Some(Pending::open(Purpose::Screenshot));
+                    }
+                    if ui.add_enabled(idle, egui::Button::new("Export CSV...")).clicked() {
+                        self.dialog = Some(Pending::open(Purpose::History));
+                    }
+                    if ui.add_enabled(idle, egui::Button::new("Export VTK...")).clicked() {
+                        self.dialog = Some(Pending::open(Purpose::Vtk));
+                    }
                 }
-                if ui.add_enabled(idle, egui::Button::new("Export CSV...")).clicked() {
-                    self.dialog = Some(Pending::open(Purpose::History));
-                }
-                if ui.add_enabled(idle, egui::Button::new("Export VTK...")).clicked() {
-                    self.dialog = Some(Pending::open(Purpose::Vtk));
+                #[cfg(target_arch = "wasm32")]
+                {
+                    if ui.button("Save screenshot").clicked() {
+                        self.screenshot(ui.ctx(), ShotTarget::Download("spgcrack.png"), None);
+                    }
+                    if ui.button("Export CSV").clicked() {
+                        let r = crate::web::download("history.csv", self.history.to_csv().as_bytes(), "text/csv");
+                        self.set_notice(r.map_or_else(|e| e, |()| "downloaded history.csv".into()));
+                    }
                 }
                 let notice = self.notice.lock().ok().and_then(|n| n.clone());
                 if let Some(n) = notice {
@@ -442,7 +497,6 @@ impl Explorer {
     }
 }
 
-#[cfg(not(target_arch = "wasm32"))]
 impl eframe::App for Explorer {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         Explorer::ui(self, ui);

@@ -7,6 +7,7 @@ pub mod colormap;
 pub mod gpu;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod offscreen;
+pub mod png;
 pub mod scene;
 
 pub use camera::{Camera, ViewPreset};

@@ -52,13 +52,5 @@ impl Offscreen {
 
 /// Writes RGBA rows as a PNG, atomically (temporary name, then rename).
 pub fn write_png(path: &Path, size: [u32; 2], rgba: &[u8]) -> std::io::Result<()> {
-    let mut bytes = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut bytes, size[0], size[1]);
-        enc.set_color(png::ColorType::Rgba);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut w = enc.write_header().map_err(std::io::Error::other)?;
-        w.write_image_data(rgba).map_err(std::io::Error::other)?;
-    }
-    solver::io::write_atomic(path, &bytes)
+    solver::io::write_atomic(path, &super::png::encode(size, rgba)?)
 }

@@ -18,9 +18,16 @@ use std::path::Path;
 
 /// Reads a mesh file, choosing the format by extension (`.inp`, `.k`, `.key`, `.dyn`).
 pub fn read_mesh_file(path: &Path) -> Result<Mesh, MeshFileError> {
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     let text =
         std::fs::read_to_string(path).map_err(|e| MeshFileError::new(path, None, format!("cannot read: {e}")))?;
+    read_mesh_text(&text, path)
+}
+
+/// Parses a mesh file's text, choosing the format by the extension of `path`
+/// (which errors name): for meshes that arrive without a file system (the browser).
+pub fn read_mesh_text(text: &str, path: &Path) -> Result<Mesh, MeshFileError> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let text = text.to_string();
     match ext.as_str() {
         "inp" => read_inp(&text, path),
         "k" | "key" | "dyn" => read_kfile(&text, path),
