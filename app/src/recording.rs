@@ -86,7 +86,7 @@ impl Recorder {
         )?;
         rec.log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Y_UP())?;
         // The loaded direction of each reaction set: its prescribed component (the
-        // largest-magnitude one if it prescribes several).
+        // first one if it prescribes several).
         let header = &frame.topology.history_header;
         for set in &frame.topology.reaction_sets {
             let axes: Vec<usize> = sc
@@ -170,6 +170,7 @@ impl Recorder {
             &rerun::Points3D::new(particle_positions(frame, 1.0))
                 .with_radii(p.radius.iter().copied())
                 .with_colors(p.plastic_strain.iter().map(|&e| map(e)))
+                // Rerun's class ids are u16: element numbers past 65535 wrap.
                 .with_class_ids(p.element.iter().map(|&e| e as u16)),
         )?;
         for c in &frame.cracks {

@@ -155,6 +155,9 @@ pub struct Status {
     pub steps_per_second: f64,
     /// Current thresholds: adaptivity, crack (-).
     pub thresholds: (f64, f64),
+    /// Restarts refused so far (a scenario that did not load): lets the UI tell
+    /// that its latest restart failed.
+    pub failed_restarts: u64,
 }
 
 /// What the session publishes: the latest frame, the history rows recorded since
@@ -204,6 +207,7 @@ pub struct Session {
     restarted: bool,
     rate: f64,
     dirty: bool,
+    failed_restarts: u64,
 }
 
 impl Session {
@@ -239,6 +243,7 @@ impl Session {
             restarted: true,
             rate: 0.0,
             dirty: true,
+            failed_restarts: 0,
         })
     }
 
@@ -273,9 +278,13 @@ impl Session {
                 Ok(mut s) => {
                     s.speed = self.speed;
                     s.running = run;
+                    s.failed_restarts = self.failed_restarts;
                     *self = s;
                 }
-                Err(e) => self.error = Some(e),
+                Err(e) => {
+                    self.error = Some(e);
+                    self.failed_restarts += 1;
+                }
             },
             Command::SetThresholds { adapt, crack } => {
                 let mut sc = self.loaded.scenario.clone();
@@ -315,9 +324,8 @@ impl Session {
         let t = self.sim.state.time;
         if t >= self.next_row || t >= end {
             self.rows.push(solver::history_values(&self.sim));
-            while self.next_row <= t {
-                self.next_row += self.row_interval;
-            }
+            // The next multiple of the interval after t (no loop: a tiny interval cannot hang it).
+            self.next_row = ((t / self.row_interval).floor() + 1.0) * self.row_interval;
         }
         self.dirty = true;
         true
@@ -384,6 +392,7 @@ impl Session {
                 message: self.message.clone(),
                 steps_per_second: self.rate,
                 thresholds: (self.sim.model.enrichment.adapt_threshold, self.sim.model.crack.threshold),
+                failed_restarts: self.failed_restarts,
             },
         }
     }

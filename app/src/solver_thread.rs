@@ -66,9 +66,17 @@ fn publish(session: &mut Session, slot: &Mutex<Option<Update>>, wake: &dyn Fn())
 
 fn run(mut session: Session, rx: &Receiver<Command>, slot: &Mutex<Option<Update>>, wake: &dyn Fn()) {
     publish(&mut session, slot, wake);
+    let mut changed = true;
     loop {
-        // Idle: wait for a command; running: take what is there and step.
-        let first = if session.is_running() {
+        // Idle: wait for a command; running: take what is there and step;
+        // running but held back by the speed limit: wait a little for a command.
+        let first = if session.is_running() && !changed {
+            match rx.recv_timeout(Duration::from_millis(5)) {
+                Ok(c) => Some(c),
+                Err(RecvTimeoutError::Timeout) => None,
+                Err(RecvTimeoutError::Disconnected) => return,
+            }
+        } else if session.is_running() {
             match rx.try_recv() {
                 Ok(c) => Some(c),
                 Err(TryRecvError::Empty) => None,
@@ -87,7 +95,7 @@ fn run(mut session: Session, rx: &Receiver<Command>, slot: &Mutex<Option<Update>
                 session.apply(c);
             }
         }
-        let changed = session.advance(Budget::Wall(SLICE));
+        changed = session.advance(Budget::Wall(SLICE));
         if changed {
             publish(&mut session, slot, wake);
         }

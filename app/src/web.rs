@@ -81,6 +81,6 @@ pub fn download(name: &str, bytes: &[u8], mime: &str) -> Result<(), String> {
     a.set_href(&url);
     a.set_download(name);
     a.click();
-    web_sys::Url::revoke_object_url(&url).map_err(err)?;
+    // The URL is not revoked: some browsers cancel a download whose URL goes at once.
     Ok(())
 }

@@ -79,6 +79,17 @@ fn a_frame_is_the_solver_state_in_f32() {
     let fresh = Frame::capture(&sim);
     assert_eq!(cached.cracks, fresh.cracks);
     assert_eq!(cached.displacement, fresh.displacement);
+    // A structural change (a second element cut): only its triangles are new, and
+    // the incrementally updated frame still equals a fresh one.
+    let e2 = e + 1;
+    let c2 = sim.model.mesh.element_coords(e2);
+    let centre2 = [0, 1, 2].map(|k| c2.iter().map(|p| p[k]).sum::<f64>() / 8.0);
+    sim.cut_with_plane(Some(0), e2, centre2, [0.0, 1.0, 0.0]).expect("cuts");
+    sim.step().expect("steps");
+    let cached = builder.capture(&sim);
+    let fresh = Frame::capture(&sim);
+    assert!(cached.crack_triangles() > f.crack_triangles(), "the second cut added triangles");
+    assert_eq!(cached.cracks, fresh.cracks);
 }
 
 #[test]
@@ -221,9 +232,8 @@ fn the_explorer_takes_frames_and_restarts_with_the_panel_parameters() {
     session.apply(Command::Run);
     let driver = Driver::Inline { session: Box::new(session), budget: Budget::Steps(3) };
     let explorer = Explorer::new(driver, bar(), None).expect("explorer");
-    let mut harness = egui_kittest::Harness::builder()
-        .with_size([1000.0, 700.0])
-        .build_ui_state(|ui, app: &mut Explorer| app.ui(ui), explorer);
+    let mut harness =
+        harness_builder().with_size([1000.0, 700.0]).build_ui_state(|ui, app: &mut Explorer| app.ui(ui), explorer);
     for _ in 0..4 {
         harness.step();
     }
@@ -245,13 +255,16 @@ fn the_explorer_takes_frames_and_restarts_with_the_panel_parameters() {
     let before = Params::of(&solver::scenario::load("tension_bar", &[]).expect("built-in").scenario);
     harness.state_mut().params.yield_stress_mpa = 321.0;
     assert!(harness.state().params.needs_restart(&before));
+    let rows_before = harness.state().history.rows.len();
     harness.state_mut().restart();
     harness.step();
     let app = harness.state();
     let echo = solver::scenario::from_text(&app.status().expect("status").text, "echo".into(), None, &[])
         .expect("echo parses");
     assert_eq!(echo.scenario.material.yield_stress, 321e6);
-    assert!(app.history.rows.first().is_some_and(|r| r[0] == 0.0), "plots start again at t = 0");
+    let now = app.frame().expect("frame").time;
+    let rows = &app.history.rows;
+    assert!(rows.len() < rows_before && rows.iter().all(|r| r[0] <= now), "plots start again: {} rows", rows.len());
 }
 
 #[test]
@@ -263,11 +276,10 @@ fn opening_a_file_restarts_on_it_and_a_wrong_file_says_why() {
     let session = Session::new(&plate(), &[], Some(1)).expect("builds");
     let driver = Driver::Inline { session: Box::new(session), budget: Budget::Steps(1) };
     let mut app = Explorer::new(driver, plate(), None).expect("explorer");
-    let mut harness =
-        egui_kittest::Harness::builder().with_size([900.0, 600.0]).build_ui_state(|ui, a: &mut Explorer| a.ui(ui), {
-            app.open_path(&path);
-            app
-        });
+    let mut harness = harness_builder().with_size([900.0, 600.0]).build_ui_state(|ui, a: &mut Explorer| a.ui(ui), {
+        app.open_path(&path);
+        app
+    });
     harness.step();
     assert_eq!(harness.state().status().expect("status").name, "My bar");
     harness.state_mut().open_path(&dir.join("notes.txt"));
@@ -275,4 +287,42 @@ fn opening_a_file_restarts_on_it_and_a_wrong_file_says_why() {
     assert!(notice.contains("notes.txt") && notice.contains(".toml"), "{notice}");
     harness.state_mut().open_path(&dir.join("missing.toml"));
     assert!(harness.state().notice().expect("a notice").contains("cannot read"));
+}
+
+#[test]
+fn a_scenario_the_solver_refuses_leaves_the_panel_on_the_run_that_goes_on() {
+    let session = Session::new(&bar(), &[], Some(1)).expect("builds");
+    let driver = Driver::Inline { session: Box::new(session), budget: Budget::Steps(1) };
+    let explorer = Explorer::new(driver, bar(), None).expect("explorer");
+    let mut harness =
+        harness_builder().with_size([900.0, 600.0]).build_ui_state(|ui, a: &mut Explorer| a.ui(ui), explorer);
+    harness.step();
+    let before = harness.state().params.clone();
+    // Valid TOML and parameters, but a boundary condition on a node set the mesh lacks.
+    let text = solver::scenario::builtin_text("notched_plate").expect("built-in").replace("\"bottom\"", "\"nowhere\"");
+    let refused = Source { text, origin: "refused.toml".into(), base_dir: None, mesh_text: None };
+    harness.state_mut().open(refused);
+    harness.step();
+    harness.step();
+    let app = harness.state();
+    let status = app.status().expect("status");
+    assert_eq!(status.name, "Tension bar", "the old run goes on");
+    assert!(status.error.as_deref().is_some_and(|e| e.contains("nowhere")), "{:?}", status.error);
+    assert_eq!(app.params, before, "the panel describes the bar again");
+}
+
+#[test]
+fn a_tiny_output_interval_does_not_hang_the_session() {
+    let mut s = Session::new(&bar(), &["output.interval=1e-30".into()], Some(1)).expect("builds");
+    s.apply(Command::Run);
+    s.advance(Budget::Steps(5));
+    assert_eq!(s.simulation().state.step, 5);
+    assert_eq!(s.update().rows.len(), 6, "a row per step: the interval is shorter than any step");
+}
+
+/// A kittest harness builder. The explorer is built without AccessKit (eframe's
+/// `accesskit` feature is off to keep the build small), so kittest's check that
+/// every widget has an accessible name does not apply.
+fn harness_builder() -> egui_kittest::HarnessBuilder<Explorer> {
+    egui_kittest::Harness::<Explorer>::builder().with_accessibility_check(false)
 }

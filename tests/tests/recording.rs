@@ -129,8 +129,20 @@ fn a_bad_save_path_fails_before_running_and_leaves_nothing() {
     ])
     .expect_err("cannot write there");
     assert!(format!("{e:#}").contains("x.rrd"), "{e:#}");
-    let e = cli(&["run", "tension_bar", "--rerun-save", "a.rrd", "--rerun-spawn"]).expect_err("two sinks");
+    assert!(!dir.join("run/history.csv").exists(), "nothing ran");
+    let e = cli(&[
+        "run",
+        "tension_bar",
+        "--out",
+        dir.join("two").to_str().expect("utf-8"),
+        "--rerun-save",
+        dir.join("a.rrd").to_str().expect("utf-8"),
+        "--rerun-spawn",
+    ])
+    .expect_err("two sinks");
     assert!(format!("{e:#}").contains("--rerun-save"), "{e:#}");
+    assert!(!dir.join("a.rrd").exists() && !dir.join("a.rrd.partial").exists());
+    assert!(!dir.join("two/history.csv").exists(), "nothing ran");
 }
 
 #[test]

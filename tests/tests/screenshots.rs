@@ -92,7 +92,7 @@ fn explorer_snapshot(name: &str, frames: usize, steps: u32) -> u64 {
     let render_state = create_render_state(default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
     let driver = Driver::Inline { session: Box::new(session), budget: Budget::Steps(steps) };
     let explorer = Explorer::new(driver, source, Some(&render_state)).expect("explorer");
-    let mut harness = egui_kittest::Harness::builder()
+    let mut harness = harness_builder()
         .with_size([1280.0, 800.0])
         .renderer(WgpuTestRenderer::from_render_state(render_state))
         .build_ui_state(|ui, app: &mut Explorer| app.ui(ui), explorer);
@@ -113,4 +113,11 @@ fn the_explorer_on_the_plate_after_enrichment() {
 #[test]
 fn the_explorer_on_the_jointed_bars() {
     explorer_snapshot("jointed_bars", 6, 10);
+}
+
+/// A kittest harness builder. The explorer is built without AccessKit (eframe's
+/// `accesskit` feature is off to keep the build small), so kittest's check that
+/// every widget has an accessible name does not apply.
+fn harness_builder() -> egui_kittest::HarnessBuilder<Explorer> {
+    egui_kittest::Harness::<Explorer>::builder().with_accessibility_check(false)
 }

@@ -71,6 +71,10 @@ pub struct AutoShot {
     pub focus: bool,
 }
 
+/// What the panel describes: the scenario as chosen, its parameters, the
+/// panel's values and those the run was built with.
+type PanelState = (Source, solver::scenario::Scenario, Params, Params);
+
 /// Where a screenshot goes.
 enum ShotTarget {
     /// A PNG file (native).
@@ -158,6 +162,12 @@ pub struct Explorer {
     has_renderer: bool,
     /// The panel's path field (where no file dialog is available).
     path_input: String,
+    /// `--set` overrides from the command line for keys the panel does not show;
+    /// kept for restarts of the same scenario (the panel's own values follow them).
+    base_overrides: Vec<String>,
+    /// While an opened scenario's restart is pending: what to go back to if it
+    /// fails, and the failed-restart count it is judged against.
+    pending_open: Option<(Box<PanelState>, u64)>,
 }
 
 impl Explorer {
@@ -191,6 +201,8 @@ impl Explorer {
             auto_shot_state: Arc::new(Mutex::new(None)),
             has_renderer: render_state.is_some(),
             path_input: String::new(),
+            base_overrides: Vec::new(),
+            pending_open: None,
         })
     }
 
@@ -225,13 +237,18 @@ impl Explorer {
         self.driver.send(command);
     }
 
-    /// Restarts on `source` (a new scenario: the panel takes its parameters).
+    /// Restarts on `source` (a new scenario: the panel takes its parameters). If
+    /// the solver refuses it, the panel goes back to the run it still has.
     pub fn open(&mut self, source: Source) {
         match solver::scenario::from_text(&source.text, source.origin.clone(), source.base_dir.clone(), &[]) {
             Ok(l) => {
-                self.base = l.scenario;
+                let failed = self.status.as_ref().map_or(0, |s| s.failed_restarts);
+                let old_base = std::mem::replace(&mut self.base, l.scenario);
+                let old_source = std::mem::replace(&mut self.source, source);
+                let old = (old_source, old_base, self.params.clone(), self.applied.clone());
+                self.pending_open = Some((Box::new(old), failed));
                 self.params = Params::of(&self.base);
-                self.source = source;
+                self.base_overrides.clear();
                 self.view.camera = None;
                 self.restart();
             }
@@ -239,9 +256,25 @@ impl Explorer {
         }
     }
 
-    /// Restarts with the panel's parameters.
+    /// Keeps command-line `--set` overrides for restarts of this scenario.
+    pub fn with_overrides(mut self, overrides: Vec<String>) -> Self {
+        if let Ok(l) = solver::scenario::from_text(
+            &self.source.text,
+            self.source.origin.clone(),
+            self.source.base_dir.clone(),
+            &overrides,
+        ) {
+            self.params = Params::of(&l.scenario);
+            self.applied = self.params.clone();
+        }
+        self.base_overrides = overrides;
+        self
+    }
+
+    /// Restarts with the panel's parameters (after any command-line overrides).
     pub fn restart(&mut self) {
-        let overrides = self.params.overrides(&self.base);
+        let mut overrides = self.base_overrides.clone();
+        overrides.extend(self.params.overrides(&self.base));
         self.applied = self.params.clone();
         let run = self.run_on_restart;
         self.driver.send(Command::Restart { source: self.source.clone(), overrides, run });
@@ -264,6 +297,14 @@ impl Explorer {
     /// Takes what the solver published.
     fn receive(&mut self) {
         if let Some(u) = self.driver.poll() {
+            if let Some((old, failed)) = self.pending_open.take() {
+                if u.status.failed_restarts > failed && !u.restarted {
+                    // Refused: the panel describes the run that goes on.
+                    (self.source, self.base, self.params, self.applied) = *old;
+                } else if !u.restarted {
+                    self.pending_open = Some((old, failed));
+                }
+            }
             if u.restarted {
                 self.history.reset(&u.frame.topology.history_header);
             }
@@ -532,16 +573,8 @@ pub fn run_native(args: &crate::cli::ExploreArgs) -> anyhow::Result<()> {
         Box::new(move |cc| {
             let ctx = cc.egui_ctx.clone();
             let thread = crate::solver_thread::SolverThread::spawn(session, move || ctx.request_repaint())?;
-            let mut app = Explorer::new(Driver::Thread(thread), source, cc.wgpu_render_state.as_ref())?;
-            if !overrides.is_empty() {
-                // The panel shows the values the run was built with.
-                if let Ok(l) =
-                    solver::scenario::from_text(&app.source.text, app.source.origin.clone(), None, &overrides)
-                {
-                    app.params = Params::of(&l.scenario);
-                    app.applied = app.params.clone();
-                }
-            }
+            let app =
+                Explorer::new(Driver::Thread(thread), source, cc.wgpu_render_state.as_ref())?.with_overrides(overrides);
             Ok(Box::new(app.with_auto_shot(shot)))
         }),
     )

@@ -3,7 +3,7 @@
 use super::{Explorer, Resolution};
 use crate::render::{Colormap, ParticleColour, StrainRange, ViewPreset};
 use crate::session::{Command, Source};
-use egui::{Color32, RichText, Slider};
+use egui::{Color32, RichText, Slider, SliderClamping};
 
 impl Explorer {
     pub(super) fn side_panel(&mut self, ui: &mut egui::Ui) {
@@ -91,9 +91,19 @@ impl Explorer {
         let before = (self.params.adapt_threshold, self.params.crack_threshold);
         let p = &mut self.params;
         ui.label("Adaptivity threshold (plastic strain)");
-        ui.add(Slider::new(&mut p.adapt_threshold, 1e-4..=0.05).logarithmic(true).max_decimals(5));
+        ui.add(
+            Slider::new(&mut p.adapt_threshold, 1e-4..=0.05)
+                .logarithmic(true)
+                .max_decimals(5)
+                .clamping(SliderClamping::Edits),
+        );
         ui.label("Crack threshold (damage)");
-        ui.add(Slider::new(&mut p.crack_threshold, 1e-4..=0.1).logarithmic(true).max_decimals(5));
+        ui.add(
+            Slider::new(&mut p.crack_threshold, 1e-4..=0.1)
+                .logarithmic(true)
+                .max_decimals(5)
+                .clamping(SliderClamping::Edits),
+        );
         if before != (p.adapt_threshold, p.crack_threshold) {
             // The crack threshold may not fall below the adaptivity threshold.
             if p.crack_threshold < p.adapt_threshold {
@@ -106,18 +116,20 @@ impl Explorer {
         }
         let p = &mut self.params;
         ui.label("Particles per axis (restart)");
-        ui.add(Slider::new(&mut p.particles_per_axis, 2..=6));
+        ui.add(Slider::new(&mut p.particles_per_axis, 2..=6).clamping(SliderClamping::Edits));
         ui.label("Yield stress (restart)");
-        ui.add(Slider::new(&mut p.yield_stress_mpa, 50.0..=1000.0).suffix(" MPa"));
+        ui.add(Slider::new(&mut p.yield_stress_mpa, 50.0..=1000.0).suffix(" MPa").clamping(SliderClamping::Edits));
         ui.label("Loading velocity (restart)");
-        ui.add(Slider::new(&mut p.velocity, 0.1..=50.0).logarithmic(true).suffix(" m/s"));
+        ui.add(
+            Slider::new(&mut p.velocity, 0.1..=50.0).logarithmic(true).suffix(" m/s").clamping(SliderClamping::Edits),
+        );
         ui.label("Mesh resolution (restart)");
         match &mut p.resolution {
             Resolution::Factor(f) => {
-                ui.add(Slider::new(f, 1..=3).prefix("x"));
+                ui.add(Slider::new(f, 1..=3).prefix("x").clamping(SliderClamping::Edits));
             }
             Resolution::BarsK(k) => {
-                ui.add(Slider::new(k, 2..=8).suffix(" elements across"));
+                ui.add(Slider::new(k, 2..=8).suffix(" elements across").clamping(SliderClamping::Edits));
             }
             Resolution::Fixed => {
                 ui.label(RichText::new("fixed by the mesh file").weak());

@@ -29,35 +29,29 @@ pub fn show(ui: &mut egui::Ui, history: &History, height: f32) {
     let (fs, fp) = unit_scale(fmax);
     let energies = [("kinetic_energy", "kinetic"), ("internal_energy", "internal"), ("external_work", "external work")];
     let (es, ep) = unit_scale(max_abs(history, &energies.map(|e| e.0)));
+    let forces: Vec<(String, Vec<[f64; 2]>)> =
+        shown.iter().map(|n| (n.trim_start_matches("reaction_").to_string(), history.series(n, fs))).collect();
+    let energy: Vec<(String, Vec<[f64; 2]>)> =
+        energies.iter().map(|(n, label)| (label.to_string(), history.series(n, es))).collect();
     ui.horizontal(|ui| {
-        ui.vertical(|ui| {
-            ui.set_width(width);
-            ui.label(format!("Reaction force ({fp}N)"));
-            Plot::new("reaction")
-                .height(height)
-                .legend(Legend::default())
-                .x_axis_label("time (ms)")
-                .allow_scroll(false)
-                .show(ui, |p| {
-                    for name in &shown {
-                        p.line(Line::new(name.trim_start_matches("reaction_").to_string(), history.series(name, fs)));
-                    }
-                });
-        });
-        ui.vertical(|ui| {
-            ui.set_width(width);
-            ui.label(format!("Energy ({ep}J)"));
-            Plot::new("energy")
-                .height(height)
-                .legend(Legend::default())
-                .x_axis_label("time (ms)")
-                .allow_scroll(false)
-                .show(ui, |p| {
-                    for (name, label) in energies {
-                        p.line(Line::new(label, history.series(name, es)));
-                    }
-                });
-        });
+        plot(ui, "reaction", &format!("Reaction force ({fp}N)"), [width, height], forces);
+        plot(ui, "energy", &format!("Energy ({ep}J)"), [width, height], energy);
+    });
+}
+
+/// One titled plot of named lines against time in ms, `size` points.
+fn plot(ui: &mut egui::Ui, id: &str, title: &str, size: [f32; 2], lines: Vec<(String, Vec<[f64; 2]>)>) {
+    ui.vertical(|ui| {
+        ui.set_width(size[0]);
+        ui.label(title);
+        Plot::new(id).height(size[1]).legend(Legend::default()).x_axis_label("time (ms)").allow_scroll(false).show(
+            ui,
+            |p| {
+                for (name, points) in lines {
+                    p.line(Line::new(name, points));
+                }
+            },
+        );
     });
 }
 

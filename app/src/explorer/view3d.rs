@@ -14,7 +14,7 @@ pub struct View3d {
     pub options: ViewOptions,
     scene: Arc<Scene>,
     generation: u64,
-    built_for: Option<(u64, f64, ViewOptions)>,
+    built_for: Option<(usize, u64, f64, ViewOptions)>,
     aspect: f32,
 }
 
@@ -125,7 +125,8 @@ impl View3d {
             camera.zoom(zoom * (scroll / 400.0).exp());
         }
         let camera = *camera;
-        let key = (frame.step, frame.time, self.options);
+        // The topology's address tells runs apart (a new run starts at step 0 too).
+        let key = (Arc::as_ptr(&frame.topology) as usize, frame.step, frame.time, self.options);
         if self.built_for != Some(key) {
             let mut scene = Arc::try_unwrap(std::mem::take(&mut self.scene)).unwrap_or_default();
             scene.rebuild(frame, &self.options);

@@ -283,10 +283,14 @@ impl SceneRenderer {
         camera: &Camera,
         size: [u32; 2],
     ) {
-        if self.drawn != Some((generation, *camera, size)) {
-            self.render(device, queue, encoder, scene, camera, size);
-            self.drawn = Some((generation, *camera, size));
+        let key = Some((generation, *camera, size));
+        if self.drawn == key {
+            return;
         }
+        // A turned camera re-draws the buffers already on the GPU.
+        let same_scene = self.drawn.is_some_and(|d| d.0 == generation);
+        self.draw(device, queue, encoder, (!same_scene).then_some(scene), camera, size);
+        self.drawn = key;
     }
 
     fn targets(&mut self, device: &wgpu::Device, size: [u32; 2]) -> &Targets {
@@ -340,6 +344,20 @@ impl SceneRenderer {
         camera: &Camera,
         size: [u32; 2],
     ) {
+        self.draw(device, queue, encoder, Some(scene), camera, size);
+        self.drawn = None;
+    }
+
+    /// Uploads `scene` (if given; else draws what was uploaded last) and draws it.
+    fn draw(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: Option<&Scene>,
+        camera: &Camera,
+        size: [u32; 2],
+    ) {
         let aspect = size[0].max(1) as f32 / size[1].max(1) as f32;
         let (right, up) = camera.axes();
         let back = camera.back();
@@ -354,11 +372,12 @@ impl SceneRenderer {
                 [l.x, l.y, l.z, 0.0]
             },
         };
-        self.drawn = None;
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&g));
-        self.triangles.upload(device, queue, &scene.triangles);
-        self.instances.upload(device, queue, &scene.points);
-        self.line_vertices.upload(device, queue, &scene.lines);
+        if let Some(scene) = scene {
+            self.triangles.upload(device, queue, &scene.triangles);
+            self.instances.upload(device, queue, &scene.points);
+            self.line_vertices.upload(device, queue, &scene.lines);
+        }
         self.targets(device, size);
         let t = self.targets.as_ref().expect("targets exist");
         let [r, gg, b] = BACKGROUND;
