@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Builds the browser version of spgcrack into web/pkg/ and says how to serve it.
 #   web/build.sh            release build (what CI and users run)
+#   WASM_OPT=1 web/build.sh also shrinks the module with wasm-opt -O2 (npm's
+#                          binaryen, installed into the tools folder; about 20 %
+#                          smaller, 1.5 CPU minutes; Debian's binaryen 108 makes a
+#                          module that fails to load, so it is never used)
 # Needs: the wasm32 target (added with rustup if missing), wasm-bindgen-cli at
 # exactly Cargo.lock's wasm-bindgen version (installed into the tools folder,
-# $SPGCRACK_TOOLS or /var/tmp/spgcrack-tools, on first use), optionally wasm-opt
-# from npm's binaryen (used if `npx --no-install wasm-opt` finds it; Debian's
-# binaryen 108 makes a module that fails to load, so it is never used).
+# $SPGCRACK_TOOLS or /var/tmp/spgcrack-tools, on first use).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
@@ -31,8 +33,13 @@ CARGO_PROFILE_RELEASE_DEBUG=false \
 rm -rf web/pkg.tmp
 "$bindgen" --target web --no-typescript --out-dir web/pkg.tmp --out-name spgcrack \
     "$target_dir/wasm32-unknown-unknown/release/spgcrack.wasm"
-if npx --no-install wasm-opt --version >/dev/null 2>&1; then
-    npx --no-install wasm-opt -O2 --enable-bulk-memory --enable-nontrapping-float-to-int \
+if [ "${WASM_OPT:-0}" = 1 ]; then
+    opt="$tools/binaryen/node_modules/.bin/wasm-opt"
+    if [ ! -x "$opt" ]; then
+        mkdir -p "$tools/binaryen"
+        npm install --silent --prefix "$tools/binaryen" binaryen
+    fi
+    "$opt" -O2 --enable-bulk-memory --enable-nontrapping-float-to-int --enable-sign-ext --enable-mutable-globals \
         web/pkg.tmp/spgcrack_bg.wasm -o web/pkg.tmp/spgcrack_bg.opt.wasm
     mv web/pkg.tmp/spgcrack_bg.opt.wasm web/pkg.tmp/spgcrack_bg.wasm
 fi
