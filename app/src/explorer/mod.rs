@@ -71,6 +71,33 @@ pub struct AutoShot {
     pub focus: bool,
 }
 
+/// `x` with about three significant digits, without an exponent in 0.001..1e6.
+pub fn three_digits(x: f64) -> String {
+    let a = x.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if !(1e-3..1e6).contains(&a) {
+        format!("{x:.2e}")
+    } else {
+        let decimals = (2 - a.log10().floor() as i32).max(0) as usize;
+        format!("{x:.decimals$}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn three_digits_reads_well_at_every_size() {
+        assert_eq!(super::three_digits(0.0), "0");
+        assert_eq!(super::three_digits(0.01234), "0.0123");
+        assert_eq!(super::three_digits(0.1234), "0.123");
+        assert_eq!(super::three_digits(5.678), "5.68");
+        assert_eq!(super::three_digits(568.8), "569");
+        assert_eq!(super::three_digits(12345.0), "12345");
+        assert_eq!(super::three_digits(2.5e-5), "2.50e-5");
+    }
+}
+
 /// What the panel describes: the scenario as chosen, its parameters, the
 /// panel's values and those the run was built with.
 type PanelState = (Source, solver::scenario::Scenario, Params, Params);
@@ -524,10 +551,10 @@ impl Explorer {
                 ui.label(format!("{} enriched, {} particles", f.enriched_elements(), f.particles.reference.len()));
                 ui.separator();
                 ui.label(format!(
-                    "{} cracks, {} triangles, {:.1} m^2",
+                    "{} cracks, {} triangles, {} m^2",
                     f.cracks.len(),
                     f.crack_triangles(),
-                    f.crack_area
+                    three_digits(f.crack_area)
                 ));
                 if !matches!(self.driver, Driver::Inline { budget: Budget::Steps(_), .. }) {
                     ui.separator();
