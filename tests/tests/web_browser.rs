@@ -8,6 +8,7 @@ use std::io::{BufRead, BufReader, Write};
 use std::net::TcpListener;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::time::Duration;
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("repo root").to_path_buf()
@@ -21,6 +22,8 @@ fn serve(root: PathBuf) -> u16 {
         for stream in listener.incoming().flatten() {
             let root = root.clone();
             std::thread::spawn(move || {
+                // A connection the browser opens and never uses must not hold a thread forever.
+                let _ = stream.set_read_timeout(Some(Duration::from_secs(30)));
                 let mut reader = BufReader::new(&stream);
                 let mut line = String::new();
                 if reader.read_line(&mut line).is_err() {
@@ -54,14 +57,38 @@ fn serve(root: PathBuf) -> u16 {
                         let _ = write!(s, "HTTP/1.1 404 Not Found\r\nContent-Length: 0\r\nConnection: close\r\n\r\n");
                     }
                 }
+                // Close gracefully: end our side, then read what the client still
+                // sends until it closes; dropping a socket with unread input resets
+                // it, and a reset can cut off the end of a response.
+                let _ = s.flush();
+                let _ = stream.shutdown(std::net::Shutdown::Write);
+                let mut rest = Vec::new();
+                let _ = std::io::Read::read_to_end(&mut reader, &mut rest);
             });
         }
     });
     port
 }
 
+/// Runs headless Chromium; a run that has not ended after `WATCHDOG` is killed
+/// and tried again with a fresh profile, up to three times. Under
+/// `--virtual-time-budget` Chromium sometimes never finishes a run of this page
+/// (seen here about once in six runs, with any HTTP server); the next run does.
 fn chromium(args: &[&str], profile: &Path) -> std::process::Output {
-    Command::new("chromium")
+    for attempt in 0..3 {
+        let dir = profile.with_extension(format!("try{attempt}"));
+        if let Some(out) = chromium_once(args, &dir) {
+            return out;
+        }
+        eprintln!("chromium did not finish within {WATCHDOG:?} (attempt {}): retrying", attempt + 1);
+    }
+    panic!("chromium hung three times on {args:?}");
+}
+
+const WATCHDOG: Duration = Duration::from_secs(60);
+
+fn chromium_once(args: &[&str], profile: &Path) -> Option<std::process::Output> {
+    let child = Command::new("chromium")
         .args([
             "--headless",
             "--no-sandbox",
@@ -78,8 +105,24 @@ fn chromium(args: &[&str], profile: &Path) -> std::process::Output {
         ])
         .arg(format!("--user-data-dir={}", profile.display()))
         .args(args)
-        .output()
-        .expect("chromium runs (Debian: apt-get install chromium)")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("chromium runs (Debian: apt-get install chromium)");
+    let id = child.id();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(child.wait_with_output());
+    });
+    match rx.recv_timeout(WATCHDOG) {
+        Ok(out) => Some(out.expect("chromium's output")),
+        Err(_) => {
+            // Debian's chromium is a wrapper script: kill its whole process group.
+            let _ = Command::new("pkill").args(["-KILL", "-P", &id.to_string()]).status();
+            let _ = Command::new("kill").args(["-KILL", &id.to_string()]).status();
+            None
+        }
+    }
 }
 
 #[test]
