@@ -85,22 +85,13 @@ impl Recorder {
             )),
         )?;
         rec.log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Y_UP())?;
-        // The loaded direction of each reaction set: its prescribed component (the
-        // first one if it prescribes several).
         let header = &frame.topology.history_header;
-        for set in &frame.topology.reaction_sets {
-            let axes: Vec<usize> = sc
-                .boundary
-                .iter()
-                .filter(|b| &b.set == set)
-                .flat_map(|b| b.components.iter().map(|a| *a as usize))
-                .collect();
-            let axis = axes.first().copied().unwrap_or(0);
-            let name = format!("reaction_{set}_{}", ["x", "y", "z"][axis]);
-            if let Some(col) = header.iter().position(|h| *h == name) {
+        for (set, name) in &frame.topology.reaction_columns {
+            if let Some(col) = header.iter().position(|h| h == name) {
+                let axis = name.rsplit('_').next().unwrap_or("");
                 rec.log_static(
                     format!("plots/reaction_force/{set}"),
-                    &rerun::SeriesLines::new().with_names([format!("{set} {} (N)", ["x", "y", "z"][axis])]),
+                    &rerun::SeriesLines::new().with_names([format!("{set} {axis} (N)")]),
                 )?;
                 self.reaction_components.push((set.clone(), col));
             }

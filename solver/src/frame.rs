@@ -25,6 +25,10 @@ pub struct FrameTopology {
     pub history_header: Vec<String>,
     /// Names of the reaction sets, in the history's order.
     pub reaction_sets: Vec<String>,
+    /// Per reaction set, the history column of its loaded direction (the first
+    /// component its boundary conditions prescribe): `(set, column)`. What plots
+    /// and recordings show as "the reaction force of the set".
+    pub reaction_columns: Vec<(String, String)>,
 }
 
 impl FrameTopology {
@@ -41,6 +45,16 @@ impl FrameTopology {
             elements: mesh.elements.clone(),
             history_header: crate::history_header(sim),
             reaction_sets: sim.model.reaction_sets.clone(),
+            reaction_columns: sim
+                .model
+                .reaction_sets
+                .iter()
+                .filter_map(|set| {
+                    let b = sim.model.boundaries.iter().find(|b| &b.set == set)?;
+                    let axis = ["x", "y", "z"][*b.components.first()? as usize];
+                    Some((set.clone(), format!("reaction_{set}_{axis}")))
+                })
+                .collect(),
         }
     }
 }

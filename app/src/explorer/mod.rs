@@ -441,7 +441,8 @@ impl Explorer {
             egui::ScrollArea::vertical().show(ui, |ui| self.side_panel(ui));
         });
         egui::Panel::bottom("plots").resizable(false).show(ui, |ui| {
-            plots::show(ui, &self.history, 160.0);
+            let reactions = self.frame.as_ref().map_or(&[][..], |f| &f.topology.reaction_columns[..]);
+            plots::show(ui, &self.history, reactions, 160.0);
         });
         egui::CentralPanel::no_frame().show(ui, |ui| match (&self.frame, self.has_renderer) {
             (Some(frame), true) => {

@@ -19,18 +19,17 @@ fn max_abs(history: &History, names: &[&str]) -> f64 {
 }
 
 /// Draws the reaction-force and energy plots side by side, `height` points tall.
-pub fn show(ui: &mut egui::Ui, history: &History, height: f32) {
+/// `reactions`: `(set, history column)` of each set's loaded direction.
+pub fn show(ui: &mut egui::Ui, history: &History, reactions: &[(String, String)], height: f32) {
     let width = (ui.available_width() - 8.0) / 2.0;
-    let reactions: Vec<&str> =
-        history.header.iter().filter(|h| h.starts_with("reaction_")).map(String::as_str).collect();
-    let fmax = max_abs(history, &reactions);
-    // Components that stay near zero (unloaded directions) would only clutter the legend.
-    let shown: Vec<&str> = reactions.into_iter().filter(|n| max_abs(history, &[n]) > 0.01 * fmax).collect();
-    let (fs, fp) = unit_scale(fmax);
+    let columns: Vec<&str> = reactions.iter().map(|(_, c)| c.as_str()).collect();
+    let (fs, fp) = unit_scale(max_abs(history, &columns));
     let energies = [("kinetic_energy", "kinetic"), ("internal_energy", "internal"), ("external_work", "external work")];
     let (es, ep) = unit_scale(max_abs(history, &energies.map(|e| e.0)));
-    let forces: Vec<(String, Vec<[f64; 2]>)> =
-        shown.iter().map(|n| (n.trim_start_matches("reaction_").to_string(), history.series(n, fs))).collect();
+    let forces: Vec<(String, Vec<[f64; 2]>)> = reactions
+        .iter()
+        .map(|(set, c)| (format!("{set} {}", c.rsplit('_').next().unwrap_or("")), history.series(c, fs)))
+        .collect();
     let energy: Vec<(String, Vec<[f64; 2]>)> =
         energies.iter().map(|(n, label)| (label.to_string(), history.series(n, es))).collect();
     ui.horizontal(|ui| {
