@@ -137,8 +137,6 @@ pub enum Command {
 pub struct Status {
     /// Scenario name.
     pub name: String,
-    /// Where it came from.
-    pub origin: String,
     /// The scenario text, overrides applied.
     pub text: String,
     /// Simulated end time (s).
@@ -383,7 +381,6 @@ impl Session {
             restarted: std::mem::take(&mut self.restarted),
             status: Status {
                 name: sc.name.clone(),
-                origin: self.loaded.origin.clone(),
                 text: self.loaded.text.clone(),
                 end_time: sc.time.end_time,
                 running: self.is_running(),

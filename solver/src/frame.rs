@@ -19,12 +19,8 @@ pub struct FrameTopology {
     pub quads: Vec<[u32; 4]>,
     /// The element each boundary quad belongs to (0-based).
     pub quad_element: Vec<u32>,
-    /// Element connectivity (for the element-edge overlay).
-    pub elements: Vec<[u32; 8]>,
     /// Names of the history columns, as in `history.csv`.
     pub history_header: Vec<String>,
-    /// Names of the reaction sets, in the history's order.
-    pub reaction_sets: Vec<String>,
     /// Per reaction set, the history column of its loaded direction (the first
     /// component its boundary conditions prescribe): `(set, column)`. What plots
     /// and recordings show as "the reaction force of the set".
@@ -42,9 +38,7 @@ impl FrameTopology {
             nodes: mesh.nodes.iter().map(|x| x.map(|c| c as f32)).collect(),
             quads,
             quad_element: faces.iter().map(|&(e, _)| e).collect(),
-            elements: mesh.elements.clone(),
             history_header: crate::history_header(sim),
-            reaction_sets: sim.model.reaction_sets.clone(),
             reaction_columns: sim
                 .model
                 .reaction_sets

@@ -168,3 +168,11 @@ pub fn rerun_sdk() -> std::path::PathBuf {
     }
     venv
 }
+
+/// Runs the `spgcrack` command line in-process with `args` (no program name).
+pub fn cli(args: &[&str]) -> anyhow::Result<()> {
+    use clap::Parser;
+    let mut all = vec!["spgcrack"];
+    all.extend_from_slice(args);
+    spgcrack::cli::run_cli(spgcrack::cli::Cli::try_parse_from(all)?)
+}

@@ -3,14 +3,8 @@
 //! leaves no half-written files.
 
 use clap::Parser;
-use spgcrack::cli::{Cli, run_cli};
-use tests::{read_csv, temp_dir};
-
-fn cli(args: &[&str]) -> anyhow::Result<()> {
-    let mut all = vec!["spgcrack"];
-    all.extend_from_slice(args);
-    run_cli(Cli::try_parse_from(all)?)
-}
+use spgcrack::cli::Cli;
+use tests::{cli, read_csv, temp_dir};
 
 #[test]
 fn headless_run_writes_history_summary_and_vtk() {

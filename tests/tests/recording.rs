@@ -2,17 +2,9 @@
 //! the `rerun` crate's rrd support is built on): the entities are there, one row
 //! per frame, and the logged reaction force is `history.csv`'s at the same times.
 
-use clap::Parser;
 use re_chunk::{Chunk, TimelineName};
-use spgcrack::cli::{Cli, run_cli};
 use std::collections::BTreeMap;
-use tests::{read_csv, temp_dir};
-
-fn cli(args: &[&str]) -> anyhow::Result<()> {
-    let mut all = vec!["spgcrack"];
-    all.extend_from_slice(args);
-    run_cli(Cli::try_parse_from(all)?)
-}
+use tests::{cli, read_csv, temp_dir};
 
 /// Every chunk of a recording file.
 fn chunks(path: &std::path::Path) -> Vec<Chunk> {
