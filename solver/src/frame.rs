@@ -191,7 +191,7 @@ impl FrameBuilder {
             particles,
             cracks,
             history: crate::history_values(sim),
-            crack_area: st.cracks.iter().map(|c| c.area()).sum(),
+            crack_area: st.cracks.iter().map(|c| c.area()).sum::<f64>() + 0.0,
         }
     }
 }

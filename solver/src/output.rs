@@ -49,7 +49,7 @@ pub fn history_values(sim: &Simulation) -> Vec<f64> {
         sim.particle_count() as f64,
         st.cracks.iter().map(|c| c.triangles.len()).sum::<usize>() as f64,
         st.cracks.len() as f64,
-        st.cracks.iter().map(|c| c.area()).sum::<f64>(),
+        st.cracks.iter().map(|c| c.area()).sum::<f64>() + 0.0, // + 0.0: no -0 when empty
     ]);
     v
 }

@@ -186,12 +186,76 @@ fn double_notched_plate_cracks_grow_and_no_front_is_stuck() {
     }
     let stuck = sim.stuck_front_segments();
     eprintln!(
-        "mode I: {} cracks, {count} triangles, largest angle between normal and load {worst:.2} deg, {stuck} stuck fronts",
+        "double notch: {} cracks, {count} triangles, largest angle between normal and load {worst:.2} deg, {stuck} stuck fronts",
         cracks.len()
     );
     assert!(cracks.iter().map(|c| c.elements.len()).sum::<usize>() >= 10, "the cracks should grow");
-    // Measured, not asserted (issue 4 keeps it open): the largest angle between a
-    // triangle's normal and the load is 35.5 deg; the cracks follow the plastic
-    // zone's shear bands near the notch tips.
+    // Measured, not asserted: the largest angle between a triangle's normal and the
+    // load is 35.7 deg. The notches end on a grid line, so each crack starts in an
+    // element on one side of the plate's mirror plane and follows the plastic
+    // zone's shear band there; the mode I test above has the symmetric case.
     assert_eq!(stuck, 0);
+}
+
+/// Largest angle (degrees) between a crack triangle's normal and the y axis, over
+/// the triangles of elements `from` on, and their number.
+fn worst_angle_to_y(crack: &solver::crack::Crack, from: usize) -> (f64, usize) {
+    let mut worst: f64 = 0.0;
+    let mut count = 0;
+    for (t, &e) in crack.triangles.iter().zip(&crack.triangle_elements) {
+        if crack.elements.iter().position(|&x| x == e).is_some_and(|k| k < from) {
+            continue;
+        }
+        let n = math::cross(math::sub(t[1], t[0]), math::sub(t[2], t[0]));
+        let l = math::norm(n);
+        if l < 1e-9 {
+            continue;
+        }
+        worst = worst.max((n[1].abs() / l).clamp(-1.0, 1.0).acos().to_degrees());
+        count += 1;
+    }
+    (worst, count)
+}
+
+#[test]
+fn a_mode_i_crack_grows_perpendicular_to_the_load() {
+    // A plate 16 x 9 x 2 elements pulled apart in y, with an edge pre-crack through
+    // the middle of row 4 (y = 4.5) over the first eight columns: the crack opens in
+    // mode I, the ligament yields ahead of it and the front should run straight
+    // along x to the far edge.
+    let boundary = [tests::bc("ymin", "[\"y\"]", Some(-2.0), 0.001), tests::bc("ymax", "[\"y\"]", Some(2.0), 0.001)]
+        .concat();
+    let text = format!(
+        "name = \"mode I\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = [16.0, 9.0, 2.0]\ncells = [16, 9, 2]\n{}\n{boundary}\n[time]\nend_time = 0.02\n[enrichment]\nparticles_per_axis = 4\n",
+        tests::material_toml(0.3, 200e6)
+    );
+    let loaded = solver::scenario::from_text(&text, "t".into(), None, &[]).expect("valid");
+    let mut sim = tests::simulation(&loaded, None);
+    let mut crack = None;
+    let mut pre = 0;
+    for e in 0..sim.model.mesh.elements.len() {
+        let c = sim.model.mesh.element_coords(e);
+        if c[0][0] < 7.5 && (c[0][1] - 4.0).abs() < 1e-9 {
+            let centre = [c[0][0] + 0.5, 4.5, c[0][2] + 0.5];
+            crack = Some(sim.cut_with_plane(crack, e, centre, [0.0, 1.0, 0.0]).expect("cut"));
+            pre += 1;
+        }
+    }
+    assert_eq!(pre, 16);
+    let mut stuck = 0;
+    sim.advance_to(0.02, |s| stuck = stuck.max(s.stuck_front_segments())).expect("run");
+    let c = &sim.state.cracks[0];
+    let (worst, count) = worst_angle_to_y(c, pre);
+    let reach = c.triangles.iter().flatten().map(|p| p[0]).fold(0.0, f64::max);
+    let spread = c.triangles.iter().flatten().map(|p| (p[1] - 4.5).abs()).fold(0.0, f64::max);
+    eprintln!(
+        "mode I: {} elements cut ({pre} by hand), reaches x = {reach:.2} m, {count} grown triangles, largest angle to the load {worst:.2} deg, |y - 4.5| <= {spread:.3} m; {} other cracks (at the loaded edges)",
+        c.elements.len(),
+        sim.state.cracks.len() - 1
+    );
+    assert!(reach > 16.0 - 1e-9, "the crack should run across the ligament to x = 16 (reached {reach})");
+    assert!(count >= 8 * 2 * 4, "every ligament element of row 4 is cut: {count} triangles");
+    assert!(worst <= 5.0, "grown triangles deviate {worst} deg from perpendicular to the load");
+    assert!(spread <= 0.05, "the crack leaves its plane by {spread} m");
+    assert_eq!(stuck, 0, "a front's damage passed the threshold without growing");
 }

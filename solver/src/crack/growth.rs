@@ -369,7 +369,7 @@ impl Simulation {
     /// enriched, the Gauss points) of the segment's two elements inside its search
     /// cone (Eq. 35): apex at the segment's midpoint, axis `outward`, opening
     /// `cone_angle_deg`, radius `cone_radius` x element size.
-    fn cone_damage(&self, s: &FrontSegment) -> f64 {
+    pub fn cone_damage(&self, s: &FrontSegment) -> f64 {
         let apex = math::scale(math::add(s.a, s.b), 0.5);
         let radius = self.model.crack.cone_radius * self.model.element_volume(s.next as usize).cbrt();
         let cos_half = (0.5 * self.model.crack.cone_angle_deg).to_radians().cos();

@@ -230,7 +230,9 @@ pub struct CrackParams {
     /// Default 0.001: the paper's 1 puts the centre at the element centroid for
     /// damage of order 0.004, so cracks could only run along element rows; with
     /// 0.001 the weights span a factor of about e^4 over an element and the centre
-    /// follows the damage.
+    /// follows the damage (the notched plate's cracks turn towards each other). Far
+    /// past the threshold it follows the single most damaged particle, which can
+    /// steer a front along a shear band: the jointed bars use the paper's 1.
     pub tau: f64,
     /// Non-local averaging radius r_c as a fraction of the element size, in (0, 1].
     pub nonlocal_radius: f64,
