@@ -128,7 +128,7 @@ fn a_crack_across_the_whole_section_separates_the_bar() {
 }
 
 #[test]
-fn notched_plate_cracks_start_at_both_notches_and_grow() {
+fn notched_plate_cracks_start_at_both_notches_grow_and_merge() {
     let loaded = solver::scenario::load("notched_plate", &[]).expect("built-in");
     let mut sim = tests::simulation(&loaded, None);
     sim.advance_to(0.07, |_| {}).expect("run");
@@ -156,8 +156,25 @@ fn notched_plate_cracks_start_at_both_notches_and_grow() {
         assert!(near, "no crack starts at the notch tip {tip:?}");
     }
     assert!(cracks.iter().all(|c| c.elements.len() >= 5), "every crack grows over several elements");
-    // Whether they merge before 70 ms is reported, not asserted: it depends on the
-    // step sequence (issue 4 stays open on it).
+    // The tips are two rows apart; the cracks close that gap and meet, as in the
+    // paper (about 68 ms there).
+    assert_eq!(cracks.len(), 2, "one crack per notch");
+    for c in cracks {
+        assert!(c.merged_with.len() == 1 && c.merge_time.is_some_and(|t| t < 0.07), "crack {} did not merge", c.id);
+    }
+    // The same with the step sequence of a run that writes a frame every 0.5 ms
+    // (steps shortened to land on the frame times): the merge does not hinge on
+    // the exact steps.
+    let mut framed = tests::simulation(&loaded, None);
+    for k in 1..=140 {
+        let t = 0.0005 * k as f64;
+        while framed.state.time < t - 1e-12 {
+            framed.step_at_most(t - framed.state.time).expect("step");
+        }
+    }
+    let times: Vec<_> = framed.state.cracks.iter().map(|c| c.merge_time.map(|t| 1e3 * t)).collect();
+    eprintln!("framed steps: {} cracks, merge times (ms) {times:?}", framed.state.cracks.len());
+    assert!(framed.state.cracks.iter().all(|c| c.merge_time.is_some_and(|t| t < 0.07)), "{times:?}");
 }
 
 #[test]

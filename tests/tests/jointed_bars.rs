@@ -3,20 +3,18 @@
 
 use solver::math;
 
-/// Largest plastic strain of any particle (the joint region is enriched).
-fn max_particle_plastic_strain(sim: &solver::Simulation) -> f64 {
-    sim.particles().into_iter().map(|(_, eps, _)| eps).fold(0.0, f64::max)
-}
-
 #[test]
 fn a_crack_starts_on_the_bottom_bars_inner_surface_at_the_joint_and_frees_the_bar() {
     let loaded = solver::scenario::load("jointed_bars", &[]).expect("built-in");
     let mut sim = tests::simulation(&loaded, None);
-    let mut at_4ms = None;
+    // The pulled end's reaction (N), averaged before the crack and after it.
+    let (mut before, mut after) = ((0.0, 0), (0.0, 0));
     sim.advance_to(6e-3, |s| {
-        if at_4ms.is_none() && s.state.time >= 4e-3 {
-            at_4ms = Some(max_particle_plastic_strain(s));
-        }
+        let f = s.reaction("right_end").expect("set")[0];
+        let t = s.state.time;
+        let slot = if (1.0e-3..=1.6e-3).contains(&t) { &mut before } else if t >= 4e-3 { &mut after } else { return };
+        slot.0 += f;
+        slot.1 += 1;
     })
     .expect("run");
     let cracks = &sim.state.cracks;
@@ -49,17 +47,29 @@ fn a_crack_starts_on_the_bottom_bars_inner_surface_at_the_joint_and_frees_the_ba
     eprintln!("bars: bottom crack projected on the section {projected:.4} m^2 (section 0.25 m^2)");
     assert!(c.front.iter().all(|s| !s.active), "the crack should have crossed the bar");
     assert!((projected - 0.25).abs() < 0.01 * 0.25, "projected area {projected} vs the section's 0.25 m^2");
-    // The freed bar stops deforming plastically: from 4 to 6 ms the largest plastic
-    // strain hardly moves (before the crack it grew from 0 to 2 % in 1 ms).
-    let (before, after) = (at_4ms.expect("reached 4 ms"), max_particle_plastic_strain(&sim));
-    eprintln!("bars: largest plastic strain {before:.5} at 4 ms, {after:.5} at 6 ms");
-    assert!(after < 1.05 * before, "plastic strain still grows after the crack: {before} -> {after}");
+    // The freed bar rings like a free bar pulled at one end: a bar end moved at
+    // v carries rho c A v; once the wave reflected from the crack's free faces is
+    // back, the end has to hold the bar's particles back and the force is
+    // -rho c A v (it stays in tension if the bar still holds).
+    let m = &loaded.scenario.material;
+    let rho_c_a_v = m.density * (m.youngs_modulus / m.density).sqrt() * 0.25 * 5.0;
+    let (before, after) = (before.0 / before.1 as f64, after.0 / after.1 as f64);
+    eprintln!(
+        "bars: pulled end's force {:.2} MN before the crack (1-1.6 ms), {:.2} MN after it (4-6 ms); rho c A v = {:.2} MN",
+        before / 1e6,
+        after / 1e6,
+        rho_c_a_v / 1e6
+    );
+    assert!((before - rho_c_a_v).abs() < 0.05 * rho_c_a_v, "before the crack: {before} vs {rho_c_a_v}");
+    assert!(after < -0.5 * rho_c_a_v && after > -1.2 * rho_c_a_v, "after the crack: {after} vs -{rho_c_a_v}");
     // The geometry maps onto itself under the half turn (x, y) -> (14.5 - x, 1 - y)
     // that swaps the bars and their loads, so the top bar must do the same: the
     // paper's single crack needs its "non-symmetric geometric configuration", which
     // BENCHMARKS.md does not fix.
     assert_eq!(cracks.len(), 2, "one crack per bar");
     let top = cracks.iter().find(|x| x.id != c.id).expect("two cracks");
-    assert!((top.area() - c.area()).abs() < 1e-6 * c.area(), "mirror cracks: {} vs {}", top.area(), c.area());
+    // (Round-off differs between the bars, and plasticity amplifies it.)
+    assert_eq!(top.elements.len(), c.elements.len());
+    assert!((top.area() - c.area()).abs() < 1e-3 * c.area(), "mirror cracks: {} vs {}", top.area(), c.area());
     assert!((top.initiation_time - c.initiation_time).abs() < 1e-12);
 }

@@ -138,6 +138,7 @@ impl Simulation {
                     // The damage centre is on the segment's line: keep the crack flat.
                     normal = math::cross(s.outward, math::sub(s.b, s.a));
                 }
+                let normal = self.limit_kink(next, xd, normal, math::sub(s.b, s.a));
                 let from = self.model.face_neighbors[next].iter().position(|&o| o == s.element);
                 self.state.cracks[c].front[k - 1].active = false;
                 if self.cut_element(c as u32, next, xd, normal, from)? {
@@ -146,6 +147,35 @@ impl Simulation {
             }
         }
         Ok(cut)
+    }
+
+    /// The cut normal `normal` (perpendicular to the front segment `along`) turned
+    /// about the segment so that it is at most `max_kink_deg` from the maximum
+    /// principal stress direction at `xd` in element `e` (mapped to the reference
+    /// configuration and projected perpendicular to the segment).
+    fn limit_kink(&self, e: usize, xd: Vec3, normal: Vec3, along: Vec3) -> Vec3 {
+        let limit = self.model.crack.max_kink_deg.to_radians();
+        let (_, sigma, f) = self.nonlocal(e, xd);
+        let (_, vecs) = math::symmetric_eigen(&math::sym_to_mat(&sigma));
+        let s = math::scale(along, 1.0 / math::norm(along));
+        let project = |v: Vec3| {
+            let p = math::sub(v, math::scale(s, math::dot(v, s)));
+            let l = math::norm(p);
+            (l > 1e-9 * math::norm(v)).then(|| math::scale(p, 1.0 / l))
+        };
+        let (Some(mut m), Some(n)) = (project(math::mul_vec(&math::transpose(&f), vecs[0])), project(normal)) else {
+            return normal; // the stress direction lies along the segment: no limit
+        };
+        if math::dot(m, n) < 0.0 {
+            m = math::scale(m, -1.0);
+        }
+        let angle = math::dot(m, n).clamp(-1.0, 1.0).acos();
+        if angle <= limit {
+            return normal;
+        }
+        let w = math::sub(n, math::scale(m, math::dot(n, m)));
+        let w = math::scale(w, 1.0 / math::norm(w));
+        math::add(math::scale(m, limit.cos()), math::scale(w, limit.sin()))
     }
 
     /// Starts an empty crack initiated now; returns its id.

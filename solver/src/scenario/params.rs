@@ -231,8 +231,8 @@ pub struct CrackParams {
     /// damage of order 0.004, so cracks could only run along element rows; with
     /// 0.001 the weights span a factor of about e^4 over an element and the centre
     /// follows the damage (the notched plate's cracks turn towards each other). Far
-    /// past the threshold it follows the single most damaged particle, which can
-    /// steer a front along a shear band: the jointed bars use the paper's 1.
+    /// past the threshold it follows the single most damaged particle, often on a
+    /// shear band; `max_kink_deg` keeps the cut from turning along it.
     pub tau: f64,
     /// Non-local averaging radius r_c as a fraction of the element size, in (0, 1].
     pub nonlocal_radius: f64,
@@ -240,6 +240,16 @@ pub struct CrackParams {
     pub cone_angle_deg: f64,
     /// Radius of the search cone as a multiple of the element size, > 0. Default 1.
     pub cone_radius: f64,
+    /// Largest angle (degrees) between a grown cut's normal and the maximum
+    /// principal stress direction at the next element's damage centre, in [0, 90].
+    /// The paper's plane (through the front segment and the damage centre) is turned
+    /// about the segment to this limit when it deviates more, so a crack cannot run
+    /// along the load (damage alone spreads in every direction through a yielding
+    /// ligament). 0: mode I growth; 90: the paper's plane unchanged. Default 20:
+    /// with 45 or more the jointed bars' cracks turn along the shear band from the
+    /// joint's corner and stall, and the notched plate's cracks run along the load
+    /// side by side without meeting.
+    pub max_kink_deg: f64,
 }
 
 impl Default for CrackParams {
@@ -251,6 +261,7 @@ impl Default for CrackParams {
             nonlocal_radius: 0.5,
             cone_angle_deg: 150.0,
             cone_radius: 1.0,
+            max_kink_deg: 20.0,
         }
     }
 }
@@ -320,6 +331,7 @@ impl Scenario {
             "in (0, 180]",
         )?;
         check(c.cone_radius > 0.0, "crack.cone_radius", c.cone_radius, "> 0")?;
+        check((0.0..=90.0).contains(&c.max_kink_deg), "crack.max_kink_deg", c.max_kink_deg, "in [0, 90]")?;
         Ok(())
     }
 
