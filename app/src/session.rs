@@ -119,12 +119,14 @@ pub enum Command {
         /// Start stepping at once.
         run: bool,
     },
-    /// Change the thresholds while running: adaptivity and crack (damage, -).
+    /// Change the crack-path controls while running: the thresholds and the kink limit.
     SetThresholds {
         /// Enrichment threshold on average plastic strain (-).
         adapt: f64,
         /// Crack threshold on cone damage (-).
         crack: f64,
+        /// Largest angle between a grown cut and the principal stress (degrees).
+        kink_deg: f64,
     },
     /// Limit the stepping to this much simulated time per wall second (s/s); `None`: as fast as possible.
     SetSpeed(Option<f64>),
@@ -284,14 +286,16 @@ impl Session {
                     self.failed_restarts += 1;
                 }
             },
-            Command::SetThresholds { adapt, crack } => {
+            Command::SetThresholds { adapt, crack, kink_deg } => {
                 let mut sc = self.loaded.scenario.clone();
                 sc.enrichment.adapt_threshold = adapt;
                 sc.crack.threshold = crack;
+                sc.crack.max_kink_deg = kink_deg;
                 match sc.validate() {
                     Ok(()) => {
                         self.sim.model.enrichment.adapt_threshold = adapt;
                         self.sim.model.crack.threshold = crack;
+                        self.sim.model.crack.max_kink_deg = kink_deg;
                         self.loaded.scenario = sc;
                     }
                     Err(m) => self.error = Some(m),

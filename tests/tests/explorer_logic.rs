@@ -111,15 +111,20 @@ fn inline_commands_run_pause_step_and_change_thresholds() {
     s.advance(Budget::WallOrSteps(Duration::from_secs(3600), 4));
     assert_eq!(s.simulation().state.step, 12);
     s.apply(Command::Pause);
-    s.apply(Command::SetThresholds { adapt: 0.002, crack: 0.01 });
+    s.apply(Command::SetThresholds { adapt: 0.002, crack: 0.01, kink_deg: 10.0 });
     assert_eq!(s.simulation().model.enrichment.adapt_threshold, 0.002);
     assert_eq!(s.simulation().model.crack.threshold, 0.01);
+    assert_eq!(s.simulation().model.crack.max_kink_deg, 10.0);
     assert_eq!(s.update().status.thresholds, (0.002, 0.01));
     // Not allowed: crack below adaptivity. Refused with a message naming the parameter.
-    s.apply(Command::SetThresholds { adapt: 0.02, crack: 0.01 });
+    s.apply(Command::SetThresholds { adapt: 0.02, crack: 0.01, kink_deg: 10.0 });
     assert_eq!(s.simulation().model.enrichment.adapt_threshold, 0.002);
     let err = s.update().status.error.expect("an error");
     assert!(err.contains("adapt_threshold"), "{err}");
+    s.apply(Command::SetThresholds { adapt: 0.002, crack: 0.01, kink_deg: 120.0 });
+    assert_eq!(s.simulation().model.crack.max_kink_deg, 10.0);
+    let err = s.update().status.error.expect("an error");
+    assert!(err.contains("max_kink_deg") && err.contains("[0, 90]"), "{err}");
 }
 
 #[test]

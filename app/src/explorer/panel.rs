@@ -88,7 +88,7 @@ impl Explorer {
 
     fn parameters(&mut self, ui: &mut egui::Ui) {
         ui.heading("Parameters");
-        let before = (self.params.adapt_threshold, self.params.crack_threshold);
+        let before = (self.params.adapt_threshold, self.params.crack_threshold, self.params.max_kink_deg);
         let p = &mut self.params;
         ui.label("Adaptivity threshold (plastic strain)");
         ui.add(
@@ -104,15 +104,19 @@ impl Explorer {
                 .max_decimals(5)
                 .clamping(SliderClamping::Edits),
         );
-        if before != (p.adapt_threshold, p.crack_threshold) {
+        ui.label("Crack kink limit (from principal stress)");
+        ui.add(Slider::new(&mut p.max_kink_deg, 0.0..=90.0).suffix(" deg").max_decimals(1).clamping(SliderClamping::Always))
+            .on_hover_text("0: cracks grow normal to the maximum principal stress; 90: along the damage, as in the paper");
+        if before != (p.adapt_threshold, p.crack_threshold, p.max_kink_deg) {
             // The crack threshold may not fall below the adaptivity threshold.
             if p.crack_threshold < p.adapt_threshold {
                 p.crack_threshold = p.adapt_threshold;
             }
-            let (adapt, crack) = (p.adapt_threshold, p.crack_threshold);
+            let (adapt, crack, kink_deg) = (p.adapt_threshold, p.crack_threshold, p.max_kink_deg);
             self.applied.adapt_threshold = adapt;
             self.applied.crack_threshold = crack;
-            self.send(Command::SetThresholds { adapt, crack });
+            self.applied.max_kink_deg = kink_deg;
+            self.send(Command::SetThresholds { adapt, crack, kink_deg });
         }
         let p = &mut self.params;
         ui.label("Particles per axis (restart)");

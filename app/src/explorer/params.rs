@@ -21,6 +21,8 @@ pub struct Params {
     pub adapt_threshold: f64,
     /// Crack threshold on cone damage (-).
     pub crack_threshold: f64,
+    /// Largest angle between a grown cut and the maximum principal stress (degrees, 0 to 90).
+    pub max_kink_deg: f64,
     /// Particles per axis of an enriched element (2 to 6).
     pub particles_per_axis: usize,
     /// Initial yield stress (MPa).
@@ -43,6 +45,7 @@ impl Params {
         Params {
             adapt_threshold: sc.enrichment.adapt_threshold,
             crack_threshold: sc.crack.threshold,
+            max_kink_deg: sc.crack.max_kink_deg,
             particles_per_axis: sc.enrichment.particles_per_axis,
             yield_stress_mpa: sc.material.yield_stress / 1e6,
             velocity,
@@ -54,7 +57,8 @@ impl Params {
         }
     }
 
-    /// Whether going from `applied` to `self` needs a restart (anything but the thresholds).
+    /// Whether going from `applied` to `self` needs a restart (anything but the
+    /// thresholds and the kink limit).
     pub fn needs_restart(&self, applied: &Params) -> bool {
         self.particles_per_axis != applied.particles_per_axis
             || self.yield_stress_mpa != applied.yield_stress_mpa
@@ -67,6 +71,7 @@ impl Params {
         let mut o = vec![
             format!("enrichment.adapt_threshold={:e}", self.adapt_threshold),
             format!("crack.threshold={:e}", self.crack_threshold),
+            format!("crack.max_kink_deg={:e}", self.max_kink_deg),
             format!("enrichment.particles_per_axis={}", self.particles_per_axis),
             format!("material.yield_stress={:e}", self.yield_stress_mpa * 1e6),
         ];
@@ -141,6 +146,7 @@ mod tests {
         let mut b = a.clone();
         b.adapt_threshold *= 0.5;
         b.crack_threshold *= 2.0;
+        b.max_kink_deg = 5.0;
         assert!(!b.needs_restart(&a));
         b.particles_per_axis = 3;
         assert!(b.needs_restart(&a));
