@@ -17,6 +17,7 @@ pub fn convergence(args: &StudyArgs) -> anyhow::Result<()> {
     }
     std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
     let mut series: Vec<(usize, Vec<(f64, f64)>)> = Vec::new();
+    let mut initiations = Vec::new();
     for &k in ks {
         let dir = args.out.join(format!("k{k}"));
         let run = RunArgs {
@@ -31,6 +32,7 @@ pub fn convergence(args: &StudyArgs) -> anyhow::Result<()> {
         };
         crate::run::run(&run).with_context(|| format!("jointed bars, k = {k}"))?;
         series.push((k, read_force(&dir.join("history.csv"))?));
+        initiations.push(first_initiation(&dir.join("summary.json"))?);
     }
     // CSV: time and one force column per mesh; frames fall on the same times.
     let mut csv = String::from("time");
@@ -47,7 +49,7 @@ pub fn convergence(args: &StudyArgs) -> anyhow::Result<()> {
         csv.push('\n');
     }
     solver::io::write_atomic(&args.out.join("convergence.csv"), csv.as_bytes())?;
-    plot(&args.out.join("convergence.png"), &series)?;
+    plot(&args.out.join("convergence.png"), &series, &initiations)?;
     if !args.quiet {
         eprintln!(
             "wrote {} and {}",
@@ -75,8 +77,17 @@ fn read_force(path: &Path) -> anyhow::Result<Vec<(f64, f64)>> {
         .collect()
 }
 
-/// Draws the force histories (MN against ms) to a PNG, written atomically.
-pub fn plot(path: &Path, series: &[(usize, Vec<(f64, f64)>)]) -> anyhow::Result<()> {
+/// The earliest crack initiation time (s) a run's `summary.json` lists, if any.
+fn first_initiation(path: &Path) -> anyhow::Result<Option<f64>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let v: serde_json::Value = serde_json::from_str(&text).with_context(|| format!("{}", path.display()))?;
+    let times = v["cracks"].as_array().into_iter().flatten().filter_map(|c| c["initiation_time"].as_f64());
+    Ok(times.reduce(f64::min))
+}
+
+/// Draws the force histories (MN against ms) to a PNG, written atomically, with a
+/// dashed vertical line at each mesh's first crack initiation (s) where it has one.
+pub fn plot(path: &Path, series: &[(usize, Vec<(f64, f64)>)], initiations: &[Option<f64>]) -> anyhow::Result<()> {
     let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
     let (w, h) = (1200u32, 700u32);
     let mut buf = vec![0u8; (w * h * 3) as usize];
@@ -89,6 +100,8 @@ pub fn plot(path: &Path, series: &[(usize, Vec<(f64, f64)>)]) -> anyhow::Result<
         }
     }
     let pad = 0.05 * (f1 - f0).max(1e-9);
+    // Room above the curves for the legend.
+    let top = f1 + 6.0 * pad;
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
@@ -97,7 +110,7 @@ pub fn plot(path: &Path, series: &[(usize, Vec<(f64, f64)>)]) -> anyhow::Result<
             .margin(20)
             .x_label_area_size(60)
             .y_label_area_size(90)
-            .build_cartesian_2d(0.0..t1.max(1e-9), (f0 - pad)..(f1 + pad))
+            .build_cartesian_2d(0.0..t1.max(1e-9), (f0 - pad)..top)
             .map_err(|e| anyhow!("{e:?}"))?;
         chart
             .configure_mesh()
@@ -114,15 +127,25 @@ pub fn plot(path: &Path, series: &[(usize, Vec<(f64, f64)>)]) -> anyhow::Result<
             chart
                 .draw_series(LineSeries::new(s.iter().map(|&(t, f)| (1e3 * t, 1e-6 * f)), c.stroke_width(2)))
                 .map_err(|e| anyhow!("{e:?}"))?
-                .label(format!("k = {k} ({elements} elements)"))
+                .label(match initiations.get(i).copied().flatten() {
+                    Some(t) => format!("k = {k} ({elements} elements), crack at {:.2} ms (dashed)", 1e3 * t),
+                    None => format!("k = {k} ({elements} elements), no crack"),
+                })
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
+            if let Some(t) = initiations.get(i).copied().flatten() {
+                let dashes = (0..40).map(|j| {
+                    let y = |q: f64| f0 - pad + (top - f0 + pad) * q / 40.0;
+                    PathElement::new(vec![(1e3 * t, y(j as f64)), (1e3 * t, y(j as f64 + 0.5))], c.stroke_width(1))
+                });
+                chart.draw_series(dashes).map_err(|e| anyhow!("{e:?}"))?;
+            }
         }
         chart
             .configure_series_labels()
             .label_font(("sans-serif", 20))
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperLeft)
+            .position(SeriesLabelPosition::UpperRight)
             .draw()
             .map_err(|e| anyhow!("{e:?}"))?;
         root.present().map_err(|e| anyhow!("{e:?}"))?;
