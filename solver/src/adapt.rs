@@ -8,7 +8,7 @@
 use crate::element::shape_functions;
 use crate::math::{self, Vec3};
 use crate::simulation::{NO_PATCH, Simulation, SolverError};
-use crate::spg::patch::Patch;
+use crate::spg::patch::{Basis, BasisKey, Patch, basis_key};
 
 impl Simulation {
     /// Enriches every element past the adaptivity threshold; returns how many.
@@ -25,19 +25,33 @@ impl Simulation {
             (0..self.model.mesh.elements.len())
                 .filter(|&e| self.state.patch_of[e] == NO_PATCH && self.element_plastic_strain(e) >= threshold),
         );
-        // Shape functions (the costly part) for all due elements in parallel; the
-        // particles get their global indices in element order, so the result does
-        // not depend on the thread count. Then installed one by one in that order.
+        // Shape functions (the costly part) for the shapes not seen before, one
+        // element of each (the first in element order) in parallel; every due
+        // element then takes its shape's basis. The particles get their global
+        // indices in element order, so the result does not depend on the thread
+        // count. Installed one by one in that order.
         let count = due.len();
         let result = if count > 0 {
             let np = self.model.enrichment.particles_per_axis.pow(3);
             let base = self.state.u.len();
+            let keys: Vec<BasisKey> = due.iter().map(|&e| self.basis_key(e)).collect();
+            let fresh: Vec<usize> = (0..count)
+                .filter(|&i| !keys[..i].contains(&keys[i]) && !self.bases.iter().any(|(k, _)| *k == keys[i]))
+                .collect();
             let this = &*self;
-            let built: Vec<Result<Patch, SolverError>> = {
+            let built: Vec<Result<Basis, SolverError>> = {
                 use crate::par::*;
-                due.par_iter().enumerate().map(|(i, &e)| this.prepare_patch(e, (base + i * np) as u32)).collect()
+                fresh.par_iter().map(|&i| this.prepare_patch(due[i], 0, None).map(|p| p.basis())).collect()
             };
-            built.into_iter().zip(due.iter()).try_for_each(|(p, &e)| p.map(|p| self.install_patch(e, p)))
+            let stored = fresh.iter().zip(built).try_for_each(|(&i, b)| b.map(|b| self.bases.push((keys[i], b))));
+            stored.and_then(|()| {
+                (0..count).try_for_each(|i| {
+                    let b = self.bases.iter().find(|(k, _)| *k == keys[i]).map(|(_, b)| b);
+                    let p = self.prepare_patch(due[i], (base + i * np) as u32, b)?;
+                    self.install_patch(due[i], p);
+                    Ok(())
+                })
+            })
         } else {
             Ok(())
         };
@@ -51,19 +65,36 @@ impl Simulation {
 
     /// Replaces element `e` by a patch of particles.
     pub(crate) fn enrich(&mut self, e: usize) -> Result<(), SolverError> {
-        let patch = self.prepare_patch(e, self.state.u.len() as u32)?;
+        let key = self.basis_key(e);
+        if !self.bases.iter().any(|(k, _)| *k == key) {
+            let b = self.prepare_patch(e, 0, None)?.basis();
+            self.bases.push((key, b));
+        }
+        let b = self.bases.iter().find(|(k, _)| *k == key).map(|(_, b)| b);
+        let patch = self.prepare_patch(e, self.state.u.len() as u32, b)?;
         self.install_patch(e, patch);
         Ok(())
     }
 
+    /// The shape of element `e` for basis reuse.
+    fn basis_key(&self, e: usize) -> BasisKey {
+        let x = self.model.mesh.element_coords(e);
+        basis_key(&x, self.model.element_volume(e), self.model.enrichment.particles_per_axis)
+    }
+
     /// Builds the patch that replaces element `e` (particles from global node index
-    /// `first` on), with the element's state transferred and its shape functions.
-    fn prepare_patch(&self, e: usize, first: u32) -> Result<Patch, SolverError> {
+    /// `first` on), with the element's state transferred, and its shape functions
+    /// taken from `basis` (built for an element of the same shape) or built.
+    fn prepare_patch(&self, e: usize, first: u32, basis: Option<&Basis>) -> Result<Patch, SolverError> {
         let n = self.model.enrichment.particles_per_axis;
         let conn = self.model.mesh.elements[e];
         let corner_x0 = self.model.mesh.element_coords(e);
         let mut patch = Patch::new(e as u32, &conn, &corner_x0, self.model.element_volume(e), n, first);
         patch.transfer_state(&self.state.gauss[e]);
+        if let Some(b) = basis {
+            patch.use_basis(b);
+            return Ok(patch);
+        }
         let density = self.model.material.density;
         patch
             .build_shape_functions(&self.model.enrichment, density)

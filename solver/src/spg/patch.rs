@@ -8,6 +8,7 @@ use crate::element::{NODE_XI, shape_functions};
 use crate::math::{self, Vec3};
 use crate::meshfree::{Prior, gmf};
 use crate::scenario::{EnrichmentParams, PriorKind};
+use std::sync::Arc;
 
 /// Largest particle count per axis.
 pub(crate) const MAX_PER_AXIS: usize = 4;
@@ -33,9 +34,11 @@ pub(crate) struct Patch {
     /// lanes (padding lanes 0): `psi[g * nodes + k][q] = Psi_k(X_{8g+q})` and
     /// `grad[(g * nodes + k) * 3 + j][q]` its smoothed gradient (1/m). Dense lanes let
     /// the kernel vectorise like the hexahedron's; every node of an element is in
-    /// every particle's stencil anyway (Gaussian prior).
-    pub psi: Vec<Lanes>,
-    pub grad: Vec<Lanes>,
+    /// every particle's stencil anyway (Gaussian prior). Shared (`Arc`) by the
+    /// uncut patches of elements of the same shape (`Basis`), so the kernel streams
+    /// one table through the cache instead of one per patch.
+    pub psi: Arc<Vec<Lanes>>,
+    pub grad: Arc<Vec<Lanes>>,
     /// Particle state in groups of 8 lanes (the last group padded).
     pub gauss: Vec<GaussState>,
     /// Displacement gradient `H = F - I` at the particles after the last step, per
@@ -68,7 +71,69 @@ pub(crate) struct Patch {
     pub stab_c: f64,
 }
 
+/// What a patch's shape functions give, fixed while its reference shape is and
+/// no crack cuts it: reused for every element of the same shape (a generated mesh
+/// has few shapes), which saves the GMF solves and lets patches share tables.
+#[derive(Clone, Debug)]
+pub(crate) struct Basis {
+    psi: Arc<Vec<Lanes>>,
+    grad: Arc<Vec<Lanes>>,
+    dv0: Vec<Lanes>,
+    cell_volume: Vec<f64>,
+    mass: Vec<f64>,
+    shepard_points: usize,
+    weak_nodes: usize,
+    dt_critical: f64,
+    stab_k: f64,
+    stab_c: f64,
+}
+
+/// An element's shape for [`Basis`] reuse: the particle count per axis and its
+/// corners relative to corner 0, in units of `2^-40` of the element size (so
+/// elements equal up to round-off of their coordinates match).
+pub(crate) type BasisKey = (usize, [[i64; 3]; 7]);
+
+/// The [`BasisKey`] of an element with corners `x` and `n` particles per axis.
+pub(crate) fn basis_key(x: &[Vec3; 8], volume: f64, n: usize) -> BasisKey {
+    let unit = volume.cbrt() * (-40f64).exp2();
+    (n, std::array::from_fn(|a| std::array::from_fn(|c| ((x[a + 1][c] - x[0][c]) / unit).round() as i64)))
+}
+
 impl Patch {
+    /// This patch's [`Basis`] (its shape functions must be built).
+    pub fn basis(&self) -> Basis {
+        Basis {
+            psi: Arc::clone(&self.psi),
+            grad: Arc::clone(&self.grad),
+            dv0: self.dv0.clone(),
+            cell_volume: self.cell_volume.clone(),
+            mass: self.mass.clone(),
+            shepard_points: self.shepard_points,
+            weak_nodes: self.weak_nodes,
+            dt_critical: self.dt_critical,
+            stab_k: self.stab_k,
+            stab_c: self.stab_c,
+        }
+    }
+
+    /// Takes the shape functions, masses and step of `b`, built for an element of
+    /// the same [`BasisKey`], instead of building them.
+    pub fn use_basis(&mut self, b: &Basis) {
+        let groups = self.particles().div_ceil(8);
+        self.h = vec![[[[0.0; 8]; 3]; 3]; groups];
+        self.h_valid = false;
+        self.psi = Arc::clone(&b.psi);
+        self.grad = Arc::clone(&b.grad);
+        self.dv0.clone_from(&b.dv0);
+        self.cell_volume.clone_from(&b.cell_volume);
+        self.mass.clone_from(&b.mass);
+        self.shepard_points = b.shepard_points;
+        self.weak_nodes = b.weak_nodes;
+        self.dt_critical = b.dt_critical;
+        self.stab_k = b.stab_k;
+        self.stab_c = b.stab_c;
+    }
+
     /// Number of particles.
     pub fn particles(&self) -> usize {
         self.nodes.len() - 8
@@ -117,8 +182,8 @@ impl Patch {
             xi,
             volume,
             spacing: volume.cbrt(),
-            psi: Vec::new(),
-            grad: Vec::new(),
+            psi: Arc::default(),
+            grad: Arc::default(),
             gauss: vec![GaussState::default(); groups],
             h: Vec::new(),
             h_valid: false,
@@ -164,8 +229,8 @@ impl Patch {
         let groups = self.particles().div_ceil(8);
         self.h = vec![[[[0.0; 8]; 3]; 3]; groups];
         self.h_valid = false;
-        self.psi = vec![[0.0; 8]; groups * nn];
-        self.grad = vec![[0.0; 8]; groups * nn * 3];
+        let mut psi = vec![[0.0; 8]; groups * nn];
+        let mut grad = vec![[0.0; 8]; groups * nn * 3];
         self.shepard_points = 0;
         self.cell_volume.clear();
         self.mass.iter_mut().for_each(|m| *m = 0.0);
@@ -222,9 +287,9 @@ impl Patch {
             let (g, q) = (p / 8, p % 8);
             for k in 0..nn {
                 let gk = math::scale(flux[k], 1.0 / volume);
-                self.psi[g * nn + k][q] = psi_at[k];
+                psi[g * nn + k][q] = psi_at[k];
                 for j in 0..3 {
-                    self.grad[(g * nn + k) * 3 + j][q] = gk[j];
+                    grad[(g * nn + k) * 3 + j][q] = gk[j];
                 }
                 self.mass[k] += density * psi_at[k] * volume;
             }
@@ -232,7 +297,9 @@ impl Patch {
         for p in 0..self.particles() {
             self.dv0[p / 8][p % 8] = self.cell_volume[p];
         }
-        self.prune_weak_nodes(density);
+        self.prune_weak_nodes(density, &mut psi, &mut grad);
+        self.psi = Arc::new(psi);
+        self.grad = Arc::new(grad);
         Ok(())
     }
 
@@ -299,7 +366,7 @@ impl Patch {
     /// step down a hundredfold). Each particle hands a dropped node's value and
     /// gradient to its own node, which keeps the partition of unity and the zero
     /// strain of a translation; linear reproduction is given up for those nodes.
-    fn prune_weak_nodes(&mut self, density: f64) {
+    fn prune_weak_nodes(&mut self, density: f64, psi: &mut [Lanes], grad: &mut [Lanes]) {
         const WEAK_NODE: f64 = 0.01;
         let nn = self.nodes.len();
         let limit = WEAK_NODE * density * self.volume;
@@ -314,11 +381,11 @@ impl Patch {
                 if k == own {
                     continue;
                 }
-                let psi = std::mem::replace(&mut self.psi[g * nn + k][q], 0.0);
-                self.psi[g * nn + own][q] += psi;
+                let v = std::mem::replace(&mut psi[g * nn + k][q], 0.0);
+                psi[g * nn + own][q] += v;
                 for j in 0..3 {
-                    let gk = std::mem::replace(&mut self.grad[(g * nn + k) * 3 + j][q], 0.0);
-                    self.grad[(g * nn + own) * 3 + j][q] += gk;
+                    let gk = std::mem::replace(&mut grad[(g * nn + k) * 3 + j][q], 0.0);
+                    grad[(g * nn + own) * 3 + j][q] += gk;
                 }
             }
         }
@@ -326,7 +393,7 @@ impl Patch {
         for p in 0..self.particles() {
             let (g, q) = (p / 8, p % 8);
             for k in 0..nn {
-                self.mass[k] += density * self.psi[g * nn + k][q] * self.cell_volume[p];
+                self.mass[k] += density * psi[g * nn + k][q] * self.cell_volume[p];
             }
         }
         self.weak_nodes += weak.len();
