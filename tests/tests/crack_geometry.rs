@@ -240,8 +240,8 @@ fn a_mode_i_crack_grows_perpendicular_to_the_load() {
     // the middle of row 4 (y = 4.5) over the first eight columns: the crack opens in
     // mode I, the ligament yields ahead of it and the front should run straight
     // along x to the far edge.
-    let boundary = [tests::bc("ymin", "[\"y\"]", Some(-2.0), 0.001), tests::bc("ymax", "[\"y\"]", Some(2.0), 0.001)]
-        .concat();
+    let boundary =
+        [tests::bc("ymin", "[\"y\"]", Some(-2.0), 0.001), tests::bc("ymax", "[\"y\"]", Some(2.0), 0.001)].concat();
     let text = format!(
         "name = \"mode I\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = [16.0, 9.0, 2.0]\ncells = [16, 9, 2]\n{}\n{boundary}\n[time]\nend_time = 0.02\n[enrichment]\nparticles_per_axis = 4\n",
         tests::material_toml(0.3, 200e6)

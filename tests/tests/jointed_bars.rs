@@ -12,7 +12,13 @@ fn a_crack_starts_on_the_bottom_bars_inner_surface_at_the_joint_and_frees_the_ba
     sim.advance_to(6e-3, |s| {
         let f = s.reaction("right_end").expect("set")[0];
         let t = s.state.time;
-        let slot = if (1.0e-3..=1.6e-3).contains(&t) { &mut before } else if t >= 4e-3 { &mut after } else { return };
+        let slot = if (1.0e-3..=1.6e-3).contains(&t) {
+            &mut before
+        } else if t >= 4e-3 {
+            &mut after
+        } else {
+            return;
+        };
         slot.0 += f;
         slot.1 += 1;
     })
@@ -39,11 +45,8 @@ fn a_crack_starts_on_the_bottom_bars_inner_surface_at_the_joint_and_frees_the_ba
     assert!(first.iter().all(|p| p[0] > 7.5 - 1e-9 && p[0] < 7.5 + 0.25), "next to the joint's end: {first:?}");
     // It runs across the whole section: no front left, and its triangles cover the
     // 0.5 x 0.5 m section when projected along the bar.
-    let projected: f64 = c
-        .triangles
-        .iter()
-        .map(|t| 0.5 * math::cross(math::sub(t[1], t[0]), math::sub(t[2], t[0]))[0].abs())
-        .sum();
+    let projected: f64 =
+        c.triangles.iter().map(|t| 0.5 * math::cross(math::sub(t[1], t[0]), math::sub(t[2], t[0]))[0].abs()).sum();
     eprintln!("bars: bottom crack projected on the section {projected:.4} m^2 (section 0.25 m^2)");
     assert!(c.front.iter().all(|s| !s.active), "the crack should have crossed the bar");
     assert!((projected - 0.25).abs() < 0.01 * 0.25, "projected area {projected} vs the section's 0.25 m^2");

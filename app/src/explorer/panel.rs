@@ -105,8 +105,13 @@ impl Explorer {
                 .clamping(SliderClamping::Edits),
         );
         ui.label("Crack kink limit (from principal stress)");
-        ui.add(Slider::new(&mut p.max_kink_deg, 0.0..=90.0).suffix(" deg").max_decimals(1).clamping(SliderClamping::Always))
-            .on_hover_text("0: cracks grow normal to the maximum principal stress; 90: along the damage, as in the paper");
+        ui.add(
+            Slider::new(&mut p.max_kink_deg, 0.0..=90.0)
+                .suffix(" deg")
+                .max_decimals(1)
+                .clamping(SliderClamping::Always),
+        )
+        .on_hover_text("0: cracks grow normal to the maximum principal stress; 90: along the damage, as in the paper");
         if before != (p.adapt_threshold, p.crack_threshold, p.max_kink_deg) {
             // The crack threshold may not fall below the adaptivity threshold.
             if p.crack_threshold < p.adapt_threshold {

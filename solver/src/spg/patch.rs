@@ -492,3 +492,46 @@ impl Patch {
         (0..self.particles()).map(|p| self.gauss[p / 8].eps_p[p % 8]).sum::<f64>() / self.particles() as f64
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A unit cube's corners moved by `shift`, in `NODE_XI` order.
+    fn cube(shift: Vec3, stretch: f64) -> [Vec3; 8] {
+        NODE_XI.map(|c| {
+            [shift[0] + 0.5 * (c[0] + 1.0) * stretch, shift[1] + 0.5 * (c[1] + 1.0), shift[2] + 0.5 * (c[2] + 1.0)]
+        })
+    }
+
+    fn built(x: &[Vec3; 8], n: usize) -> Patch {
+        let volume = (x[6][0] - x[0][0]) * (x[6][1] - x[0][1]) * (x[6][2] - x[0][2]);
+        let mut p = Patch::new(0, &[0, 1, 2, 3, 4, 5, 6, 7], x, volume, n, 8);
+        p.build_shape_functions(&EnrichmentParams::default(), 7800.0).expect("builds");
+        p
+    }
+
+    #[test]
+    fn elements_of_one_shape_share_a_key_and_their_shape_functions_agree() {
+        // Far apart, so the coordinates round differently; the tables built from
+        // each agree to round-off, which is what sharing one assumes.
+        let (a, b) = (cube([0.0; 3], 1.0), cube([1234.5, -77.25, 3.0], 1.0));
+        assert_eq!(basis_key(&a, 1.0, 3), basis_key(&b, 1.0, 3));
+        assert_ne!(basis_key(&a, 1.0, 3), basis_key(&a, 1.0, 4));
+        assert_ne!(basis_key(&a, 1.0, 3), basis_key(&cube([0.0; 3], 1.001), 1.001, 3));
+        let (pa, pb) = (built(&a, 3), built(&b, 3));
+        let worst = |x: &[Lanes], y: &[Lanes]| {
+            x.iter().zip(y).flat_map(|(u, v)| u.iter().zip(v).map(|(p, q)| (p - q).abs())).fold(0.0, f64::max)
+        };
+        let (dpsi, dgrad) = (worst(&pa.psi, &pb.psi), worst(&pa.grad, &pb.grad));
+        assert!(dpsi < 1e-10 && dgrad < 1e-8, "psi differs by {dpsi:e}, gradients by {dgrad:e} (1/m)");
+        let dm = pa.mass.iter().zip(&pb.mass).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+        assert!(dm < 1e-10 * 7800.0, "masses differ by {dm:e} kg");
+        // Taking the basis gives the same tables without building them.
+        let mut pc = Patch::new(1, &[0, 1, 2, 3, 4, 5, 6, 7], &b, 1.0, 3, 8);
+        pc.use_basis(&pa.basis());
+        assert!(Arc::ptr_eq(&pc.psi, &pa.psi) && Arc::ptr_eq(&pc.grad, &pa.grad));
+        assert_eq!(pc.mass, pa.mass);
+        assert_eq!(pc.cell_volume, pa.cell_volume);
+    }
+}
