@@ -176,3 +176,18 @@ pub fn cli(args: &[&str]) -> anyhow::Result<()> {
     all.extend_from_slice(args);
     spgcrack::cli::run_cli(spgcrack::cli::Cli::try_parse_from(all)?)
 }
+
+/// One line about a crack for a test's log: id, initiation, size, front, merges.
+pub fn describe_crack(c: &solver::crack::Crack) -> String {
+    format!(
+        "crack {}: initiated {:.3} ms, {} elements, area {:.4e} m^2, {} active front segments, merged with {:?} at {:?} ms, first vertex {:?}",
+        c.id,
+        1e3 * c.initiation_time,
+        c.elements.len(),
+        c.area(),
+        c.front.iter().filter(|s| s.active).count(),
+        c.merged_with,
+        c.merge_time.map(|t| 1e3 * t),
+        c.triangles.first().map(|t| t[0])
+    )
+}

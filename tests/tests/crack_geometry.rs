@@ -136,15 +136,7 @@ fn notched_plate_cracks_start_at_both_notches_grow_and_merge() {
     let tips = [[6.0 * dx, 18.0 * dy], [17.0 * dx, 16.0 * dy]];
     let cracks = &sim.state.cracks;
     for c in cracks {
-        eprintln!(
-            "crack {}: initiated {:.1} ms, {} elements, {:.0} m^2, merged with {:?} at {:?}",
-            c.id,
-            1e3 * c.initiation_time,
-            c.elements.len(),
-            c.area(),
-            c.merged_with,
-            c.merge_time.map(|t| 1e3 * t)
-        );
+        eprintln!("{}", tests::describe_crack(c));
     }
     // Each notch tip has a crack that starts within an element of it.
     for tip in tips {

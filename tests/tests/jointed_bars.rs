@@ -25,15 +25,7 @@ fn a_crack_starts_on_the_bottom_bars_inner_surface_at_the_joint_and_frees_the_ba
     .expect("run");
     let cracks = &sim.state.cracks;
     for c in cracks {
-        eprintln!(
-            "bars: crack {} initiated {:.3} ms, {} elements, area {:.4} m^2, {} active front segments, first triangle {:?}",
-            c.id,
-            1e3 * c.initiation_time,
-            c.elements.len(),
-            c.area(),
-            c.front.iter().filter(|s| s.active).count(),
-            c.triangles[0][0]
-        );
+        eprintln!("bars: {}", tests::describe_crack(c));
     }
     // The bottom bar is y in [0, 0.5], x in [7, 14.5]; the joint (overlap) ends at
     // x = 7.5. Its inner surface is y = 0.5 beyond the overlap.
