@@ -128,8 +128,11 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         .map(usize::from)
         .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
     let p = args.particles;
-    let (one, ne) = measure(args.elements, args.steps, args.repeat, 1, p)?;
-    let (many, _) = if threads > 1 { measure(args.elements, args.steps, args.repeat, threads, p)? } else { (one, ne) };
+    // 512 patches of 4^3 particles are 32768 particles, as many points as 4096
+    // hexahedra, and far more than the caches hold.
+    let elements = args.elements.unwrap_or(if p.is_some() { 512 } else { 8000 });
+    let (one, ne) = measure(elements, args.steps, args.repeat, 1, p)?;
+    let (many, _) = if threads > 1 { measure(elements, args.steps, args.repeat, threads, p)? } else { (one, ne) };
     if let Some(n) = p {
         let what = format!("SPG particles, {n}^3 per element, stabilized nodal integration, full explicit step");
         if args.json {

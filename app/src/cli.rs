@@ -209,9 +209,9 @@ pub struct RunArgs {
 /// Arguments of `spgcrack bench`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct BenchArgs {
-    /// Approximate number of elements (a cube of n^3).
-    #[arg(long, default_value_t = 8000, value_parser = clap::value_parser!(u64).range(1..=10_000_000))]
-    pub elements: u64,
+    /// Approximate number of elements (a cube of n^3) [default: 8000; 512 with --particles].
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=10_000_000))]
+    pub elements: Option<u64>,
     /// Steps to time.
     #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
     pub steps: u64,
