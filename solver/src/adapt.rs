@@ -35,18 +35,21 @@ impl Simulation {
             let np = self.model.enrichment.particles_per_axis.pow(3);
             let base = self.state.u.len();
             let keys: Vec<BasisKey> = due.iter().map(|&e| self.basis_key(e)).collect();
-            let fresh: Vec<usize> = (0..count)
-                .filter(|&i| !keys[..i].contains(&keys[i]) && !self.bases.iter().any(|(k, _)| *k == keys[i]))
-                .collect();
+            let fresh: Vec<usize> =
+                (0..count).filter(|&i| !keys[..i].contains(&keys[i]) && !self.bases.contains_key(&keys[i])).collect();
             let this = &*self;
             let built: Vec<Result<Basis, SolverError>> = {
                 use crate::par::*;
                 fresh.par_iter().map(|&i| this.prepare_patch(due[i], 0, None).map(|p| p.basis())).collect()
             };
-            let stored = fresh.iter().zip(built).try_for_each(|(&i, b)| b.map(|b| self.bases.push((keys[i], b))));
+            let stored = fresh.iter().zip(built).try_for_each(|(&i, b)| {
+                b.map(|b| {
+                    self.bases.insert(keys[i], b);
+                })
+            });
             stored.and_then(|()| {
                 (0..count).try_for_each(|i| {
-                    let b = self.bases.iter().find(|(k, _)| *k == keys[i]).map(|(_, b)| b);
+                    let b = self.bases.get(&keys[i]);
                     let p = self.prepare_patch(due[i], (base + i * np) as u32, b)?;
                     self.install_patch(due[i], p);
                     Ok(())
@@ -66,11 +69,11 @@ impl Simulation {
     /// Replaces element `e` by a patch of particles.
     pub(crate) fn enrich(&mut self, e: usize) -> Result<(), SolverError> {
         let key = self.basis_key(e);
-        if !self.bases.iter().any(|(k, _)| *k == key) {
+        if !self.bases.contains_key(&key) {
             let b = self.prepare_patch(e, 0, None)?.basis();
-            self.bases.push((key, b));
+            self.bases.insert(key, b);
         }
-        let b = self.bases.iter().find(|(k, _)| *k == key).map(|(_, b)| b);
+        let b = self.bases.get(&key);
         let patch = self.prepare_patch(e, self.state.u.len() as u32, b)?;
         self.install_patch(e, patch);
         Ok(())

@@ -160,9 +160,9 @@ pub struct Simulation {
     pub(crate) patch_out: Vec<PatchOut>,
     /// Elements found due for enrichment (reused buffer).
     pub(crate) adapt_due: Vec<usize>,
-    /// The uncut bases built so far, by element shape (few: a generated mesh has
-    /// one or a handful of shapes).
-    pub(crate) bases: Vec<(crate::spg::patch::BasisKey, crate::spg::patch::Basis)>,
+    /// The uncut bases built so far, by element shape (a generated mesh has one or
+    /// a handful of shapes; an irregular mesh one per enriched element).
+    pub(crate) bases: std::collections::HashMap<crate::spg::patch::BasisKey, crate::spg::patch::Basis>,
     /// Always `Some` between calls; an `Option` so `in_pool` can lend it out.
     #[cfg(feature = "parallel")]
     pool: Option<rayon::ThreadPool>,
@@ -221,7 +221,7 @@ impl Simulation {
             patch_force: Vec::new(),
             patch_out: Vec::new(),
             adapt_due: Vec::with_capacity(ne),
-            bases: Vec::new(),
+            bases: Default::default(),
             partial: vec![0.0; nn.div_ceil(NODE_CHUNK)],
             #[cfg(feature = "parallel")]
             pool,
