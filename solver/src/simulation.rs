@@ -407,12 +407,13 @@ impl Simulation {
         kernel(&mut st.gauss, elem_out);
         let slots = model.patch_slots();
         let mat = &model.material;
+        let mean_dilatation = model.volumetric == crate::element::Volumetric::MeanDilatation;
         st.patches
             .par_iter_mut()
             .zip(self.patch_force.par_chunks_mut(slots))
             .zip(self.patch_out.par_iter_mut())
             .for_each_init(KernelScratch::default, |scratch, ((p, f), o)| {
-                *o = patch_step(p, u, v, mat, dt, scratch, f)
+                *o = patch_step(p, u, v, mat, dt, mean_dilatation, scratch, f)
             });
         assemble(&mut st.force, elem_out, &self.patch_force);
         // Per-chunk reductions in parallel, combined in chunk order: the same sums

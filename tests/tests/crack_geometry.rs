@@ -235,7 +235,7 @@ fn a_mode_i_crack_grows_perpendicular_to_the_load() {
     let boundary =
         [tests::bc("ymin", "[\"y\"]", Some(-2.0), 0.001), tests::bc("ymax", "[\"y\"]", Some(2.0), 0.001)].concat();
     let text = format!(
-        "name = \"mode I\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = [16.0, 9.0, 2.0]\ncells = [16, 9, 2]\n{}\n{boundary}\n[time]\nend_time = 0.02\n[enrichment]\nparticles_per_axis = 4\n",
+        "name = \"mode I\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = [16.0, 9.0, 2.0]\ncells = [16, 9, 2]\n{}\n{boundary}\n[time]\nend_time = 0.03\n[enrichment]\nparticles_per_axis = 4\n",
         tests::material_toml(0.3, 200e6)
     );
     let loaded = solver::scenario::from_text(&text, "t".into(), None, &[]).expect("valid");
@@ -252,7 +252,7 @@ fn a_mode_i_crack_grows_perpendicular_to_the_load() {
     }
     assert_eq!(pre, 16);
     let mut stuck = 0;
-    sim.advance_to(0.02, |s| stuck = stuck.max(s.stuck_front_segments())).expect("run");
+    sim.advance_to(0.03, |s| stuck = stuck.max(s.stuck_front_segments())).expect("run");
     let c = &sim.state.cracks[0];
     let (worst, count) = worst_angle_to_y(c, pre);
     let reach = c.triangles.iter().flatten().map(|p| p[0]).fold(0.0, f64::max);

@@ -223,8 +223,8 @@ fn notched_plate_enriches_at_both_notch_tips() {
 }
 
 /// Reaction force at x = 4 of a bar clamped at both ends, pulled quasi-statically
-/// into plastic flow, sampled at 40 times.
-fn clamped_bar_forces(cells: [usize; 3], particles: Option<usize>) -> Vec<f64> {
+/// (into plastic flow unless `elastic`), sampled at 40 times.
+fn clamped_bar_forces(cells: [usize; 3], particles: Option<usize>, elastic: bool) -> Vec<f64> {
     let boundary = [
         bc("xmin", "[\"x\", \"y\", \"z\"]", None, 0.0),
         bc("xmax", "[\"y\", \"z\"]", None, 0.0),
@@ -235,6 +235,7 @@ fn clamped_bar_forces(cells: [usize; 3], particles: Option<usize>) -> Vec<f64> {
     let text = format!(
         "name = \"bar\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = [4.0, 1.0, 1.0]\ncells = {cells:?}\n{}\n{boundary}\n[time]\nend_time = 0.02\n[enrichment]\nenabled = false\nparticles_per_axis = {n}\n",
         material_toml(0.3, 2e9)
+            .replace("yield_stress = 250e6", if elastic { "yield_stress = 1e12" } else { "yield_stress = 250e6" })
     );
     let loaded = solver::scenario::from_text(&text, "t".into(), None, &[]).expect("valid");
     let mut sim = simulation(&loaded, None);
@@ -261,14 +262,27 @@ fn rms(f: &[f64], r: &[f64]) -> f64 {
 fn all_enriched_bars_agree_with_the_hexahedra_for_every_particle_count() {
     // A clamped bar (inhomogeneous plastic flow near the ends): the patches' force
     // history against the same mesh of hexahedra and a 4x finer one.
-    let fine = clamped_bar_forces([16, 4, 4], None);
-    let coarse = clamped_bar_forces([4, 1, 1], None);
+    let fine = clamped_bar_forces([16, 4, 4], None, false);
+    let coarse = clamped_bar_forces([4, 1, 1], None, false);
     eprintln!("clamped bar: coarse hexahedra vs fine: rms {:.3} %", 100.0 * rms(&coarse, &fine));
     for n in [2, 3, 4] {
-        let f = clamped_bar_forces([4, 1, 1], Some(n));
+        let f = clamped_bar_forces([4, 1, 1], Some(n), false);
         let (c, r) = (rms(&f, &coarse), rms(&f, &fine));
         eprintln!("clamped bar, n = {n}: rms vs same-mesh hexahedra {:.3} %, vs fine {:.3} %", 100.0 * c, 100.0 * r);
         assert!(c < 0.01 && r < 0.015, "n = {n}: {c} / {r}");
+    }
+    // Elastic, with the ends' lateral contraction held: the volume change matters.
+    // Integrated particle by particle the patches were stiffer than a fine mesh by
+    // 0.66, 0.80 and 0.87 % (n = 2, 3, 4) where the coarse hexahedra (mean
+    // dilatation) are 0.28 % stiff; the patch's own mean dilatation removes that.
+    let fine = clamped_bar_forces([32, 8, 8], None, true);
+    let bias = |f: &[f64]| f.iter().zip(&fine).map(|(a, b)| a - b).sum::<f64>() / f.iter().sum::<f64>();
+    let hex = bias(&clamped_bar_forces([4, 1, 1], None, true));
+    eprintln!("elastic clamped bar: coarse hexahedra {:+.3} % against 32 x 8 x 8", 100.0 * hex);
+    for n in [2, 3, 4] {
+        let b = bias(&clamped_bar_forces([4, 1, 1], Some(n), true));
+        eprintln!("elastic clamped bar, n = {n}: {:+.3} % against 32 x 8 x 8", 100.0 * b);
+        assert!(b.abs() < hex.abs(), "n = {n}: {b} vs the coarse hexahedra's {hex}");
     }
     // The built-in uniaxial tension bar, all elements enriched from the start.
     let bar = |n: Option<usize>| {

@@ -61,9 +61,9 @@ pub(crate) struct GaussState {
 pub(crate) struct KernelScratch {
     pub h: [[Lanes; 3]; 3],
     pub hd: [[Lanes; 3]; 3],
-    de: [Lanes; 6],
-    om: [Lanes; 3],
-    cof: [[Lanes; 3]; 3],
+    pub de: [Lanes; 6],
+    pub om: [Lanes; 3],
+    pub cof: [[Lanes; 3]; 3],
     pub pw: [[Lanes; 3]; 3],
 }
 
@@ -189,8 +189,38 @@ pub(crate) fn update_points_inline(
     dt: f64,
     mean_dilatation: bool,
 ) -> PointsOut {
-    let KernelScratch { h, hd, de, om, cof, pw } = scratch;
-    // 2. Mid-step velocity gradient -> strain increment and spin; cofactor of F.
+    let kin = kinematics(scratch, dt);
+    let dil_avg = mean_dilatation.then(|| {
+        let (vol, dil) = dilatation_sums(&scratch.de, dv0, &kin.jm);
+        dil / vol
+    });
+    let work = update_stress(&scratch.de, &scratch.om, dv0, &kin.jm, gs, mat, dil_avg);
+    let (vol, pres) = pressure_sums(gs, dv0, &kin.jac);
+    nominal_stress(&mut scratch.pw, &scratch.cof, dv0, gs, mean_dilatation.then(|| pres / (3.0 * vol)));
+    PointsOut { work, min_jacobian: kin.min_jacobian(), volume: vol }
+}
+
+/// The Jacobians of 8 points: at the mid-step (`jm`) and at `t_{n+1}` (`jac`).
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct PointJacobians {
+    pub jm: Lanes,
+    pub jac: Lanes,
+}
+
+impl PointJacobians {
+    /// The smallest of both.
+    #[inline(always)]
+    pub fn min_jacobian(&self) -> f64 {
+        self.jac.iter().chain(self.jm.iter()).fold(f64::INFINITY, |m, &j| m.min(j))
+    }
+}
+
+/// Step 2 of the point update: from `scratch.h` and `scratch.hd`, the mid-step
+/// velocity gradient's strain increment `scratch.de` and spin `scratch.om`, and the
+/// cofactor of `F` in `scratch.cof`.
+#[inline(always)]
+pub(crate) fn kinematics(scratch: &mut KernelScratch, dt: f64) -> PointJacobians {
+    let KernelScratch { h, hd, de, om, cof, .. } = scratch;
     let mut jm = [0.0; 8];
     let mut jac = [0.0; 8];
     let half_dt = 0.5 * dt;
@@ -234,22 +264,39 @@ pub(crate) fn update_points_inline(
             }
         }
     }
+    PointJacobians { jm, jac }
+}
 
-    // 3. Mean dilatation: the volume-averaged volumetric increment.
+/// Step 3 (mean dilatation): `(sum dV0 J_m, sum dV0 J_m tr de)` over 8 points; the
+/// average volumetric increment of a set of points is the ratio of the totals.
+#[inline(always)]
+pub(crate) fn dilatation_sums(de: &[Lanes; 6], dv0: &Lanes, jm: &Lanes) -> (f64, f64) {
     let (mut vol_m, mut dil) = (0.0, 0.0);
     for q in 0..8 {
         let w = dv0[q] * jm[q];
         vol_m += w;
         dil += w * (de[0][q] + de[1][q] + de[2][q]);
     }
-    let dil_avg = dil / vol_m;
+    (vol_m, dil)
+}
 
-    // 4. Objective rotation, radial return, stress work.
+/// Step 4: objective rotation, radial return and stress work (J) of 8 points, with
+/// the volumetric increment replaced by `dil_avg` where given.
+#[inline(always)]
+pub(crate) fn update_stress(
+    de: &[Lanes; 6],
+    om: &[Lanes; 3],
+    dv0: &Lanes,
+    jm: &Lanes,
+    gs: &mut GaussState,
+    mat: &J2,
+    dil_avg: Option<f64>,
+) -> f64 {
     let mut work = [0.0; 8];
     for q in 0..8 {
         let mut d = [de[0][q], de[1][q], de[2][q], de[3][q], de[4][q], de[5][q]];
-        if mean_dilatation {
-            let corr = (dil_avg - (d[0] + d[1] + d[2])) * (1.0 / 3.0);
+        if let Some(avg) = dil_avg {
+            let corr = (avg - (d[0] + d[1] + d[2])) * (1.0 / 3.0);
             d[0] += corr;
             d[1] += corr;
             d[2] += corr;
@@ -270,20 +317,35 @@ pub(crate) fn update_points_inline(
             gs.stress[c][q] = s[c];
         }
     }
+    lane_sum(&work)
+}
 
-    // 5. Average pressure (B-bar) on the current configuration.
+/// Step 5 (B-bar): `(sum dV0 J, sum dV0 J tr sigma)` over 8 points on the current
+/// configuration; the average pressure is `pres / (3 vol)`.
+#[inline(always)]
+pub(crate) fn pressure_sums(gs: &GaussState, dv0: &Lanes, jac: &Lanes) -> (f64, f64) {
     let (mut vol, mut pres) = (0.0, 0.0);
     for q in 0..8 {
         let w = dv0[q] * jac[q];
         vol += w;
         pres += w * (gs.stress[0][q] + gs.stress[1][q] + gs.stress[2][q]);
     }
-    let p_avg = pres / (3.0 * vol);
+    (vol, pres)
+}
 
-    // 6. Weighted nominal stress P = dV0 sigma~ cof(F), then f_a = sum_q P grad_a.
+/// Step 6: the weighted nominal stress `P = dV0 sigma~ cof(F)` of 8 points, with the
+/// pressure replaced by `p_avg` where given; a node's force is `sum_q P_q grad_q`.
+#[inline(always)]
+pub(crate) fn nominal_stress(
+    pw: &mut [[Lanes; 3]; 3],
+    cof: &[[Lanes; 3]; 3],
+    dv0: &Lanes,
+    gs: &GaussState,
+    p_avg: Option<f64>,
+) {
     for q in 0..8 {
         let s = [gs.stress[0][q], gs.stress[1][q], gs.stress[2][q], gs.stress[3][q], gs.stress[4][q], gs.stress[5][q]];
-        let shift = if mean_dilatation { p_avg - (s[0] + s[1] + s[2]) * (1.0 / 3.0) } else { 0.0 };
+        let shift = p_avg.map_or(0.0, |p| p - (s[0] + s[1] + s[2]) * (1.0 / 3.0));
         let sm = [[s[0] + shift, s[3], s[5]], [s[3], s[1] + shift, s[4]], [s[5], s[4], s[2] + shift]];
         let w = dv0[q];
         for i in 0..3 {
@@ -291,11 +353,6 @@ pub(crate) fn update_points_inline(
                 pw[i][j][q] = w * (sm[i][0] * cof[0][j][q] + sm[i][1] * cof[1][j][q] + sm[i][2] * cof[2][j][q]);
             }
         }
-    }
-    PointsOut {
-        work: lane_sum(&work),
-        min_jacobian: jac.iter().chain(jm.iter()).fold(f64::INFINITY, |m, &j| m.min(j)),
-        volume: vol,
     }
 }
 

@@ -9,8 +9,10 @@
 //! `f = (I - Phi)^T (k d + c d_dot)`, stored energy `k |d|^2 / 2`, dissipation
 //! `c |d_dot|^2 dt`.
 
-use super::patch::{MAX_NODES, Patch};
-use crate::element::kernel::{KernelScratch, update_points_inline};
+use super::patch::{MAX_NODES, MAX_PER_AXIS, Patch};
+use crate::element::kernel::{
+    KernelScratch, Lanes, PointJacobians, dilatation_sums, kinematics, nominal_stress, pressure_sums, update_stress,
+};
 use crate::material::J2;
 use crate::math::{Vec3, fmadd};
 
@@ -37,6 +39,7 @@ pub(crate) fn patch_step(
     v: &[Vec3],
     mat: &J2,
     dt: f64,
+    mean_dilatation: bool,
     scratch: &mut KernelScratch,
     force: &mut [Vec3],
 ) -> PatchOut {
@@ -45,9 +48,9 @@ pub(crate) fn patch_step(
         #[allow(unsafe_code)]
         // SAFETY: wide_lanes() has checked at run time that the CPU has the
         // features patch_step_avx512 is compiled for.
-        return unsafe { patch_step_avx512(patch, u, v, mat, dt, scratch, force) };
+        return unsafe { patch_step_avx512(patch, u, v, mat, dt, mean_dilatation, scratch, force) };
     }
-    patch_step_portable(patch, u, v, mat, dt, scratch, force)
+    patch_step_portable(patch, u, v, mat, dt, mean_dilatation, scratch, force)
 }
 
 /// The kernel for the build's baseline target (AVX2 on x86_64).
@@ -58,10 +61,11 @@ fn patch_step_portable(
     v: &[Vec3],
     mat: &J2,
     dt: f64,
+    mean_dilatation: bool,
     scratch: &mut KernelScratch,
     force: &mut [Vec3],
 ) -> PatchOut {
-    patch_step_body(patch, u, v, mat, dt, scratch, force)
+    patch_step_body(patch, u, v, mat, dt, mean_dilatation, scratch, force)
 }
 
 /// The kernel with AVX-512: a group's 8 lanes are one register. Same operations in
@@ -75,10 +79,11 @@ fn patch_step_avx512(
     v: &[Vec3],
     mat: &J2,
     dt: f64,
+    mean_dilatation: bool,
     scratch: &mut KernelScratch,
     force: &mut [Vec3],
 ) -> PatchOut {
-    patch_step_body(patch, u, v, mat, dt, scratch, force)
+    patch_step_body(patch, u, v, mat, dt, mean_dilatation, scratch, force)
 }
 
 #[inline(always)]
@@ -88,6 +93,7 @@ fn patch_step_body(
     v: &[Vec3],
     mat: &J2,
     dt: f64,
+    mean_dilatation: bool,
     scratch: &mut KernelScratch,
     force: &mut [Vec3],
 ) -> PatchOut {
@@ -106,8 +112,14 @@ fn patch_step_body(
     let mut out = PatchOut { min_jacobian: f64::INFINITY, ..Default::default() };
     let (k_s, c_s) = (patch.stab_k, patch.stab_c);
     let h_valid = patch.h_valid;
-    for g in 0..patch.gauss.len() {
-        let psi = &patch.psi[g * nn..(g + 1) * nn];
+    let groups = patch.gauss.len();
+    // Pass 1, per group: H, Hdot and the point kinematics, kept for the later
+    // passes; the patch's volume-averaged dilatation (mean dilatation over the
+    // whole element, as the hexahedra do, so the patch carries one volumetric
+    // constraint like the element it replaces).
+    let mut kin = [Kinematics::default(); MAX_GROUPS];
+    let (mut vol_m, mut dil) = (0.0, 0.0);
+    for g in 0..groups {
         let grad = &patch.grad[g * nn * 3..(g + 1) * nn * 3];
         // Gradients at the 8 particles of the group (lanes), as in the hexahedron;
         // for one direction j all three components accumulate in registers.
@@ -151,9 +163,31 @@ fn patch_step_body(
             }
         }
         patch.h[g] = scratch.h;
-        let pts = update_points_inline(scratch, &patch.dv0[g], &mut patch.gauss[g], mat, dt, false);
-        out.work += pts.work;
-        out.min_jacobian = out.min_jacobian.min(pts.min_jacobian);
+        let jacobians = kinematics(scratch, dt);
+        let (vm, di) = dilatation_sums(&scratch.de, &patch.dv0[g], &jacobians.jm);
+        vol_m += vm;
+        dil += di;
+        out.min_jacobian = out.min_jacobian.min(jacobians.min_jacobian());
+        kin[g] = Kinematics { de: scratch.de, om: scratch.om, cof: scratch.cof, jacobians };
+    }
+    // Pass 2: the stress update of every group; the patch's average pressure.
+    let dil_avg = mean_dilatation.then(|| dil / vol_m);
+    let (mut vol, mut pres) = (0.0, 0.0);
+    for g in 0..groups {
+        let k = &kin[g];
+        let (dv0, gs) = (&patch.dv0[g], &mut patch.gauss[g]);
+        out.work += update_stress(&k.de, &k.om, dv0, &k.jacobians.jm, gs, mat, dil_avg);
+        let (v, p) = pressure_sums(gs, dv0, &k.jacobians.jac);
+        vol += v;
+        pres += p;
+    }
+    let p_avg = mean_dilatation.then(|| pres / (3.0 * vol));
+    // Pass 3, per group: nominal stress, stabilization, forces.
+    let (ul, vl) = (&ul[..nn], &vl[..nn]);
+    for g in 0..groups {
+        let psi = &patch.psi[g * nn..(g + 1) * nn];
+        let grad = &patch.grad[g * nn * 3..(g + 1) * nn * 3];
+        nominal_stress(&mut scratch.pw, &kin[g].cof, &patch.dv0[g], &patch.gauss[g], p_avg);
         // Stabilization defects of the group's particles (lanes; padding lanes are
         // zero because their Psi and parameters are).
         let mut t = [[0.0; 8]; 3];
@@ -220,4 +254,16 @@ fn patch_step_body(
 
     force[..nn].copy_from_slice(&fl[..nn]);
     out
+}
+
+/// Most particle groups of a patch.
+const MAX_GROUPS: usize = (MAX_PER_AXIS * MAX_PER_AXIS * MAX_PER_AXIS).div_ceil(8);
+
+/// One group's point kinematics, kept from the first pass to the others.
+#[derive(Clone, Copy, Default)]
+struct Kinematics {
+    de: [Lanes; 6],
+    om: [Lanes; 3],
+    cof: [[Lanes; 3]; 3],
+    jacobians: PointJacobians,
 }
