@@ -71,6 +71,18 @@ pub(crate) struct Patch {
     pub stab_c: f64,
 }
 
+/// One particle's part of [`Patch::build_shape_functions`].
+struct ParticleCell {
+    /// Shape functions of the patch's nodes at the particle.
+    psi: Vec<f64>,
+    /// `int_{dOmega_N} Psi_J n dA` over the particle's cell, per node (m^2).
+    flux: Vec<Vec3>,
+    /// The cell's volume (m^3).
+    volume: f64,
+    /// Whether any of its points fell back to Shepard functions.
+    shepard: bool,
+}
+
 /// What a patch's shape functions give, fixed while its reference shape is and
 /// no crack cuts it: reused for every element of the same shape (a generated mesh
 /// has few shapes), which saves the GMF solves and lets patches share tables.
@@ -234,64 +246,29 @@ impl Patch {
         self.shepard_points = 0;
         self.cell_volume.clear();
         self.mass.iter_mut().for_each(|m| *m = 0.0);
-        let corners: [Vec3; 8] = std::array::from_fn(|a| self.x0[a]);
-        let mut psi_at = vec![0.0; nn];
-        let mut flux = vec![[0.0; 3]; nn];
-        let mut psi_face = vec![0.0; nn];
-        let mut shepard = 0;
-        let g = 0.577_350_269_189_625_8;
-        for p in 0..self.particles() {
-            let xp = self.x0[8 + p];
-            // Point values at the particle (masses, stabilization).
-            self.eval(xp, xp, None, prior, &mut psi_at, &mut shepard)
-                .map_err(|e| format!("element {}: particle {p}: {e}", self.element + 1))?;
-            flux.iter_mut().for_each(|f| *f = [0.0; 3]);
-            let mut volume = 0.0;
-            let c = self.xi[p];
-            let h = 1.0 / n as f64;
-            for axis in 0..3 {
-                for side in [-1.0, 1.0] {
-                    let (t1, t2) = ((axis + 1) % 3, (axis + 2) % 3);
-                    for (s1, s2) in [(-g, -g), (g, -g), (g, g), (-g, g)] {
-                        let mut xi = c;
-                        xi[axis] += side * h;
-                        xi[t1] += s1 * h;
-                        xi[t2] += s2 * h;
-                        // Area vector: (dX/dxi_t1 x dX/dxi_t2) h^2, oriented outward.
-                        let jac = crate::element::hex8::jacobian(&corners, xi);
-                        let d1 = [jac[0][t1], jac[1][t1], jac[2][t1]];
-                        let d2 = [jac[0][t2], jac[1][t2], jac[2][t2]];
-                        let da = math::scale(math::cross(d1, d2), side * h * h);
-                        let sf = shape_functions(xi);
-                        let mut xf = [0.0; 3];
-                        for a in 0..8 {
-                            xf = math::add(xf, math::scale(corners[a], sf[a]));
-                        }
-                        let on_boundary = (xi[axis].abs() - 1.0).abs() < 1e-12;
-                        self.eval(xf, xp, on_boundary.then_some(&sf), prior, &mut psi_face, &mut shepard)
-                            .map_err(|e| format!("element {}: particle {p} cell face: {e}", self.element + 1))?;
-                        for k in 0..nn {
-                            if psi_face[k] != 0.0 {
-                                flux[k] = math::add(flux[k], math::scale(da, psi_face[k]));
-                            }
-                        }
-                        volume += math::dot(xf, da) / 3.0;
-                    }
-                }
-            }
-            if shepard > 0 {
+        // Every particle on its own (in parallel: a cut patch is rebuilt inside the
+        // step), then gathered in particle order, so the sums do not depend on it.
+        let particles: Vec<usize> = (0..self.particles()).collect();
+        let this = &*self;
+        let cells: Vec<Result<ParticleCell, String>> = {
+            use crate::par::*;
+            particles.par_iter().map(|&p| this.particle_cell(p, n, prior)).collect()
+        };
+        for (p, cell) in cells.into_iter().enumerate() {
+            let cell = cell?;
+            if cell.shepard {
                 self.shepard_points += 1;
-                shepard = 0;
             }
+            let volume = cell.volume;
             self.cell_volume.push(volume);
             let (g, q) = (p / 8, p % 8);
             for k in 0..nn {
-                let gk = math::scale(flux[k], 1.0 / volume);
-                psi[g * nn + k][q] = psi_at[k];
+                let gk = math::scale(cell.flux[k], 1.0 / volume);
+                psi[g * nn + k][q] = cell.psi[k];
                 for j in 0..3 {
                     grad[(g * nn + k) * 3 + j][q] = gk[j];
                 }
-                self.mass[k] += density * psi_at[k] * volume;
+                self.mass[k] += density * cell.psi[k] * volume;
             }
         }
         for p in 0..self.particles() {
@@ -301,6 +278,57 @@ impl Patch {
         self.psi = Arc::new(psi);
         self.grad = Arc::new(grad);
         Ok(())
+    }
+
+    /// Particle `p`'s shape functions at its position, and the flux
+    /// `int_{dOmega_N} Psi_J n dA` and volume of its cell (see
+    /// [`Self::build_shape_functions`]); `n` particles per axis.
+    fn particle_cell(&self, p: usize, n: usize, prior: Prior) -> Result<ParticleCell, String> {
+        let nn = self.nodes.len();
+        let corners: [Vec3; 8] = std::array::from_fn(|a| self.x0[a]);
+        let mut psi_at = vec![0.0; nn];
+        let mut flux = vec![[0.0; 3]; nn];
+        let mut psi_face = vec![0.0; nn];
+        let mut shepard = 0;
+        let g = 0.577_350_269_189_625_8;
+        let xp = self.x0[8 + p];
+        // Point values at the particle (masses, stabilization).
+        self.eval(xp, xp, None, prior, &mut psi_at, &mut shepard)
+            .map_err(|e| format!("element {}: particle {p}: {e}", self.element + 1))?;
+        let mut volume = 0.0;
+        let c = self.xi[p];
+        let h = 1.0 / n as f64;
+        for axis in 0..3 {
+            for side in [-1.0, 1.0] {
+                let (t1, t2) = ((axis + 1) % 3, (axis + 2) % 3);
+                for (s1, s2) in [(-g, -g), (g, -g), (g, g), (-g, g)] {
+                    let mut xi = c;
+                    xi[axis] += side * h;
+                    xi[t1] += s1 * h;
+                    xi[t2] += s2 * h;
+                    // Area vector: (dX/dxi_t1 x dX/dxi_t2) h^2, oriented outward.
+                    let jac = crate::element::hex8::jacobian(&corners, xi);
+                    let d1 = [jac[0][t1], jac[1][t1], jac[2][t1]];
+                    let d2 = [jac[0][t2], jac[1][t2], jac[2][t2]];
+                    let da = math::scale(math::cross(d1, d2), side * h * h);
+                    let sf = shape_functions(xi);
+                    let mut xf = [0.0; 3];
+                    for a in 0..8 {
+                        xf = math::add(xf, math::scale(corners[a], sf[a]));
+                    }
+                    let on_boundary = (xi[axis].abs() - 1.0).abs() < 1e-12;
+                    self.eval(xf, xp, on_boundary.then_some(&sf), prior, &mut psi_face, &mut shepard)
+                        .map_err(|e| format!("element {}: particle {p} cell face: {e}", self.element + 1))?;
+                    for k in 0..nn {
+                        if psi_face[k] != 0.0 {
+                            flux[k] = math::add(flux[k], math::scale(da, psi_face[k]));
+                        }
+                    }
+                    volume += math::dot(xf, da) / 3.0;
+                }
+            }
+        }
+        Ok(ParticleCell { psi: psi_at, flux, volume, shepard: shepard > 0 })
     }
 
     /// Shape functions of the patch's nodes at `x`, over the nodes visible from
