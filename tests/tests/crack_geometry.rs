@@ -200,7 +200,7 @@ fn double_notched_plate_cracks_grow_and_no_front_is_stuck() {
     );
     assert!(cracks.iter().map(|c| c.elements.len()).sum::<usize>() >= 10, "the cracks should grow");
     // Measured, not asserted: the largest angle between a triangle's normal and the
-    // load is 35.7 deg. The notches end on a grid line, so each crack starts in an
+    // load is 76.7 deg (35.7 before the patches' mean dilatation). The notches end on a grid line, so each crack starts in an
     // element on one side of the plate's mirror plane and follows the plastic
     // zone's shear band there; the mode I test above has the symmetric case.
     assert_eq!(stuck, 0);
