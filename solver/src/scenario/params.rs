@@ -232,7 +232,7 @@ pub struct CrackParams {
     /// 0.001 the weights span a factor of about e^4 over an element and the centre
     /// follows the damage (the notched plate's cracks turn towards each other). Far
     /// past the threshold it follows the single most damaged particle, often on a
-    /// shear band; `max_kink_deg` keeps the cut from turning along it.
+    /// shear band; `max_kink_deg` bounds how far the cut turns with it.
     pub tau: f64,
     /// Non-local averaging radius r_c as a fraction of the element size, in (0, 1].
     pub nonlocal_radius: f64,
@@ -245,10 +245,10 @@ pub struct CrackParams {
     /// The paper's plane (through the front segment and the damage centre) is turned
     /// about the segment to this limit when it deviates more, so a crack cannot run
     /// along the load (damage alone spreads in every direction through a yielding
-    /// ligament). 0: mode I growth; 90: the paper's plane unchanged. Default 20:
-    /// with 45 or more the jointed bars' cracks turn along the shear band from the
-    /// joint's corner and stall, and the notched plate's cracks run along the load
-    /// side by side without meeting.
+    /// ligament). 0: mode I growth; 90: the paper's plane unchanged. Default 20: with
+    /// 90 the notched plate's cracks run along the load, up and down both sides of
+    /// the ligament, and meet only through a loop at 52 ms; with 20 they cross the
+    /// ligament side by side and link at 45 ms.
     pub max_kink_deg: f64,
 }
 
