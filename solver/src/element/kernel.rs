@@ -166,22 +166,11 @@ pub(crate) struct PointsOut {
 /// with reference volumes `dv0`, the mid-step kinematics, Hughes-Winget rotation,
 /// J2 update and stress work; leaves the weighted nominal stress
 /// `dv0 sigma~ cof(F)` in `scratch.pw`, so a node's force is `sum_q pw_q grad_q`.
-/// Lanes with `dv0 = 0` (padding) contribute nothing.
+/// Lanes with `dv0 = 0` (padding) contribute nothing. The SPG patches use the
+/// pieces ([`kinematics`], [`update_stress`], [`nominal_stress`]) with averages over
+/// the whole patch.
 #[inline(never)]
 pub(crate) fn update_points(
-    scratch: &mut KernelScratch,
-    dv0: &Lanes,
-    gs: &mut GaussState,
-    mat: &J2,
-    dt: f64,
-    mean_dilatation: bool,
-) -> PointsOut {
-    update_points_inline(scratch, dv0, gs, mat, dt, mean_dilatation)
-}
-
-/// [`update_points`] for inlining into a caller compiled for other target features.
-#[inline(always)]
-pub(crate) fn update_points_inline(
     scratch: &mut KernelScratch,
     dv0: &Lanes,
     gs: &mut GaussState,
