@@ -152,11 +152,15 @@ impl Simulation {
     /// The cut normal `normal` (perpendicular to the front segment `along`) turned
     /// about the segment so that it is at most `max_kink_deg` from the maximum
     /// principal stress direction at `xd` in element `e` (mapped to the reference
-    /// configuration and projected perpendicular to the segment).
+    /// configuration and projected perpendicular to the segment). Unchanged where
+    /// no principal stress is tensile.
     fn limit_kink(&self, e: usize, xd: Vec3, normal: Vec3, along: Vec3) -> Vec3 {
         let limit = self.model.crack.max_kink_deg.to_radians();
         let (_, sigma, f) = self.nonlocal(e, xd);
-        let (_, vecs) = math::symmetric_eigen(&math::sym_to_mat(&sigma));
+        let (values, vecs) = math::symmetric_eigen(&math::sym_to_mat(&sigma));
+        if !(values[0] > 0.0) {
+            return normal; // no tension to open a crack against: no direction to keep to
+        }
         let s = math::scale(along, 1.0 / math::norm(along));
         let project = |v: Vec3| {
             let p = math::sub(v, math::scale(s, math::dot(v, s)));
@@ -399,7 +403,7 @@ impl Simulation {
     /// enriched, the Gauss points) of the segment's two elements inside its search
     /// cone (Eq. 35): apex at the segment's midpoint, axis `outward`, opening
     /// `cone_angle_deg`, radius `cone_radius` x element size.
-    pub fn cone_damage(&self, s: &FrontSegment) -> f64 {
+    fn cone_damage(&self, s: &FrontSegment) -> f64 {
         let apex = math::scale(math::add(s.a, s.b), 0.5);
         let radius = self.model.crack.cone_radius * self.model.element_volume(s.next as usize).cbrt();
         let cos_half = (0.5 * self.model.crack.cone_angle_deg).to_radians().cos();
