@@ -284,7 +284,8 @@ pub(crate) fn update_stress(
     let mut work = [0.0; 8];
     for q in 0..8 {
         let mut d = [de[0][q], de[1][q], de[2][q], de[3][q], de[4][q], de[5][q]];
-        if let Some(avg) = dil_avg {
+        // Padding lanes (dv0 = 0, no particle) keep their zero increment.
+        if let Some(avg) = dil_avg.filter(|_| dv0[q] > 0.0) {
             let corr = (avg - (d[0] + d[1] + d[2])) * (1.0 / 3.0);
             d[0] += corr;
             d[1] += corr;
