@@ -331,3 +331,40 @@ fn a_tiny_output_interval_does_not_hang_the_session() {
 fn harness_builder() -> egui_kittest::HarnessBuilder<Explorer> {
     egui_kittest::Harness::<Explorer>::builder().with_accessibility_check(false)
 }
+
+#[test]
+fn turning_the_kink_limit_while_running_changes_the_crack_path() {
+    // An engineer runs the plate past crack initiation (28.4 ms), then opens the
+    // kink limit from 20 to 90 degrees in one of two otherwise equal sessions.
+    let run_to = |s: &mut Session, t: f64| {
+        while s.simulation().state.time < t {
+            s.advance(Budget::Steps(200));
+        }
+    };
+    let thresholds =
+        |s: &Session| (s.simulation().model.enrichment.adapt_threshold, s.simulation().model.crack.threshold);
+    let mut a = Session::new(&plate(), &[], Some(2)).expect("builds");
+    let mut b = Session::new(&plate(), &[], Some(2)).expect("builds");
+    for s in [&mut a, &mut b] {
+        s.apply(Command::Run);
+        run_to(s, 0.03);
+    }
+    assert_eq!(a.simulation().state.cracks, b.simulation().state.cracks, "the same until the change");
+    assert!(!a.simulation().state.cracks.is_empty(), "cracks started before 30 ms");
+    let (adapt, crack) = thresholds(&b);
+    b.apply(Command::SetThresholds { adapt, crack, kink_deg: 90.0 });
+    for s in [&mut a, &mut b] {
+        run_to(s, 0.05);
+    }
+    let cut = |s: &Session| s.simulation().state.cracks.iter().map(|c| c.elements.clone()).collect::<Vec<_>>();
+    let merged = |s: &Session| s.simulation().state.cracks.iter().filter_map(|c| c.merge_time).fold(f64::NAN, f64::min);
+    eprintln!(
+        "kink 20: {:?} elements cut, merged at {:.2} ms; kink 90 from 30 ms: {:?}, merged at {:.2} ms",
+        cut(&a).iter().map(Vec::len).collect::<Vec<_>>(),
+        1e3 * merged(&a),
+        cut(&b).iter().map(Vec::len).collect::<Vec<_>>(),
+        1e3 * merged(&b)
+    );
+    assert_ne!(cut(&a), cut(&b), "the crack paths should differ");
+    assert!(merged(&a) < 0.05, "with the default limit the cracks link by 50 ms");
+}
