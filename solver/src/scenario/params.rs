@@ -167,7 +167,9 @@ pub struct EnrichmentParams {
     /// (cubic B-spline of support `support_factor` x spacing) or `uniform`.
     pub prior: PriorKind,
     /// Locality gamma of the Gaussian prior, `beta = gamma / spacing^2`, in [0.5, 10].
-    /// Default 3.
+    /// Default 3. Known weakness: with n = 3 particles per axis and gamma 3 a fully
+    /// enriched elastic bar rings about 6 % below its fundamental frequency (period
+    /// 0.436 against 0.411 ms for the hexahedra); gamma 1.5 gives 0.4125 ms.
     pub gamma: f64,
     /// Kernel support of the spline prior as a multiple of the particle spacing, in
     /// [1, 4]. Default 2. Near the element's faces a support this small leaves
