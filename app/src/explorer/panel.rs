@@ -90,20 +90,13 @@ impl Explorer {
         ui.heading("Parameters");
         let before = (self.params.adapt_threshold, self.params.crack_threshold, self.params.max_kink_deg);
         let p = &mut self.params;
-        ui.label("Adaptivity threshold (plastic strain)");
-        ui.add(
-            Slider::new(&mut p.adapt_threshold, 1e-4..=0.05)
-                .logarithmic(true)
-                .max_decimals(5)
-                .clamping(SliderClamping::Edits),
-        );
-        ui.label("Crack threshold (damage)");
-        ui.add(
-            Slider::new(&mut p.crack_threshold, 1e-4..=0.1)
-                .logarithmic(true)
-                .max_decimals(5)
-                .clamping(SliderClamping::Edits),
-        );
+        // A strain threshold: logarithmic from 1e-4 to `max`.
+        let threshold = |ui: &mut egui::Ui, label: &str, value: &mut f64, max: f64| {
+            ui.label(label);
+            ui.add(Slider::new(value, 1e-4..=max).logarithmic(true).max_decimals(5).clamping(SliderClamping::Edits));
+        };
+        threshold(ui, "Adaptivity threshold (plastic strain)", &mut p.adapt_threshold, 0.05);
+        threshold(ui, "Crack threshold (damage)", &mut p.crack_threshold, 0.1);
         ui.label("Crack kink limit (from principal stress)");
         ui.add(
             Slider::new(&mut p.max_kink_deg, 0.0..=90.0)

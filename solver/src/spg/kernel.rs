@@ -8,6 +8,10 @@
 //! parameter and the field at its position, which vanishes for every linear field:
 //! `f = (I - Phi)^T (k d + c d_dot)`, stored energy `k |d|^2 / 2`, dissipation
 //! `c |d_dot|^2 dt`.
+//!
+//! With mean dilatation (the hexahedra's default) the volumetric strain increment
+//! and the pressure are averaged over the whole patch, so the kernel makes three
+//! passes over its groups of 8 particles: kinematics, stress update, forces.
 
 use super::patch::{MAX_NODES, MAX_PER_AXIS, Patch};
 use crate::element::kernel::{

@@ -90,7 +90,6 @@ struct ParticleCell {
 pub(crate) struct Basis {
     psi: Arc<Vec<Lanes>>,
     grad: Arc<Vec<Lanes>>,
-    dv0: Vec<Lanes>,
     cell_volume: Vec<f64>,
     mass: Vec<f64>,
     shepard_points: usize,
@@ -117,7 +116,6 @@ impl Patch {
         Basis {
             psi: Arc::clone(&self.psi),
             grad: Arc::clone(&self.grad),
-            dv0: self.dv0.clone(),
             cell_volume: self.cell_volume.clone(),
             mass: self.mass.clone(),
             shepard_points: self.shepard_points,
@@ -136,8 +134,10 @@ impl Patch {
         self.h_valid = false;
         self.psi = Arc::clone(&b.psi);
         self.grad = Arc::clone(&b.grad);
-        self.dv0.clone_from(&b.dv0);
         self.cell_volume.clone_from(&b.cell_volume);
+        for (p, &v) in b.cell_volume.iter().enumerate() {
+            self.dv0[p / 8][p % 8] = v;
+        }
         self.mass.clone_from(&b.mass);
         self.shepard_points = b.shepard_points;
         self.weak_nodes = b.weak_nodes;
