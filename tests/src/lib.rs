@@ -72,44 +72,101 @@ pub fn temp_dir(name: &str) -> std::path::PathBuf {
     dir
 }
 
-/// Eigenvalues of a dense symmetric matrix (cyclic Jacobi), ascending.
+/// Eigenvalues of a dense symmetric matrix, ascending: Householder reduction to
+/// tridiagonal form, then the implicit QL iteration with Wilkinson-type shifts
+/// (the `tred2` / `tqli` pair of Numerical Recipes, eigenvalues only).
 pub fn symmetric_eigenvalues(mut a: Vec<Vec<f64>>) -> Vec<f64> {
     let n = a.len();
-    for _sweep in 0..100 {
-        let off: f64 = (0..n)
-            .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
-            .map(|(i, j)| a[i][j] * a[i][j])
-            .sum();
-        let diag: f64 = (0..n).map(|i| a[i][i] * a[i][i]).sum();
-        if off <= 1e-30 * diag.max(f64::MIN_POSITIVE) {
-            break;
-        }
-        for p in 0..n {
-            for q in p + 1..n {
-                if a[p][q].abs() < 1e-300 {
-                    continue;
-                }
-                let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
-                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
-                let t = if theta == 0.0 { 1.0 } else { t };
-                let c = 1.0 / (t * t + 1.0).sqrt();
-                let s = t * c;
-                for k in 0..n {
-                    let (akp, akq) = (a[k][p], a[k][q]);
-                    a[k][p] = c * akp - s * akq;
-                    a[k][q] = s * akp + c * akq;
-                }
-                for k in 0..n {
-                    let (apk, aqk) = (a[p][k], a[q][k]);
-                    a[p][k] = c * apk - s * aqk;
-                    a[q][k] = s * apk + c * aqk;
+    if n == 0 {
+        return Vec::new();
+    }
+    assert!(a.iter().flatten().all(|x| x.is_finite()), "symmetric_eigenvalues: the matrix has non-finite entries");
+    let mut d = vec![0.0; n];
+    let mut e = vec![0.0; n];
+    for i in (1..n).rev() {
+        let l = i - 1;
+        let mut h = 0.0;
+        let scale: f64 = (0..=l).map(|k| a[i][k].abs()).sum();
+        if l == 0 || scale == 0.0 {
+            e[i] = a[i][l];
+        } else {
+            for k in 0..=l {
+                a[i][k] /= scale;
+                h += a[i][k] * a[i][k];
+            }
+            let f = a[i][l];
+            let g = if f >= 0.0 { -h.sqrt() } else { h.sqrt() };
+            e[i] = scale * g;
+            h -= f * g;
+            a[i][l] = f - g;
+            let mut f = 0.0;
+            for j in 0..=l {
+                let g = (0..=j).map(|k| a[j][k] * a[i][k]).sum::<f64>()
+                    + (j + 1..=l).map(|k| a[k][j] * a[i][k]).sum::<f64>();
+                e[j] = g / h;
+                f += e[j] * a[i][j];
+            }
+            let hh = f / (h + h);
+            for j in 0..=l {
+                let f = a[i][j];
+                let g = e[j] - hh * f;
+                e[j] = g;
+                for k in 0..=j {
+                    a[j][k] -= f * e[k] + g * a[i][k];
                 }
             }
         }
     }
-    let mut e: Vec<f64> = (0..n).map(|i| a[i][i]).collect();
-    e.sort_by(|x, y| x.total_cmp(y));
-    e
+    for i in 0..n {
+        d[i] = a[i][i];
+    }
+    for i in 1..n {
+        e[i - 1] = e[i];
+    }
+    e[n - 1] = 0.0;
+    for l in 0..n {
+        let mut iterations = 0;
+        loop {
+            let m = (l..n - 1).find(|&m| e[m].abs() <= f64::EPSILON * (d[m].abs() + d[m + 1].abs())).unwrap_or(n - 1);
+            if m == l {
+                break;
+            }
+            iterations += 1;
+            assert!(iterations < 100, "QL iteration does not converge");
+            let mut g = (d[l + 1] - d[l]) / (2.0 * e[l]);
+            let mut r = g.hypot(1.0);
+            g = d[m] - d[l] + e[l] / (g + r.copysign(g));
+            let (mut s, mut c, mut p) = (1.0f64, 1.0f64, 0.0f64);
+            let mut deflated = false;
+            for i in (l..m).rev() {
+                let f = s * e[i];
+                let b = c * e[i];
+                r = f.hypot(g);
+                e[i + 1] = r;
+                if r == 0.0 {
+                    d[i + 1] -= p;
+                    e[m] = 0.0;
+                    deflated = true;
+                    break;
+                }
+                s = f / r;
+                c = g / r;
+                g = d[i + 1] - p;
+                r = (d[i] - g) * s + 2.0 * c * b;
+                p = s * r;
+                d[i + 1] = g + p;
+                g = c * r - b;
+            }
+            if deflated {
+                continue;
+            }
+            d[l] -= p;
+            e[l] = g;
+            e[m] = 0.0;
+        }
+    }
+    d.sort_by(|x, y| x.total_cmp(y));
+    d
 }
 
 /// Stiffness of a simulation's current (stress-free, at rest) state by finite
@@ -190,4 +247,47 @@ pub fn describe_crack(c: &solver::crack::Crack) -> String {
         c.merge_time.map(|t| 1e3 * t),
         c.triangles.first().map(|t| t[0])
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn eigenvalues_of_a_known_matrix() {
+        // The n x n second-difference matrix: 2 - 2 cos(k pi / (n + 1)), k = 1..n.
+        let n: usize = 40;
+        let a: Vec<Vec<f64>> = (0..n)
+            .map(|i| {
+                (0..n)
+                    .map(|j| {
+                        if i == j {
+                            2.0
+                        } else if i.abs_diff(j) == 1 {
+                            -1.0
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let e = symmetric_eigenvalues(a);
+        for (k, v) in e.iter().enumerate() {
+            let exact = 2.0 - 2.0 * ((k + 1) as f64 * std::f64::consts::PI / (n + 1) as f64).cos();
+            assert!((v - exact).abs() < 1e-12, "k = {k}: {v} vs {exact}");
+        }
+        // A dense one: Q diag Q^T with a Householder reflector Q.
+        let w: Vec<f64> = (0..n).map(|i| ((i * 37 % 11) as f64 - 5.0) / 7.0).collect();
+        let ww: f64 = w.iter().map(|x| x * x).sum();
+        let lambda: Vec<f64> = (0..n).map(|i| (i as f64 - 13.5).powi(3)).collect();
+        let q = |i: usize, j: usize| f64::from(u8::from(i == j)) - 2.0 * w[i] * w[j] / ww;
+        let a: Vec<Vec<f64>> =
+            (0..n).map(|i| (0..n).map(|j| (0..n).map(|k| q(i, k) * lambda[k] * q(j, k)).sum()).collect()).collect();
+        let mut sorted = lambda.clone();
+        sorted.sort_by(|x, y| x.total_cmp(y));
+        for (v, exact) in symmetric_eigenvalues(a).iter().zip(&sorted) {
+            assert!((v - exact).abs() < 1e-9 * 13.5f64.powi(3), "{v} vs {exact}");
+        }
+    }
 }

@@ -200,7 +200,8 @@ fn double_notched_plate_cracks_grow_and_no_front_is_stuck() {
     );
     assert!(cracks.iter().map(|c| c.elements.len()).sum::<usize>() >= 10, "the cracks should grow");
     // Measured, not asserted: the largest angle between a triangle's normal and the
-    // load is 76.7 deg (35.7 before the patches' mean dilatation). The notches end on a grid line, so each crack starts in an
+    // load is 41.8 deg (76.7 at the former stabilization 0.1, 35.7 before the
+    // patches' mean dilatation). The notches end on a grid line, so each crack starts in an
     // element on one side of the plate's mirror plane and follows the plastic
     // zone's shear band there; the mode I test above has the symmetric case.
     assert_eq!(stuck, 0);
@@ -231,11 +232,19 @@ fn a_mode_i_crack_grows_perpendicular_to_the_load() {
     // A plate 16 x 9 x 2 elements pulled apart in y, with an edge pre-crack through
     // the middle of row 4 (y = 4.5) over the first eight columns: the crack opens in
     // mode I, the ligament yields ahead of it and the front should run straight
-    // along x to the far edge.
+    // along x to the far edge. For n = 2 and 4 (the default). With n = 3 the cut
+    // plane y = 4.5 runs through a layer of particles, which belong to its + side,
+    // and the front wanders (measured: 25.8 degrees, 0.45 m off the plane).
+    for n in [2, 4] {
+        mode_i_crack(n);
+    }
+}
+
+fn mode_i_crack(n: usize) {
     let boundary =
         [tests::bc("ymin", "[\"y\"]", Some(-2.0), 0.001), tests::bc("ymax", "[\"y\"]", Some(2.0), 0.001)].concat();
     let text = format!(
-        "name = \"mode I\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = [16.0, 9.0, 2.0]\ncells = [16, 9, 2]\n{}\n{boundary}\n[time]\nend_time = 0.03\n[enrichment]\nparticles_per_axis = 4\n",
+        "name = \"mode I\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = [16.0, 9.0, 2.0]\ncells = [16, 9, 2]\n{}\n{boundary}\n[time]\nend_time = 0.03\n[enrichment]\nparticles_per_axis = {n}\n",
         tests::material_toml(0.3, 200e6)
     );
     let loaded = solver::scenario::from_text(&text, "t".into(), None, &[]).expect("valid");
@@ -258,13 +267,13 @@ fn a_mode_i_crack_grows_perpendicular_to_the_load() {
     let reach = c.triangles.iter().flatten().map(|p| p[0]).fold(0.0, f64::max);
     let spread = c.triangles.iter().flatten().map(|p| (p[1] - 4.5).abs()).fold(0.0, f64::max);
     eprintln!(
-        "mode I: {} elements cut ({pre} by hand), reaches x = {reach:.2} m, {count} grown triangles, largest angle to the load {worst:.2} deg, |y - 4.5| <= {spread:.3} m; {} other cracks (at the loaded edges)",
+        "mode I, n = {n}: {} elements cut ({pre} by hand), reaches x = {reach:.2} m, {count} grown triangles, largest angle to the load {worst:.2} deg, |y - 4.5| <= {spread:.3} m; {} other cracks (at the loaded edges)",
         c.elements.len(),
         sim.state.cracks.len() - 1
     );
-    assert!(reach > 16.0 - 1e-9, "the crack should run across the ligament to x = 16 (reached {reach})");
-    assert!(count >= 8 * 2 * 4, "every ligament element of row 4 is cut: {count} triangles");
-    assert!(worst <= 5.0, "grown triangles deviate {worst} deg from perpendicular to the load");
-    assert!(spread <= 0.05, "the crack leaves its plane by {spread} m");
-    assert_eq!(stuck, 0, "a front's damage passed the threshold without growing");
+    assert!(reach > 16.0 - 1e-9, "n = {n}: the crack should run across the ligament to x = 16 (reached {reach})");
+    assert!(count >= 8 * 2 * 4, "n = {n}: every ligament element of row 4 is cut: {count} triangles");
+    assert!(worst <= 5.0, "n = {n}: grown triangles deviate {worst} deg from perpendicular to the load");
+    assert!(spread <= 0.05, "n = {n}: the crack leaves its plane by {spread} m");
+    assert_eq!(stuck, 0, "n = {n}: a front's damage passed the threshold without growing");
 }

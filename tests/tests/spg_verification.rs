@@ -130,8 +130,9 @@ fn a_checkerboard_velocity_decays() {
         }
     }
     eprintln!("checkerboard amplitude {a0:e} -> {peak_late:e} after 3000 steps");
-    // Measured: 1e-2 -> 1.2e-3 (the damped stabilization takes the energy out).
-    assert!(peak_late < 0.2 * a0, "checkerboard amplitude {a0} -> {peak_late}");
+    // Measured: 1e-2 -> 3.4e-5 (the damped stabilization takes the energy out).
+    // At the former default stiffness (0.1) it kept 12 %.
+    assert!(peak_late < 0.02 * a0, "checkerboard amplitude {a0} -> {peak_late}");
 }
 
 #[test]
@@ -308,7 +309,132 @@ fn all_enriched_bars_agree_with_the_hexahedra_for_every_particle_count() {
     for n in [2, 3, 4] {
         let d = rms(&bar(Some(n)), &hex);
         eprintln!("tension bar, n = {n}: rms vs hexahedra {:.4} %", 100.0 * d);
-        assert!(d < 0.005, "n = {n}: {d}");
+        // Measured: 0.072, 0.076, 0.057 %; n = 3 rang at 0.26 % with the former
+        // stabilization (0.1), its fundamental period 6 % long.
+        assert!(d < 0.002, "n = {n}: {d}");
+    }
+}
+
+/// Natural frequencies of a free elastic bar 4 x 1 x 1 m meshed with `cells`, every
+/// element enriched with `particles` per axis if given, in units of `pi c / L` (the
+/// bar's first longitudinal mode in the slender limit), ascending, without the six
+/// rigid-body modes. Eigenvalues of `M^-1/2 K M^-1/2`, `K` by finite differences.
+fn free_bar_frequencies(cells: [usize; 3], particles: Option<usize>) -> Vec<f64> {
+    let text = format!(
+        "name = \"bar\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = [4.0, 1.0, 1.0]\ncells = {cells:?}\n{}\n[time]\nend_time = 1.0\n[enrichment]\nenabled = false\nparticles_per_axis = {}\nstabilization_damping = 0.0\n",
+        material_toml(0.3, 0.0),
+        particles.unwrap_or(4)
+    );
+    let loaded = solver::scenario::from_text(&text, "t".into(), None, &[]).expect("valid");
+    let mut sim = simulation(&loaded, Some(1));
+    if particles.is_some() {
+        for e in 0..sim.model.mesh.elements.len() {
+            sim.enrich_element(e).expect("enrich");
+        }
+    }
+    let k = tests::stiffness(&mut sim, 1e-7);
+    let m = &sim.model.mass;
+    let n = k.len();
+    let a =
+        (0..n).map(|i| (0..n).map(|j| 0.5 * (k[i][j] + k[j][i]) / (m[i / 3] * m[j / 3]).sqrt()).collect()).collect();
+    let unit = std::f64::consts::PI * sim.model.material.wave_speed() / 4.0;
+    tests::symmetric_eigenvalues(a).iter().skip(6).map(|l| l.max(0.0).sqrt() / unit).collect()
+}
+
+#[test]
+fn a_free_bar_of_patches_has_its_elastic_modes_and_no_spurious_ones_below_them() {
+    // The stabilization must put the particles' near-zero-energy (odd-even) modes
+    // above the modes the mesh carries; with the former default (0.1) dozens of
+    // them sat below the first bending mode (0.21 for n = 2 against 0.37).
+    let fmt = |f: &[f64]| f.iter().take(8).map(|v| format!("{v:.3}")).collect::<Vec<_>>().join(" ");
+    let reference = free_bar_frequencies([16, 4, 4], None);
+    let band = 1.1;
+    let count = |f: &[f64]| f.iter().filter(|&&v| v < band).count();
+    let physical = count(&reference);
+    eprintln!("free bar, hexahedra 16 x 4 x 4: {} ({physical} below {band})", fmt(&reference));
+    assert_eq!(physical, 7, "the reference's band");
+    let off = |f: &[f64]| f.iter().zip(&reference).take(physical).map(|(a, b)| (a / b - 1.0).abs()).fold(0.0, f64::max);
+    let coarse = free_bar_frequencies([4, 1, 1], None);
+    eprintln!(
+        "free bar, hexahedra 4 x 1 x 1: {} (worst of the first {physical} {:.1} %)",
+        fmt(&coarse),
+        100.0 * off(&coarse)
+    );
+    for n in [2, 3, 4] {
+        let f = free_bar_frequencies([4, 1, 1], Some(n));
+        let worst = off(&f);
+        eprintln!(
+            "free bar, 4 x 1 x 1 patches n = {n}: {} ({} below {band}, worst of the first {physical} {:.1} %)",
+            fmt(&f),
+            count(&f),
+            100.0 * worst
+        );
+        assert_eq!(count(&f), physical, "n = {n}: modes below {band}: {}", fmt(&f));
+        // The particles refine the element inside: at most half the error of the
+        // same mesh of hexahedra (36 %, their torsion mode).
+        assert!(worst < 0.5 * off(&coarse), "n = {n}: the elastic modes are off by {:.1} %", 100.0 * worst);
+    }
+}
+
+/// Reaction forces (N) at the fixed end x = 0, then at the pulled end x = 1, of an
+/// elastic bar 1 x 0.1 x 0.1 m (symmetry planes y = 0, z = 0) whose end is pulled to
+/// 1 m/s within 20 us: a sharp front runs to the fixed end and back. 120 samples of
+/// each to 0.6 ms. Every element enriched with `particles` per axis if given.
+fn sharp_wave_forces(cells: [usize; 3], particles: Option<usize>) -> Vec<f64> {
+    let boundary = [
+        bc("xmin", "[\"x\"]", None, 0.0),
+        bc("ymin", "[\"y\"]", None, 0.0),
+        bc("zmin", "[\"z\"]", None, 0.0),
+        bc("xmax", "[\"x\"]", Some(1.0), 2e-5),
+    ]
+    .concat();
+    let text = format!(
+        "name = \"bar\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = [1.0, 0.1, 0.1]\ncells = {cells:?}\n{}\n{boundary}\n[time]\nend_time = 6e-4\n[enrichment]\nenabled = false\nparticles_per_axis = {}\n",
+        material_toml(0.3, 0.0).replace("yield_stress = 250e6", "yield_stress = 1e12"),
+        particles.unwrap_or(4)
+    );
+    let loaded = solver::scenario::from_text(&text, "t".into(), None, &[]).expect("valid");
+    let mut sim = simulation(&loaded, None);
+    if particles.is_some() {
+        for e in 0..sim.model.mesh.elements.len() {
+            sim.enrich_element(e).expect("enrich");
+        }
+    }
+    let (mut fixed, mut pulled) = (Vec::new(), Vec::new());
+    for k in 1..=120 {
+        sim.advance_to(k as f64 * 5e-6, |_| {}).expect("run");
+        fixed.push(sim.reaction("xmin").expect("set")[0]);
+        pulled.push(sim.reaction("xmax").expect("set")[0]);
+    }
+    fixed.extend(pulled);
+    fixed
+}
+
+#[test]
+fn a_sharp_wave_through_an_enriched_bar_approaches_the_hexahedra_as_n_grows() {
+    // Quasi-static loading cannot tell the particle counts apart (the built-in bar
+    // above agrees to the hexahedra's own step sensitivity, ~0.05 %); a front one
+    // element long can. The approximation is element-local, so a front crosses
+    // every element face through the face's four corners, as in the hexahedra:
+    // more particles bring the history towards the same mesh of hexahedra (and a
+    // finer one), but not past the coarse hexahedra against the fine mesh.
+    let fine = sharp_wave_forces([80, 8, 8], None);
+    let coarse = sharp_wave_forces([10, 1, 1], None);
+    eprintln!("sharp wave: hexahedra 10 x 1 x 1 against 80 x 8 x 8: rms {:.2} %", 100.0 * rms(&coarse, &fine));
+    let mut last: Option<(f64, f64)> = None;
+    for n in [2, 3, 4] {
+        let f = sharp_wave_forces([10, 1, 1], Some(n));
+        let (same, finer) = (rms(&f, &coarse), rms(&f, &fine));
+        eprintln!(
+            "sharp wave, n = {n}: rms against the same hexahedra {:.2} %, against 80 x 8 x 8 {:.2} %",
+            100.0 * same,
+            100.0 * finer
+        );
+        if let Some((s, r)) = last {
+            assert!(same < 0.95 * s, "n = {n}: {same} against the same mesh, {s} with one particle fewer per axis");
+            assert!(finer < 0.95 * r, "n = {n}: {finer} against the fine mesh, {r} with one particle fewer per axis");
+        }
+        last = Some((same, finer));
     }
 }
 

@@ -167,16 +167,17 @@ pub struct EnrichmentParams {
     /// (cubic B-spline of support `support_factor` x spacing) or `uniform`.
     pub prior: PriorKind,
     /// Locality gamma of the Gaussian prior, `beta = gamma / spacing^2`, in [0.5, 10].
-    /// Default 3. Known weakness: with n = 3 particles per axis and gamma 3 a fully
-    /// enriched elastic bar rings about 6 % below its fundamental frequency (period
-    /// 0.436 against 0.411 ms for the hexahedra); gamma 1.5 gives 0.4125 ms.
+    /// Default 3.
     pub gamma: f64,
     /// Kernel support of the spline prior as a multiple of the particle spacing, in
     /// [1, 4]. Default 2. Near the element's faces a support this small leaves
     /// particles on the hull of what they see (Shepard fallback, counted).
     pub support_factor: f64,
     /// Stiffness of the SPG stabilization, as a fraction of `(lambda + 2 mu) V / s^2`
-    /// per particle (dimensionless, >= 0). Default 0.1. See ARCHITECTURE.md.
+    /// per particle (dimensionless, >= 0). Default 10: it puts the particles' odd-even
+    /// modes above the elastic modes the mesh carries (at 0.1 dozens of them sat below
+    /// a free bar's first bending mode) and costs under 2 % of the particle step. See
+    /// ARCHITECTURE.md.
     pub stabilization: f64,
     /// Damping of the stabilization as a fraction of critical (dimensionless, >= 0).
     /// Default 0.2.
@@ -184,7 +185,7 @@ pub struct EnrichmentParams {
     /// Fraction of each patch's critical step (power iteration on the patch's own
     /// stiffness and Eq. 22 masses, recomputed when a crack changes them) used as
     /// the particles' step, in (0, 1]. Default 0.8. For an uncut patch the critical
-    /// step is about 0.43, 0.35 and 0.28 s / c for n = 2, 3, 4 (the corner nodes'
+    /// step is about 0.43, 0.36 and 0.30 s / c for n = 2, 3, 4 (the corner nodes'
     /// Eq. 22 masses are small); `tests/tests/spg_verification.rs` checks it.
     pub particle_cfl: f64,
 }
@@ -212,7 +213,7 @@ impl Default for EnrichmentParams {
             prior: PriorKind::Gaussian,
             gamma: 3.0,
             support_factor: 2.0,
-            stabilization: 0.1,
+            stabilization: 10.0,
             stabilization_damping: 0.2,
             particle_cfl: 0.8,
         }
