@@ -74,7 +74,8 @@ pub fn temp_dir(name: &str) -> std::path::PathBuf {
 
 /// Eigenvalues of a dense symmetric matrix, ascending: Householder reduction to
 /// tridiagonal form, then the implicit QL iteration with Wilkinson-type shifts
-/// (the `tred2` / `tqli` pair of Numerical Recipes, eigenvalues only).
+/// (the `tred2` / `tqli` pair of Numerical Recipes, eigenvalues only). Only the
+/// lower triangle is read: the caller must pass a symmetric matrix.
 pub fn symmetric_eigenvalues(mut a: Vec<Vec<f64>>) -> Vec<f64> {
     let n = a.len();
     if n == 0 {

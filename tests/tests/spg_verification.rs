@@ -68,8 +68,9 @@ fn zero_modes(k: &[Vec<f64>], m: &[f64]) -> (usize, Vec<f64>) {
 
 #[test]
 fn a_free_patch_has_exactly_six_zero_energy_modes_and_a_stable_step() {
+    let stabilization = solver::scenario::EnrichmentParams::default().stabilization;
     for n in [2, 3, 4] {
-        let mut sim = free_patch(n, 0.1);
+        let mut sim = free_patch(n, stabilization);
         let k = tests::stiffness(&mut sim, 1e-7);
         let m = sim.model.mass.clone();
         let (zeros, _) = zero_modes(&k, &m);
@@ -274,8 +275,8 @@ fn all_enriched_bars_agree_with_the_hexahedra_for_every_particle_count() {
     }
     // Elastic, with the ends' lateral contraction held: the volume change matters.
     // Integrated particle by particle the patches were stiffer than a fine mesh by
-    // 0.66, 0.80 and 0.87 % (n = 2, 3, 4) where the coarse hexahedra (mean
-    // dilatation) are 0.28 % stiff; the patch's own mean dilatation removes that.
+    // 0.66, 0.80 and 0.87 % (n = 2, 3, 4); with the patch's own mean dilatation
+    // they are +0.30, +0.44 and +0.58 %, the coarse hexahedra +0.69 %.
     let fine = clamped_bar_forces([32, 8, 8], None, true);
     let bias = |f: &[f64]| f.iter().zip(&fine).map(|(a, b)| a - b).sum::<f64>() / f.iter().sum::<f64>();
     let hex = bias(&clamped_bar_forces([4, 1, 1], None, true));
@@ -316,9 +317,9 @@ fn all_enriched_bars_agree_with_the_hexahedra_for_every_particle_count() {
 }
 
 /// Natural frequencies of a free elastic bar 4 x 1 x 1 m meshed with `cells`, every
-/// element enriched with `particles` per axis if given, in units of `pi c / L` (the
-/// bar's first longitudinal mode in the slender limit), ascending, without the six
-/// rigid-body modes. Eigenvalues of `M^-1/2 K M^-1/2`, `K` by finite differences.
+/// element enriched with `particles` per axis if given, in units of `pi c / L` (`c`
+/// the P-wave speed; a slender bar's first longitudinal mode is at 0.86), ascending,
+/// without the six rigid-body modes. Eigenvalues of `M^-1/2 K M^-1/2`, `K` by finite differences.
 fn free_bar_frequencies(cells: [usize; 3], particles: Option<usize>) -> Vec<f64> {
     let text = format!(
         "name = \"bar\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = [4.0, 1.0, 1.0]\ncells = {cells:?}\n{}\n[time]\nend_time = 1.0\n[enrichment]\nenabled = false\nparticles_per_axis = {}\nstabilization_damping = 0.0\n",
@@ -344,8 +345,8 @@ fn free_bar_frequencies(cells: [usize; 3], particles: Option<usize>) -> Vec<f64>
 #[test]
 fn a_free_bar_of_patches_has_its_elastic_modes_and_no_spurious_ones_below_them() {
     // The stabilization must put the particles' near-zero-energy (odd-even) modes
-    // above the modes the mesh carries; with the former default (0.1) dozens of
-    // them sat below the first bending mode (0.21 for n = 2 against 0.37).
+    // above the modes the mesh carries; with the former default (0.1) n = 2 had 16
+    // of them at 0.21, below the first bending pair (0.37).
     let fmt = |f: &[f64]| f.iter().take(8).map(|v| format!("{v:.3}")).collect::<Vec<_>>().join(" ");
     let reference = free_bar_frequencies([16, 4, 4], None);
     let band = 1.1;
@@ -417,7 +418,8 @@ fn a_sharp_wave_through_an_enriched_bar_approaches_the_hexahedra_as_n_grows() {
     // element long can. The approximation is element-local, so a front crosses
     // every element face through the face's four corners, as in the hexahedra:
     // more particles bring the history towards the same mesh of hexahedra (and a
-    // finer one), but not past the coarse hexahedra against the fine mesh.
+    // finer one), but (reported, not asserted) even n = 4 stays further from the
+    // fine mesh than the coarse hexahedra do.
     let fine = sharp_wave_forces([80, 8, 8], None);
     let coarse = sharp_wave_forces([10, 1, 1], None);
     eprintln!("sharp wave: hexahedra 10 x 1 x 1 against 80 x 8 x 8: rms {:.2} %", 100.0 * rms(&coarse, &fine));

@@ -62,7 +62,7 @@ pub struct Gmf {
     pub grad: Vec<Vec3>,
     /// The Lagrange multiplier `lambda` (1/m).
     pub lambda: Vec3,
-    /// Newton iterations taken.
+    /// Newton iterations taken (for Shepard functions, before giving up).
     pub iterations: usize,
     /// The point is not strictly inside the convex hull of the nodes (next to a
     /// crack, say): these are Shepard functions (zeroth order, `lambda = 0`).
@@ -96,6 +96,13 @@ pub enum GmfError {
 }
 
 const MAX_ITERATIONS: usize = 200;
+/// Line searches that find no decrease of `log Z` (Newton has reached round-off
+/// without the residual tolerance) after which the point counts as on or outside
+/// the hull. Inside the hull Newton converges without one; on a hull face (a point
+/// on a crack's plane, seeing one side) it stalls every step, and running on to
+/// `MAX_ITERATIONS` cost 20 function evaluations per step: 95 % of the shape
+/// function work of the notched plate.
+const MAX_STALLS: usize = 3;
 /// `|lambda| * node-set size` beyond which the point counts as outside the hull
 /// (inside it lambda converges; a point at 1/1000 of the set's size from a hull
 /// face needs about 1000).
@@ -150,7 +157,8 @@ fn moments(y: &[Vec3], psi: &[f64], active: [bool; 3]) -> (Vec3, [[f64; 3]; 3]) 
 }
 
 /// Shepard functions `Psi_I = w_I / sum w` and their gradients `Psi_I (g_I - gbar)`.
-fn shepard(y: &[Vec3], wg: &[(f64, f64)], active: [bool; 3]) -> Gmf {
+/// `iterations` is what Newton took before giving up.
+fn shepard(y: &[Vec3], wg: &[(f64, f64)], active: [bool; 3], iterations: usize) -> Gmf {
     let total: f64 = wg.iter().map(|(w, _)| w).sum();
     let psi: Vec<f64> = wg.iter().map(|(w, _)| w / total).collect();
     let g: Vec<Vec3> = y.iter().zip(wg).map(|(v, (_, c))| math::scale(*v, -c)).collect();
@@ -171,7 +179,7 @@ fn shepard(y: &[Vec3], wg: &[(f64, f64)], active: [bool; 3]) -> Gmf {
             t
         })
         .collect();
-    Gmf { psi, grad, lambda: [0.0; 3], iterations: 0, shepard: true }
+    Gmf { psi, grad, lambda: [0.0; 3], iterations, shepard: true }
 }
 
 /// GMF shape functions and gradients of `nodes` at `x`.
@@ -193,6 +201,7 @@ pub fn gmf(nodes: &[Vec3], x: Vec3, prior: Prior) -> Result<Gmf, GmfError> {
     let mut psi = vec![0.0; n];
     let mut iterations = 0;
     let mut log_z = evaluate(&y, &wg, lambda, &mut psi);
+    let mut stalls = 0;
     let h = loop {
         let (r, h) = moments(&y, &psi, active);
         let res = math::norm(r);
@@ -206,21 +215,21 @@ pub fn gmf(nodes: &[Vec3], x: Vec3, prior: Prior) -> Result<Gmf, GmfError> {
         if iterations > 0
             && y.iter().zip(&wg).filter(|(_, (w, _))| *w > 0.0).all(|(v, _)| math::dot(*v, d) <= 1e-12 * scale)
         {
-            return Ok(shepard(&y, &wg, active));
+            return Ok(shepard(&y, &wg, active, iterations));
         }
         // Outside the hull log Z has no minimum: lambda runs off to infinity while the
         // weights of the nodes on one side vanish.
         if math::norm(lambda) * scale > limit || inv.is_none() {
-            return Ok(shepard(&y, &wg, active));
+            return Ok(shepard(&y, &wg, active, iterations));
         }
-        if iterations >= MAX_ITERATIONS || !res.is_finite() {
+        if iterations >= MAX_ITERATIONS || stalls >= MAX_STALLS || !res.is_finite() {
             // Not converged: outside the hull (clear distance), or on its boundary
             // where the max-ent functions degenerate to a face's (next to a crack):
             // either way linear reproduction is out of reach, so Shepard functions,
             // counted by the caller. Inside, Newton converges; an error remains for
             // a non-finite residual.
             if res.is_finite() {
-                return Ok(shepard(&y, &wg, active));
+                return Ok(shepard(&y, &wg, active, iterations));
             }
             return Err(GmfError::NotConverged { point: x, iterations, residual: res, nodes: n });
         }
@@ -237,6 +246,9 @@ pub fn gmf(nodes: &[Vec3], x: Vec3, prior: Prior) -> Result<Gmf, GmfError> {
             let trial = math::sub(lambda, math::scale(step, t));
             let f = evaluate(&y, &wg, trial, &mut psi);
             if f <= log_z + 1e-14 * log_z.abs().max(1.0) || t < 1e-6 {
+                if t < 1e-6 {
+                    stalls += 1;
+                }
                 lambda = trial;
                 log_z = f;
                 break;
@@ -355,6 +367,47 @@ mod tests {
         assert!(s.psi.iter().chain(s.grad.iter().flatten()).all(|v| v.is_finite()));
         let inside = gmf(&nodes, [0.2, 0.2, 0.0], Prior::Gaussian { beta: 2.0 }).expect("inside");
         assert!(!inside.shepard);
+    }
+
+    #[test]
+    fn a_point_beyond_a_cut_gives_up_after_a_few_stalled_steps() {
+        // Recorded in the notched plate: a cell-face point of a cut patch and the 20
+        // nodes its particle sees. The point is outside their hull, the certificate
+        // does not fire and lambda stays below the hull limit, but from some step on
+        // the line search finds no decrease. Newton gives up after MAX_STALLS such
+        // steps instead of running to MAX_ITERATIONS (140 of its 200 steps stalled,
+        // with 20 evaluations each).
+        let nodes: [Vec3; 20] = [
+            [99.78260869565219, 94.11764705882354, 7.5],
+            [105.65217391304348, 94.11764705882354, 7.5],
+            [99.78260869565219, 94.11764705882354, 15.0],
+            [100.51630434782611, 94.85294117647058, 8.4375],
+            [101.9836956521739, 94.8529411764706, 8.4375],
+            [103.45108695652175, 94.8529411764706, 8.4375],
+            [100.51630434782608, 96.32352941176471, 8.4375],
+            [101.98369565217392, 96.3235294117647, 8.4375],
+            [100.51630434782608, 94.8529411764706, 10.3125],
+            [101.98369565217394, 94.8529411764706, 10.3125],
+            [103.45108695652176, 94.85294117647061, 10.3125],
+            [100.51630434782611, 96.3235294117647, 10.3125],
+            [100.51630434782608, 94.8529411764706, 12.1875],
+            [101.98369565217394, 94.85294117647061, 12.1875],
+            [103.45108695652175, 94.85294117647061, 12.1875],
+            [100.51630434782611, 96.32352941176471, 12.1875],
+            [100.51630434782611, 94.85294117647058, 14.0625],
+            [101.98369565217392, 94.8529411764706, 14.0625],
+            [103.45108695652175, 94.8529411764706, 14.0625],
+            [100.5163043478261, 96.32352941176471, 14.0625],
+        ];
+        let x = [100.09270496554021, 95.58823529411767, 11.646234122634723];
+        // The plate's particle spacing: the cube root of a particle's volume (m).
+        let spacing = (135.0 / 23.0 * 200.0 / 34.0 * 7.5 / 64.0f64).cbrt();
+        let s = gmf(&nodes, x, Prior::Gaussian { beta: 3.0 / (spacing * spacing) }).expect("fallback");
+        assert!(s.shepard);
+        // Measured: 41 iterations (200 without the stall limit).
+        assert!(s.iterations < 100, "{} iterations", s.iterations);
+        assert!((s.psi.iter().sum::<f64>() - 1.0).abs() < 1e-14);
+        assert!(s.psi.iter().chain(s.grad.iter().flatten()).all(|v| v.is_finite()));
     }
 
     #[test]

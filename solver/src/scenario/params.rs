@@ -175,8 +175,8 @@ pub struct EnrichmentParams {
     pub support_factor: f64,
     /// Stiffness of the SPG stabilization, as a fraction of `(lambda + 2 mu) V / s^2`
     /// per particle (dimensionless, >= 0). Default 10: it puts the particles' odd-even
-    /// modes above the elastic modes the mesh carries (at 0.1 dozens of them sat below
-    /// a free bar's first bending mode) and costs under 2 % of the particle step. See
+    /// modes above the elastic modes the mesh carries (at 0.1 some sat below a free
+    /// bar's first bending mode) and costs 1-2 % of the particle step. See
     /// ARCHITECTURE.md.
     pub stabilization: f64,
     /// Damping of the stabilization as a fraction of critical (dimensionless, >= 0).
@@ -185,7 +185,7 @@ pub struct EnrichmentParams {
     /// Fraction of each patch's critical step (power iteration on the patch's own
     /// stiffness and Eq. 22 masses, recomputed when a crack changes them) used as
     /// the particles' step, in (0, 1]. Default 0.8. For an uncut patch the critical
-    /// step is about 0.43, 0.36 and 0.30 s / c for n = 2, 3, 4 (the corner nodes'
+    /// step is about 0.42, 0.35 and 0.30 s / c for n = 2, 3, 4 (the corner nodes'
     /// Eq. 22 masses are small); `tests/tests/spg_verification.rs` checks it.
     pub particle_cfl: f64,
 }
