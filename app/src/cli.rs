@@ -53,6 +53,23 @@ pub enum Command {
 pub enum Study {
     /// The jointed bars at k = 4, 5, 6 elements across: reaction-force histories (CSV, PNG).
     Convergence(StudyArgs),
+    /// A sharp wave through a bar of hexahedra and of SPG patches with n = 2, 3, 4
+    /// particles per axis, against a mesh 8 times finer (CSV, PNG).
+    Particles(ParticleStudyArgs),
+}
+
+/// Arguments of `spgcrack study particles`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ParticleStudyArgs {
+    /// Output folder.
+    #[arg(long, default_value = "out/particles", value_name = "DIR")]
+    pub out: PathBuf,
+    /// Worker threads [default: all cores].
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1024))]
+    pub threads: Option<u16>,
+    /// No progress lines.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Arguments of `spgcrack study convergence`.
@@ -266,6 +283,7 @@ pub fn run_cli(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Run(args)) => crate::run::run(&args).map(|_| ()),
         Some(Command::Bench(args)) => crate::bench::bench(&args),
         Some(Command::Study(Study::Convergence(args))) => crate::study::convergence(&args),
+        Some(Command::Study(Study::Particles(args))) => crate::study::particles(&args),
         Some(Command::ShapeFunctions(args)) => crate::shape_functions::shape_functions(&args),
         Some(Command::Scenarios) => {
             for (name, text) in solver::scenario::BUILTINS {

@@ -142,6 +142,37 @@ fn convergence_study_writes_csv_and_plot_and_the_meshes_agree_before_cracking() 
 }
 
 #[test]
+fn particle_study_writes_csv_and_plot_and_every_bar_carries_the_one_dimensional_wave() {
+    let out = temp_dir("cli-particles");
+    cli(&["study", "particles", "--out", out.to_str().expect("utf8"), "--quiet"]).expect("study");
+    let (header, rows) = read_csv(&out.join("particles.csv"));
+    let cases = ["hex_80x8x8", "hex_10x1x1", "n2_10x1x1", "n3_10x1x1", "n4_10x1x1"];
+    let expected: Vec<String> = std::iter::once("time".to_string())
+        .chain(["held", "pulled"].iter().flat_map(|end| cases.iter().map(move |c| format!("{end}_{c}"))))
+        .collect();
+    assert_eq!(header, expected);
+    assert_eq!(rows.len(), 120, "every 5 us to 0.6 ms");
+    // One-dimensional waves (bar speed c0 = sqrt(E / rho), section A = 0.01 m^2,
+    // end speed v = 1 m/s): the pulled end carries rho c0 A v while the front is
+    // on its way (0.05-0.15 ms), the held end twice that once it has reflected
+    // there (0.3-0.5 ms), whatever the discretization.
+    let rho_c_a_v = 7800.0 * (200e9f64 / 7800.0).sqrt() * 0.01 * 1.0;
+    let mean = |c: usize, t0: f64, t1: f64| {
+        let v: Vec<f64> = rows.iter().filter(|r| r[0] >= t0 && r[0] <= t1).map(|r| r[c]).collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    for (i, case) in cases.iter().enumerate() {
+        let held = -mean(1 + i, 0.3e-3, 0.5e-3) / (2.0 * rho_c_a_v);
+        let pulled = mean(1 + cases.len() + i, 0.05e-3, 0.15e-3) / rho_c_a_v;
+        eprintln!("{case}: held end {held:.4} x 2 rho c A v, pulled end {pulled:.4} x rho c A v");
+        assert!((held - 1.0).abs() < 0.04 && (pulled - 1.0).abs() < 0.04, "{case}: {held} / {pulled}");
+    }
+    let png = std::fs::read(out.join("particles.png")).expect("png");
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(png.len() > 10_000, "a real picture: {} bytes", png.len());
+}
+
+#[test]
 fn shot_writes_a_png_of_the_asked_size_and_rejects_bad_arguments() {
     let dir = tests::temp_dir("cli_shot");
     let out = dir.join("bar.png");

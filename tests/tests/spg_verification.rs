@@ -377,55 +377,23 @@ fn a_free_bar_of_patches_has_its_elastic_modes_and_no_spurious_ones_below_them()
     }
 }
 
-/// Reaction forces (N) at the fixed end x = 0, then at the pulled end x = 1, of an
-/// elastic bar 1 x 0.1 x 0.1 m (symmetry planes y = 0, z = 0) whose end is pulled to
-/// 1 m/s within 20 us: a sharp front runs to the fixed end and back. 120 samples of
-/// each to 0.6 ms. Every element enriched with `particles` per axis if given.
-fn sharp_wave_forces(cells: [usize; 3], particles: Option<usize>) -> Vec<f64> {
-    let boundary = [
-        bc("xmin", "[\"x\"]", None, 0.0),
-        bc("ymin", "[\"y\"]", None, 0.0),
-        bc("zmin", "[\"z\"]", None, 0.0),
-        bc("xmax", "[\"x\"]", Some(1.0), 2e-5),
-    ]
-    .concat();
-    let text = format!(
-        "name = \"bar\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = [1.0, 0.1, 0.1]\ncells = {cells:?}\n{}\n{boundary}\n[time]\nend_time = 6e-4\n[enrichment]\nenabled = false\nparticles_per_axis = {}\n",
-        material_toml(0.3, 0.0).replace("yield_stress = 250e6", "yield_stress = 1e12"),
-        particles.unwrap_or(4)
-    );
-    let loaded = solver::scenario::from_text(&text, "t".into(), None, &[]).expect("valid");
-    let mut sim = simulation(&loaded, None);
-    if particles.is_some() {
-        for e in 0..sim.model.mesh.elements.len() {
-            sim.enrich_element(e).expect("enrich");
-        }
-    }
-    let (mut fixed, mut pulled) = (Vec::new(), Vec::new());
-    for k in 1..=120 {
-        sim.advance_to(k as f64 * 5e-6, |_| {}).expect("run");
-        fixed.push(sim.reaction("xmin").expect("set")[0]);
-        pulled.push(sim.reaction("xmax").expect("set")[0]);
-    }
-    fixed.extend(pulled);
-    fixed
-}
-
 #[test]
 fn a_sharp_wave_through_an_enriched_bar_approaches_the_hexahedra_as_n_grows() {
     // Quasi-static loading cannot tell the particle counts apart (the built-in bar
     // above agrees to the hexahedra's own step sensitivity, ~0.05 %); a front one
-    // element long can. The approximation is element-local, so a front crosses
-    // every element face through the face's four corners, as in the hexahedra:
-    // more particles bring the history towards the same mesh of hexahedra (and a
-    // finer one), but (reported, not asserted) even n = 4 stays further from the
-    // fine mesh than the coarse hexahedra do.
-    let fine = sharp_wave_forces([80, 8, 8], None);
-    let coarse = sharp_wave_forces([10, 1, 1], None);
+    // element long can (`spgcrack study particles` plots this case). The
+    // approximation is element-local, so a front crosses every element face through
+    // the face's four corners, as in the hexahedra: more particles bring the
+    // history towards the same mesh of hexahedra (and a finer one), but (reported,
+    // not asserted) even n = 4 stays further from the fine mesh than the coarse
+    // hexahedra do.
+    use spgcrack::study::particles::{BAR, FINE, rms, sharp_wave};
+    let fine = sharp_wave(FINE, None, None).expect("fine hexahedra");
+    let coarse = sharp_wave(BAR, None, None).expect("hexahedra");
     eprintln!("sharp wave: hexahedra 10 x 1 x 1 against 80 x 8 x 8: rms {:.2} %", 100.0 * rms(&coarse, &fine));
     let mut last: Option<(f64, f64)> = None;
     for n in [2, 3, 4] {
-        let f = sharp_wave_forces([10, 1, 1], Some(n));
+        let f = sharp_wave(BAR, Some(n), None).expect("patches");
         let (same, finer) = (rms(&f, &coarse), rms(&f, &fine));
         eprintln!(
             "sharp wave, n = {n}: rms against the same hexahedra {:.2} %, against 80 x 8 x 8 {:.2} %",

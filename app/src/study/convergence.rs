@@ -1,0 +1,100 @@
+//! `spgcrack study convergence`: the jointed bars at several mesh sizes, their
+//! reaction-force histories in one CSV and one plot (paper Fig. 13).
+
+use super::plot::{Curve, plot};
+use crate::cli::{RunArgs, StudyArgs};
+use anyhow::{Context, anyhow, bail};
+use std::path::Path;
+
+/// Runs the study and writes `convergence.csv` and `convergence.png` into the output folder.
+pub fn convergence(args: &StudyArgs) -> anyhow::Result<()> {
+    let ks = &args.ks;
+    if ks.is_empty() {
+        bail!("--ks needs at least one mesh size");
+    }
+    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    let mut series: Vec<(usize, Vec<(f64, f64)>)> = Vec::new();
+    let mut initiations = Vec::new();
+    for &k in ks {
+        let dir = args.out.join(format!("k{k}"));
+        let run = RunArgs {
+            scenario: "jointed_bars".into(),
+            overrides: vec![format!("mesh.k={k}")],
+            end_time: args.end_time,
+            out: Some(dir.clone()),
+            vtk_every: 0,
+            threads: args.threads,
+            quiet: args.quiet,
+            rerun: Default::default(),
+        };
+        crate::run::run(&run).with_context(|| format!("jointed bars, k = {k}"))?;
+        series.push((k, read_force(&dir.join("history.csv"))?));
+        initiations.push(first_initiation(&dir.join("summary.json"))?);
+    }
+    // CSV: time and one force column per mesh; frames fall on the same times.
+    let mut csv = String::from("time");
+    for (k, _) in &series {
+        csv.push_str(&format!(",reaction_right_end_x_k{k}"));
+    }
+    csv.push('\n');
+    let rows = series.iter().map(|(_, s)| s.len()).min().unwrap_or(0);
+    for r in 0..rows {
+        csv.push_str(&format!("{:e}", series[0].1[r].0));
+        for (_, s) in &series {
+            csv.push_str(&format!(",{:e}", s[r].1));
+        }
+        csv.push('\n');
+    }
+    solver::io::write_atomic(&args.out.join("convergence.csv"), csv.as_bytes())?;
+    let curves: Vec<Curve> = series
+        .iter()
+        .zip(&initiations)
+        .map(|((k, s), t)| Curve {
+            label: match t {
+                Some(t) => format!("k = {k} ({} elements), crack at {:.2} ms (dashed)", 2 * 15 * k * k * k, 1e3 * t),
+                None => format!("k = {k} ({} elements), no crack", 2 * 15 * k * k * k),
+            },
+            points: s.iter().map(|&(t, f)| (1e3 * t, 1e-6 * f)).collect(),
+            marker: t.map(|t| 1e3 * t),
+        })
+        .collect();
+    plot(
+        &args.out.join("convergence.png"),
+        "Jointed bars: reaction force at the pulled end",
+        "reaction force (MN)",
+        &curves,
+    )?;
+    if !args.quiet {
+        eprintln!(
+            "wrote {} and {}",
+            args.out.join("convergence.csv").display(),
+            args.out.join("convergence.png").display()
+        );
+    }
+    Ok(())
+}
+
+/// `(time, reaction_right_end_x)` of a history file.
+fn read_force(path: &Path) -> anyhow::Result<Vec<(f64, f64)>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = header
+        .iter()
+        .position(|h| *h == "reaction_right_end_x")
+        .ok_or_else(|| anyhow!("{}: no reaction_right_end_x column", path.display()))?;
+    lines
+        .map(|l| {
+            let v: Vec<&str> = l.split(',').collect();
+            Ok((v[0].parse::<f64>()?, v[col].parse::<f64>()?))
+        })
+        .collect()
+}
+
+/// The earliest crack initiation time (s) a run's `summary.json` lists, if any.
+fn first_initiation(path: &Path) -> anyhow::Result<Option<f64>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let v: serde_json::Value = serde_json::from_str(&text).with_context(|| format!("{}", path.display()))?;
+    let times = v["cracks"].as_array().into_iter().flatten().filter_map(|c| c["initiation_time"].as_f64());
+    Ok(times.reduce(f64::min))
+}

@@ -1,0 +1,8 @@
+//! Studies that run several simulations and compare them in one CSV and one plot.
+
+mod convergence;
+pub mod particles;
+mod plot;
+
+pub use convergence::convergence;
+pub use particles::particles;
