@@ -290,5 +290,17 @@ mod tests {
         for (v, exact) in symmetric_eigenvalues(a).iter().zip(&sorted) {
             assert!((v - exact).abs() < 1e-9 * 13.5f64.powi(3), "{v} vs {exact}");
         }
+        // Repeated eigenvalues with a zero cluster, as a free body's rigid modes give.
+        let lambda: Vec<f64> = (0..n).map(|i| if i < 6 { 0.0 } else { (1 + i / 4) as f64 }).collect();
+        let a: Vec<Vec<f64>> =
+            (0..n).map(|i| (0..n).map(|j| (0..n).map(|k| q(i, k) * lambda[k] * q(j, k)).sum()).collect()).collect();
+        let e = symmetric_eigenvalues(a);
+        let mut sorted = lambda.clone();
+        sorted.sort_by(|x, y| x.total_cmp(y));
+        for (v, exact) in e.iter().zip(&sorted) {
+            assert!((v - exact).abs() < 1e-12 * 10.0, "{v} vs {exact}");
+        }
+        assert_eq!(symmetric_eigenvalues(vec![vec![-2.5]]), [-2.5]);
+        assert!(symmetric_eigenvalues(Vec::new()).is_empty());
     }
 }
