@@ -38,6 +38,10 @@ pub struct Model {
     pub mass: Vec<f64>,
     pub(crate) inv_mass: Vec<f64>,
     pub(crate) ref_elements: Vec<RefElement>,
+    /// Per element, its critical step alone (`element::critical`) in units of
+    /// `L_e / c` at the reference shape (`L_e = V / A_max`, `c` the P-wave speed):
+    /// the step is `cfl * min_e factor_e L_e / c` with `L_e` from the current shape.
+    pub(crate) step_factor: Vec<f64>,
     pub(crate) prescribed: Vec<Prescribed>,
     /// For node `n`, `node_entries[node_offsets[n]..node_offsets[n + 1]]` lists
     /// `8 * element + local corner` of every element corner at that node.
@@ -48,6 +52,25 @@ pub struct Model {
     pub face_neighbors: Vec<[u32; 6]>,
     /// Crack initiation and growth parameters.
     pub crack: crate::scenario::CrackParams,
+}
+
+/// [`Model::step_factor`] of every element, computed once per element shape (a
+/// generated mesh has few), in element order.
+fn step_factors(mesh: &Mesh, re: &[RefElement], material: &J2, volumetric: Volumetric) -> Vec<f64> {
+    use crate::element::critical::max_frequency_squared;
+    let mut known: std::collections::HashMap<crate::spg::patch::BasisKey, f64> = std::collections::HashMap::new();
+    let c = material.wave_speed();
+    (0..mesh.elements.len())
+        .map(|e| {
+            let x = mesh.element_coords(e);
+            let volume: f64 = re[e].dv0.iter().sum();
+            *known.entry(crate::spg::patch::basis_key(&x, volume, 0)).or_insert_with(|| {
+                let w2 = max_frequency_squared(&re[e], material.lambda, material.mu, material.density, volumetric);
+                let length = volume / crate::element::kernel::max_face_area(&x);
+                2.0 / w2.sqrt() * c / length
+            })
+        })
+        .collect()
 }
 
 /// The element across each face of each element (`u32::MAX` where none).
@@ -124,6 +147,7 @@ impl Model {
             ref_elements.push(re);
         }
         let inv_mass = mass.iter().map(|&m| if m > 0.0 { 1.0 / m } else { 0.0 }).collect();
+        let step_factor = step_factors(&mesh, &ref_elements, &material, s.element.volumetric);
 
         let mut owner: Vec<[u16; 3]> = vec![[u16::MAX; 3]; mesh.nodes.len()];
         let mut prescribed = Vec::new();
@@ -200,6 +224,7 @@ impl Model {
             mass,
             inv_mass,
             ref_elements,
+            step_factor,
             prescribed,
             node_offsets,
             node_entries,

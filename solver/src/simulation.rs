@@ -10,7 +10,7 @@
 //!    force, stress work, characteristic length), into per-element buffers;
 //! 4. assembly of nodal forces in a fixed order (per node, over its element
 //!    corners), so the result is bitwise the same on any number of threads;
-//! 5. the next stable step `dt = cfl * min L_e / c`.
+//! 5. the next stable step `dt = cfl * min_e factor_e L_e / c` (`Model::step_factor`).
 
 use crate::element::kernel::{GaussState, KernelOut, KernelScratch, hex8_step};
 use crate::math::Vec3;
@@ -423,7 +423,7 @@ impl Simulation {
                 let mut r = ElemPartial { work: 0.0, len: f64::INFINITY, bad: None };
                 for (i, o) in chunk.iter().enumerate() {
                     r.work += o.energy;
-                    r.len = r.len.min(o.char_length);
+                    r.len = r.len.min(o.char_length * model.step_factor[c * ELEM_CHUNK + i]);
                     if !(o.min_jacobian > 0.0) && r.bad.is_none() {
                         r.bad = Some((c * ELEM_CHUNK + i, o.min_jacobian));
                     }

@@ -170,6 +170,21 @@ pub fn symmetric_eigenvalues(mut a: Vec<Vec<f64>>) -> Vec<f64> {
     d
 }
 
+/// Dominant eigenvalue magnitude of `M^-1 K` by power iteration (`m` one mass per
+/// node, three unknowns each); `2 / sqrt` of it is the critical step.
+pub fn dominant_eigenvalue(k: &[Vec<f64>], m: &[f64]) -> f64 {
+    let n = k.len();
+    let mut x: Vec<f64> = (0..n).map(|i| 1.0 + ((i * 7919) % 13) as f64 / 13.0).collect();
+    let mut lambda = 0.0;
+    for _ in 0..3000 {
+        let y: Vec<f64> = (0..n).map(|i| (0..n).map(|j| k[i][j] * x[j]).sum::<f64>() / m[i / 3]).collect();
+        let norm = y.iter().map(|v| v * v).sum::<f64>().sqrt();
+        lambda = norm / x.iter().map(|v| v * v).sum::<f64>().sqrt();
+        x = y.iter().map(|v| v / norm).collect();
+    }
+    lambda
+}
+
 /// Stiffness of a simulation's current (stress-free, at rest) state by finite
 /// differences of the internal force: column j is `f(eps e_j) / eps`, each from the
 /// saved state. Stabilization damping must be off (it would see the velocity).

@@ -152,14 +152,58 @@ fn uniaxial_elastoplastic_curve_matches_the_analytic_one() {
         checked += 1;
     }
     assert!(checked > 20, "only {checked} points past 0.3 % strain");
-    // The slope of the plastic branch, from two points far apart.
-    let (a, b) = (curve.iter().find(|c| c.0 > 0.004).expect("point"), curve.last().expect("point"));
-    let slope = (b.1[0] - a.1[0]) / (b.0 - a.0);
+    // The slope of the plastic branch: least squares over every step past 0.4 %
+    // (two points alone pick up the element's ringing, about 1 %).
+    let branch: Vec<(f64, f64)> = curve.iter().filter(|c| c.0 > 0.004).map(|c| (c.0, c.1[0])).collect();
+    let n = branch.len() as f64;
+    let (me, ms) = (branch.iter().map(|p| p.0).sum::<f64>() / n, branch.iter().map(|p| p.1).sum::<f64>() / n);
+    let slope = branch.iter().map(|p| (p.0 - me) * (p.1 - ms)).sum::<f64>()
+        / branch.iter().map(|p| (p.0 - me).powi(2)).sum::<f64>();
     eprintln!("plastic slope {slope:.5e}, analytic {tangent:.5e}, error {:.3} %", 100.0 * (slope - tangent) / tangent);
     assert!(
-        ((slope - tangent) / tangent).abs() < 0.01,
+        ((slope - tangent) / tangent).abs() < 0.001,
         "plastic slope {slope:.4e}, analytic E H / (E + H) = {tangent:.4e}"
     );
+}
+
+#[test]
+fn the_step_stays_below_the_meshs_critical_step() {
+    // Critical step of the assembled mesh (free, linear elastic) from the
+    // eigenvalues of M^-1 K; the step the solver takes must stay below it for any
+    // mesh and Poisson ratio, and not far below where the element bound is tight.
+    // With dt = 0.9 V / A_max / c (before the per-shape factor) the single cube and
+    // the bar one element thick were above it (1.23 and 1.12 times at nu = 0.3).
+    for (size, cells) in [([1.0, 1.0, 1.0], [1, 1, 1]), ([4.0, 1.0, 1.0], [4, 1, 1]), ([2.0, 2.0, 1.0], [2, 2, 2])] {
+        for nu in [0.3, 0.45] {
+            let loaded = block_scenario(size, cells, &material_toml(nu, 0.0), "", 1.0);
+            let mut sim = simulation(&loaded, Some(1));
+            let k = tests::stiffness(&mut sim, 1e-7);
+            let critical = 2.0 / tests::dominant_eigenvalue(&k, &sim.model.mass).sqrt();
+            let ratio = sim.state.dt / critical;
+            eprintln!("{cells:?} of {size:?}, nu {nu}: step {:.4e} s = {ratio:.3} of critical", sim.state.dt);
+            assert!(ratio < 0.9 + 1e-9, "{cells:?}, nu {nu}: step {ratio} of critical");
+            assert!(ratio > 0.6, "{cells:?}, nu {nu}: step only {ratio} of critical");
+        }
+    }
+}
+
+#[test]
+fn a_cantilever_one_element_thick_stays_stable() {
+    // Regression: 4 x 1 x 1 cubes clamped at x = 0 and pulled sideways at x = 4;
+    // at the former step (0.9 V / A_max / c, above its critical step) the bending
+    // grew without bound and an element inverted at 24 ms. Quasi-static, so the
+    // energy balance must close and the kinetic energy stay a small part.
+    let boundary = [bc("xmin", "[\"x\", \"y\", \"z\"]", None, 0.0), bc("xmax", "[\"y\"]", Some(0.05), 0.1)].concat();
+    let loaded = block_scenario([4.0, 1.0, 1.0], [4, 1, 1], &material_toml(0.3, 0.0), &boundary, 0.2);
+    let mut sim = simulation(&loaded, Some(1));
+    sim.advance_to(0.2, |_| {}).expect("stable run");
+    let e = sim.state.energy;
+    eprintln!(
+        "cantilever at 0.2 s: kinetic {:.3e} J, internal {:.3e} J, external {:.3e} J",
+        e.kinetic, e.internal, e.external
+    );
+    assert!(((e.kinetic + e.internal - e.external) / e.external).abs() < 0.01, "{e:?}");
+    assert!(e.kinetic < 0.05 * e.internal, "{e:?}");
 }
 
 #[test]

@@ -41,20 +41,6 @@ fn free_patch(n: usize, stab: f64) -> solver::Simulation {
     sim
 }
 
-/// Dominant eigenvalue magnitude of `M^-1 K` by power iteration.
-fn dominant(k: &[Vec<f64>], m: &[f64]) -> f64 {
-    let n = k.len();
-    let mut x: Vec<f64> = (0..n).map(|i| 1.0 + ((i * 7919) % 13) as f64 / 13.0).collect();
-    let mut lambda = 0.0;
-    for _ in 0..3000 {
-        let y: Vec<f64> = (0..n).map(|i| (0..n).map(|j| k[i][j] * x[j]).sum::<f64>() / m[i / 3]).collect();
-        let norm = y.iter().map(|v| v * v).sum::<f64>().sqrt();
-        lambda = norm / x.iter().map(|v| v * v).sum::<f64>().sqrt();
-        x = y.iter().map(|v| v / norm).collect();
-    }
-    lambda
-}
-
 /// Zero-energy modes: zero singular values of `M^-1/2 K M^-1/2`.
 fn zero_modes(k: &[Vec<f64>], m: &[f64]) -> (usize, Vec<f64>) {
     let n = k.len();
@@ -74,7 +60,7 @@ fn a_free_patch_has_exactly_six_zero_energy_modes_and_a_stable_step() {
         let k = tests::stiffness(&mut sim, 1e-7);
         let m = sim.model.mass.clone();
         let (zeros, _) = zero_modes(&k, &m);
-        let dt_crit = 2.0 / dominant(&k, &m).sqrt();
+        let dt_crit = 2.0 / tests::dominant_eigenvalue(&k, &m).sqrt();
         let spacing = 1.0 / n as f64;
         let c = sim.model.material.wave_speed();
         eprintln!(

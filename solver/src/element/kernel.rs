@@ -401,7 +401,7 @@ fn rotate_hughes_winget(s: &[f64; 6], omega: Vec3) -> [f64; 6] {
 /// Largest face area of a hexahedron, each face measured as half the cross product of
 /// its diagonals (exact for planar faces).
 #[inline(always)]
-fn max_face_area(x: &[Vec3; 8]) -> f64 {
+pub(crate) fn max_face_area(x: &[Vec3; 8]) -> f64 {
     let mut m: f64 = 0.0;
     for f in &HEX_FACES {
         let d1 = math::sub(x[f[2]], x[f[0]]);

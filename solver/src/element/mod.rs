@@ -1,5 +1,6 @@
 //! Finite elements: the trilinear hexahedron, its quadrature and its explicit kernel.
 
+pub(crate) mod critical;
 pub(crate) mod hex8;
 pub(crate) mod kernel;
 

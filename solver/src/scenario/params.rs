@@ -116,7 +116,9 @@ impl BoundarySpec {
 pub struct TimeParams {
     /// Simulated end time (s). Must be > 0.
     pub end_time: f64,
-    /// Courant number for the stable step `dt = cfl * L_e / c`, in (0, 1]. Default 0.9.
+    /// Fraction of the stable step taken, in (0, 1]. Default 0.9. The stable step is
+    /// the smallest element's critical step on its own (`V_e / A_max / c` times a
+    /// factor per element shape, 0.73 for a cube of steel), which bounds the mesh's.
     #[serde(default = "default_cfl")]
     pub cfl: f64,
 }
