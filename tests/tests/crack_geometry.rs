@@ -200,10 +200,11 @@ fn double_notched_plate_cracks_grow_and_no_front_is_stuck() {
     );
     assert!(cracks.iter().map(|c| c.elements.len()).sum::<usize>() >= 10, "the cracks should grow");
     // Measured, not asserted: the largest angle between a triangle's normal and the
-    // load is 41.8 deg (76.7 at the former stabilization 0.1, 35.7 before the
-    // patches' mean dilatation). The notches end on a grid line, so each crack starts in an
-    // element on one side of the plate's mirror plane and follows the plastic
-    // zone's shear band there; the mode I test below has the symmetric case.
+    // load is 35.8 deg (41.8 before the per-shape stable step, 76.7 at the former
+    // stabilization 0.1, 35.7 before the patches' mean dilatation). The notches
+    // end on a grid line, so each crack starts in an element on one side of the
+    // plate's mirror plane and follows the plastic zone's shear band there; the
+    // mode I test below has the symmetric case.
     assert_eq!(stuck, 0);
 }
 
