@@ -28,11 +28,12 @@ pub fn plastic_block(elements: u64, threads: usize) -> anyhow::Result<Simulation
 /// [`plastic_block`] with an optional enrichment of every element.
 pub fn plastic_block_with(elements: u64, threads: usize, particles: Option<u8>) -> anyhow::Result<Simulation> {
     let n = ((elements as f64).cbrt().round() as usize).max(1);
-    // Stable step of unit cubes, and a stretching rate of 1e-5 strain per step,
-    // kept up by pulling the far face so the flow never stops.
+    // Stable step of unit cubes (0.9 of 0.73 L / c at nu = 0.3, the cube's own
+    // critical step), and a stretching rate of 1e-5 strain per step, kept up by
+    // pulling the far face so the flow never stops.
     let (e, nu, rho): (f64, f64, f64) = (190e9, 0.3, 7850.0);
     let c = (e * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu)) / rho).sqrt();
-    let rate = 1e-5 / (0.9 / c);
+    let rate = 1e-5 / (0.66 / c);
     let pull = rate * n as f64;
     let text = format!(
         r#"

@@ -1,6 +1,7 @@
 //! Verification of the SPG enrichment (METHOD.md sections 3, 4, 7).
 
 use solver::math;
+use spgcrack::study::particles::relative_rms as rms;
 use tests::{bc, block_scenario, material_toml, simulation};
 
 #[test]
@@ -240,12 +241,6 @@ fn clamped_bar_forces(cells: [usize; 3], particles: Option<usize>, elastic: bool
         .collect()
 }
 
-/// RMS difference of two force histories relative to the largest force of `r`.
-fn rms(f: &[f64], r: &[f64]) -> f64 {
-    let peak = r.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    (f.iter().zip(r).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / f.len() as f64).sqrt() / peak
-}
-
 #[test]
 fn all_enriched_bars_agree_with_the_hexahedra_for_every_particle_count() {
     // A clamped bar (inhomogeneous plastic flow near the ends): the patches' force
@@ -373,7 +368,8 @@ fn a_sharp_wave_through_an_enriched_bar_approaches_the_hexahedra_as_n_grows() {
     // history towards the same mesh of hexahedra (and a finer one), but (reported,
     // not asserted) even n = 4 stays further from the fine mesh than the coarse
     // hexahedra do.
-    use spgcrack::study::particles::{BAR, FINE, rms, sharp_wave};
+    use spgcrack::study::particles::{BAR, FINE, sharp_wave};
+    let rms = spgcrack::study::particles::rms;
     let fine = sharp_wave(FINE, None, None).expect("fine hexahedra");
     let coarse = sharp_wave(BAR, None, None).expect("hexahedra");
     eprintln!("sharp wave: hexahedra 10 x 1 x 1 against 80 x 8 x 8: rms {:.2} %", 100.0 * rms(&coarse, &fine));

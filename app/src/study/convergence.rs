@@ -86,7 +86,8 @@ fn read_force(path: &Path) -> anyhow::Result<Vec<(f64, f64)>> {
     lines
         .map(|l| {
             let v: Vec<&str> = l.split(',').collect();
-            Ok((v[0].parse::<f64>()?, v[col].parse::<f64>()?))
+            let field = |i: usize| v.get(i).ok_or_else(|| anyhow!("{}: short line {l:?}", path.display()));
+            Ok((field(0)?.parse::<f64>()?, field(col)?.parse::<f64>()?))
         })
         .collect()
 }

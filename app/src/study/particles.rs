@@ -94,12 +94,17 @@ pub fn sharp_wave(cells: [usize; 3], particles: Option<usize>, threads: Option<u
     Ok(h)
 }
 
-/// Root-mean-square difference of `f` and `r` over both ends, relative to the
-/// largest force of `r`.
+/// Root-mean-square difference of the histories `f` and `r` (equal lengths),
+/// relative to the largest magnitude in `r`; NaN if they are empty.
+pub fn relative_rms(f: &[f64], r: &[f64]) -> f64 {
+    let n = f.len().min(r.len());
+    let peak = r.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    (f.iter().zip(r).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / n as f64).sqrt() / peak
+}
+
+/// [`relative_rms`] of `f` against `r` over both ends.
 pub fn rms(f: &WaveHistory, r: &WaveHistory) -> f64 {
-    let (a, b) = ([&f.held[..], &f.pulled[..]].concat(), [&r.held[..], &r.pulled[..]].concat());
-    let peak = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    (a.iter().zip(&b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len() as f64).sqrt() / peak
+    relative_rms(&[&f.held[..], &f.pulled[..]].concat(), &[&r.held[..], &r.pulled[..]].concat())
 }
 
 /// Runs the study and writes `particles.csv` and `particles.png` into the output folder.

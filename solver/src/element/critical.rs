@@ -18,7 +18,8 @@ use crate::math::Vec3;
 /// of its 3000-step value after 20 steps and at round-off after 40. About 20 us
 /// per element shape.
 const ITERATIONS: usize = 60;
-/// Added to the power iteration's estimate (a lower bound) of `omega_e^2`.
+/// Factor on the power iteration's estimate (a lower bound) of `omega_e^2`: 0.5 %
+/// off the step.
 const MARGIN: f64 = 1.01;
 
 /// `K_e u` for the element `re` with Lame constants `lambda`, `mu` (Pa): nodal

@@ -96,12 +96,13 @@ pub enum GmfError {
 }
 
 const MAX_ITERATIONS: usize = 200;
-/// Line searches that find no decrease of `log Z` (Newton has reached round-off
-/// without the residual tolerance) after which the point counts as on or outside
-/// the hull. Inside the hull Newton converges without one; on a hull face (a point
-/// on a crack's plane, seeing one side) it stalls every step, and running on to
-/// `MAX_ITERATIONS` cost 20 function evaluations per step: 95 % of the shape
-/// function work of the notched plate.
+/// Line searches in a row that find no decrease of `log Z` for any step down to
+/// 1e-6 of Newton's (round-off reached without the residual tolerance), after
+/// which the point counts as on or outside the hull. Inside the hull Newton
+/// converges without one (none of the notched plate's 41,000 converged points had
+/// one); points beyond a crack, outside or on the hull of what they see, stall
+/// step after step, and running on to `MAX_ITERATIONS` at 20 evaluations per step
+/// was 95 % of the plate's shape-function work.
 const MAX_STALLS: usize = 3;
 /// `|lambda| * node-set size` beyond which the point counts as outside the hull
 /// (inside it lambda converges; a point at 1/1000 of the set's size from a hull
@@ -246,9 +247,7 @@ pub fn gmf(nodes: &[Vec3], x: Vec3, prior: Prior) -> Result<Gmf, GmfError> {
             let trial = math::sub(lambda, math::scale(step, t));
             let f = evaluate(&y, &wg, trial, &mut psi);
             if f <= log_z + 1e-14 * log_z.abs().max(1.0) || t < 1e-6 {
-                if t < 1e-6 {
-                    stalls += 1;
-                }
+                stalls = if t < 1e-6 { stalls + 1 } else { 0 };
                 lambda = trial;
                 log_z = f;
                 break;

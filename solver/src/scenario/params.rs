@@ -118,7 +118,8 @@ pub struct TimeParams {
     pub end_time: f64,
     /// Fraction of the stable step taken, in (0, 1]. Default 0.9. The stable step is
     /// the smallest element's critical step on its own (`V_e / A_max / c` times a
-    /// factor per element shape, 0.73 for a cube of steel), which bounds the mesh's.
+    /// factor per element shape: 0.73 for a cube at Poisson's ratio 0.3), which
+    /// bounds the mesh's.
     #[serde(default = "default_cfl")]
     pub cfl: f64,
 }

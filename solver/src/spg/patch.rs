@@ -99,15 +99,22 @@ pub(crate) struct Basis {
     stab_c: f64,
 }
 
-/// An element's shape for [`Basis`] reuse: the particle count per axis and its
-/// corners relative to corner 0, in units of `2^-40` of the element size (so
-/// elements equal up to round-off of their coordinates match).
-pub(crate) type BasisKey = (usize, [[i64; 3]; 7]);
+/// An element's shape and size for [`Basis`] reuse: the particle count per axis,
+/// its size `ln cbrt(V)` in steps of 2^-36 (offset so that round sizes such as 1
+/// or 0.5 sit between steps, not on a rounding edge where round-off would split
+/// them), and its corners relative to corner 0 in units of `2^-40` of the size.
+/// Elements equal up to round-off of their coordinates match (or, rarely, miss:
+/// then the basis is built again); elements of one shape but different sizes do
+/// not, since gradients, volumes, masses and steps scale with the size.
+pub(crate) type BasisKey = (usize, i64, [[i64; 3]; 7]);
 
-/// The [`BasisKey`] of an element with corners `x` and `n` particles per axis.
+/// The [`BasisKey`] of an element with corners `x`, volume `volume` (m^3) and `n`
+/// particles per axis.
 pub(crate) fn basis_key(x: &[Vec3; 8], volume: f64, n: usize) -> BasisKey {
-    let unit = volume.cbrt() * (-40f64).exp2();
-    (n, std::array::from_fn(|a| std::array::from_fn(|c| ((x[a + 1][c] - x[0][c]) / unit).round() as i64)))
+    let size = volume.cbrt();
+    let unit = size * (-40f64).exp2();
+    let corners = std::array::from_fn(|a| std::array::from_fn(|c| ((x[a + 1][c] - x[0][c]) / unit).round() as i64));
+    (n, (volume.ln() / 3.0 * 36f64.exp2() + 0.37).round() as i64, corners)
 }
 
 impl Patch {
@@ -546,7 +553,17 @@ mod tests {
         let (a, b) = (cube([0.0; 3], 1.0), cube([1234.5, -77.25, 3.0], 1.0));
         assert_eq!(basis_key(&a, 1.0, 3), basis_key(&b, 1.0, 3));
         assert_ne!(basis_key(&a, 1.0, 3), basis_key(&a, 1.0, 4));
+        // Same shape, another size: gradients, volumes and masses differ.
+        for scale in [2.0, 1.001] {
+            let bigger = a.map(|p| p.map(|v| scale * v));
+            assert_ne!(basis_key(&a, 1.0, 3), basis_key(&bigger, scale * scale * scale, 3), "scale {scale}");
+        }
         assert_ne!(basis_key(&a, 1.0, 3), basis_key(&cube([0.0; 3], 1.001), 1.001, 3));
+        // Volumes of one size up to round-off share a key, round ones included.
+        for v in [1.0f64, 0.125, 3.7] {
+            let near = v * (1.0 - f64::EPSILON);
+            assert_eq!(basis_key(&a, v, 3).1, basis_key(&a, near, 3).1, "volume {v}");
+        }
         let (pa, pb) = (built(&a, 3), built(&b, 3));
         let worst = |x: &[Lanes], y: &[Lanes]| {
             x.iter().zip(y).flat_map(|(u, v)| u.iter().zip(v).map(|(p, q)| (p - q).abs())).fold(0.0, f64::max)
