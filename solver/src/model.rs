@@ -238,15 +238,7 @@ impl Model {
 
     /// Row-sum mass that element `e`'s Gauss points give each of its corners (kg).
     pub(crate) fn element_corner_masses(&self, e: usize) -> [f64; 8] {
-        let re = &self.ref_elements[e];
-        let mut m = [0.0; 8];
-        for (q, xi) in GAUSS_POINTS.iter().enumerate() {
-            let n = shape_functions(*xi);
-            for a in 0..8 {
-                m[a] += self.material.density * re.dv0[q] * n[a];
-            }
-        }
-        m
+        self.ref_elements[e].corner_masses(self.material.density)
     }
 
     /// Reference volume of element `e` (m^3).

@@ -50,9 +50,9 @@ pub fn convergence(args: &StudyArgs) -> anyhow::Result<()> {
         .iter()
         .zip(&initiations)
         .map(|((k, s), t)| Curve {
-            label: match t {
-                Some(t) => format!("k = {k} ({} elements), crack at {:.2} ms (dashed)", 2 * 15 * k * k * k, 1e3 * t),
-                None => format!("k = {k} ({} elements), no crack", 2 * 15 * k * k * k),
+            label: match (2 * 15 * k * k * k, t) {
+                (elements, Some(t)) => format!("k = {k} ({elements} elements), crack at {:.2} ms (dashed)", 1e3 * t),
+                (elements, None) => format!("k = {k} ({elements} elements), no crack"),
             },
             points: s.iter().map(|&(t, f)| (1e3 * t, 1e-6 * f)).collect(),
             marker: t.map(|t| 1e3 * t),

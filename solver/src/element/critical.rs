@@ -10,7 +10,6 @@
 
 use super::Volumetric;
 use super::kernel::RefElement;
-use super::{GAUSS_POINTS, shape_functions};
 use crate::math::Vec3;
 
 /// Power-iteration steps. The Rayleigh quotient converges with the square of the
@@ -76,13 +75,7 @@ pub(crate) fn max_frequency_squared(
     density: f64,
     volumetric: Volumetric,
 ) -> f64 {
-    let mut mass = [0.0; 8];
-    for (q, xi) in GAUSS_POINTS.iter().enumerate() {
-        let n = shape_functions(*xi);
-        for a in 0..8 {
-            mass[a] += density * re.dv0[q] * n[a];
-        }
-    }
+    let mass = re.corner_masses(density);
     // A start with a part in every mode (fixed, so the result is reproducible).
     let mut x: [Vec3; 8] =
         std::array::from_fn(|a| std::array::from_fn(|i| 1.0 + ((a * 3 + i) * 7919 % 13) as f64 / 13.0));

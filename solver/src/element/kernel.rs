@@ -45,6 +45,18 @@ impl RefElement {
         }
         Some(RefElement { grad, dv0 })
     }
+
+    /// Row-sum mass (kg) its Gauss points give each corner, at `density` (kg/m^3).
+    pub fn corner_masses(&self, density: f64) -> [f64; 8] {
+        let mut m = [0.0; 8];
+        for (q, xi) in super::GAUSS_POINTS.iter().enumerate() {
+            let n = super::shape_functions(*xi);
+            for a in 0..8 {
+                m[a] += density * self.dv0[q] * n[a];
+            }
+        }
+        m
+    }
 }
 
 /// Material state at an element's Gauss points: Cauchy stress (Voigt) and effective
