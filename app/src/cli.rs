@@ -56,6 +56,29 @@ pub enum Study {
     /// A sharp wave through a bar of hexahedra and of SPG patches with n = 2, 3, 4
     /// particles per axis, against a mesh 8 times finer (CSV, PNG).
     Particles(ParticleStudyArgs),
+    /// The notched plate under small perturbations (time.cfl, particle_cfl, a 1e-6
+    /// node jitter): crack times, area and their spread (CSV, PNG, table).
+    Robustness(RobustnessArgs),
+}
+
+/// Arguments of `spgcrack study robustness`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RobustnessArgs {
+    /// The scenario (a notched-plate mesh).
+    #[arg(long, default_value = "notched_plate", value_name = "SCENARIO")]
+    pub scenario: String,
+    /// `key.path=value` overrides applied to every run before its perturbation.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+    /// Output folder.
+    #[arg(long, default_value = "out/robustness", value_name = "DIR")]
+    pub out: PathBuf,
+    /// Worker threads [default: all cores].
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1024))]
+    pub threads: Option<u16>,
+    /// No progress lines (the table is still printed).
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Arguments of `spgcrack study particles`.
@@ -284,6 +307,7 @@ pub fn run_cli(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Bench(args)) => crate::bench::bench(&args),
         Some(Command::Study(Study::Convergence(args))) => crate::study::convergence(&args),
         Some(Command::Study(Study::Particles(args))) => crate::study::particles(&args),
+        Some(Command::Study(Study::Robustness(args))) => crate::study::robustness(&args).map(|_| ()),
         Some(Command::ShapeFunctions(args)) => crate::shape_functions::shape_functions(&args),
         Some(Command::Scenarios) => {
             for (name, text) in solver::scenario::BUILTINS {

@@ -317,8 +317,7 @@ impl Session {
             return false;
         }
         let end = self.loaded.scenario.time.end_time;
-        let max_dt = end - self.sim.state.time;
-        if let Err(e) = self.sim.step_at_most(max_dt) {
+        if let Err(e) = self.sim.step() {
             self.error = Some(format!("the solver stopped at t = {:.4e} s: {e}", self.sim.state.time));
             self.running = false;
             return false;

@@ -40,6 +40,7 @@ pub(crate) fn write(
             "wall_time_s": wall_secs,
             "steps_per_second": sim.state.step as f64 / wall_secs.max(1e-9),
             "threads": threads.unwrap_or_else(rayon_threads),
+            "state_digest": format!("{:016x}", sim.state_digest()),
         },
         "final": {
             "kinetic_energy": e.kinetic,
@@ -66,12 +67,20 @@ pub(crate) fn write(
             "merged_with": c.merged_with,
             "merge_time": c.merge_time,
             "active_front_segments": c.front.iter().filter(|s| s.active).count(),
+            "max_tip_speed": c.max_tip_speed,
+            "mean_tip_speed": c.mean_tip_speed(),
         })).collect::<Vec<_>>(),
+        "crack_speed_limit": finite_or_null(sim.model.crack_speed_limit),
         "cracks_merged": sim.state.cracks.iter().any(|c| !c.merged_with.is_empty()),
     });
     let text = serde_json::to_string_pretty(&v)?;
     solver::io::write_atomic(path, text.as_bytes())?;
     Ok(())
+}
+
+/// JSON has no infinity: an unlimited crack speed is written as `null`.
+fn finite_or_null(x: f64) -> serde_json::Value {
+    if x.is_finite() { json!(x) } else { serde_json::Value::Null }
 }
 
 fn rayon_threads() -> usize {

@@ -27,6 +27,9 @@ pub struct Model {
     pub volumetric: Volumetric,
     /// Courant number of the stable step.
     pub cfl: f64,
+    /// Simulated end time (s): the one time a step is shortened to land on
+    /// (METHOD.md section 6).
+    pub end_time: f64,
     /// h-adaptivity and SPG parameters.
     pub enrichment: crate::scenario::EnrichmentParams,
     /// Boundary conditions as the scenario states them.
@@ -52,6 +55,9 @@ pub struct Model {
     pub face_neighbors: Vec<[u32; 6]>,
     /// Crack initiation and growth parameters.
     pub crack: crate::scenario::CrackParams,
+    /// Largest crack-tip speed in effect (m/s): `crack.max_speed` or the Rayleigh
+    /// wave speed.
+    pub crack_speed_limit: f64,
 }
 
 /// [`Model::step_factor`] of every element, computed once per element shape (a
@@ -96,13 +102,48 @@ fn face_neighbors(mesh: &Mesh) -> Vec<[u32; 6]> {
     out
 }
 
+/// Moves every node that is not on the body's surface by `jitter * h` times a
+/// uniform random vector in `[-1, 1]^3` (SplitMix64 from `seed`, nodes in order),
+/// `h` the cube root of the smallest element volume.
+fn jitter_interior(mesh: &mut Mesh, jitter: f64, seed: u64) {
+    let mut on_surface = vec![false; mesh.nodes.len()];
+    for (e, f) in mesh.boundary_faces() {
+        for a in crate::element::HEX_FACES[f as usize] {
+            on_surface[mesh.elements[e as usize][a] as usize] = true;
+        }
+    }
+    let h = (0..mesh.elements.len())
+        .filter_map(|e| crate::element::hex8::reference_gradients(&mesh.element_coords(e)))
+        .map(|(_, dv)| dv.iter().sum::<f64>())
+        .fold(f64::INFINITY, f64::min)
+        .cbrt();
+    let mut state = seed;
+    let mut uniform = || {
+        // SplitMix64, then 53 bits to [-1, 1).
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        2.0 * ((z >> 11) as f64 / (1u64 << 53) as f64) - 1.0
+    };
+    for (x, surface) in mesh.nodes.iter_mut().zip(on_surface) {
+        let d = [uniform(), uniform(), uniform()];
+        if !surface {
+            for k in 0..3 {
+                x[k] += jitter * h * d[k];
+            }
+        }
+    }
+}
+
 impl Model {
     /// Builds the model of a loaded scenario: generates or reads the mesh, checks
     /// elements and boundary sets.
     pub fn new(loaded: &LoadedScenario) -> Result<Self, ScenarioError> {
         let fail = |message: String| ScenarioError { origin: loaded.origin.clone(), message };
         let s = &loaded.scenario;
-        let mesh = match &s.mesh {
+        let mesh = match &s.mesh.spec {
             MeshSpec::Block(p) => p.build(),
             MeshSpec::NotchedPlate(p) => p.build(),
             MeshSpec::JointedBars(p) => p.build(),
@@ -125,12 +166,18 @@ impl Model {
     }
 
     fn build(
-        mesh: Mesh,
+        mut mesh: Mesh,
         s: &crate::scenario::Scenario,
         fail: &dyn Fn(String) -> ScenarioError,
     ) -> Result<Self, ScenarioError> {
         if let Err((e, why)) = mesh.check_elements() {
             return Err(fail(format!("element {}: {why}", e + 1)));
+        }
+        if s.mesh.jitter > 0.0 {
+            jitter_interior(&mut mesh, s.mesh.jitter, s.mesh.jitter_seed);
+            if let Err((e, why)) = mesh.check_elements() {
+                return Err(fail(format!("mesh.jitter = {}: element {}: {why}", s.mesh.jitter, e + 1)));
+            }
         }
         let material = J2::new(&s.material);
         let mut ref_elements = Vec::with_capacity(mesh.elements.len());
@@ -218,6 +265,8 @@ impl Model {
             material,
             volumetric: s.element.volumetric,
             cfl: s.time.cfl,
+            end_time: s.time.end_time,
+            crack_speed_limit: s.crack_speed_limit(),
             enrichment: s.enrichment.clone(),
             boundaries: s.boundary.clone(),
             reaction_sets,

@@ -21,6 +21,7 @@ pub fn history_header(sim: &Simulation) -> Vec<String> {
         "crack_triangles",
         "cracks",
         "crack_area",
+        "tip_speed",
     ] {
         h.push(c.to_string());
     }
@@ -50,6 +51,7 @@ pub fn history_values(sim: &Simulation) -> Vec<f64> {
         st.cracks.iter().map(|c| c.triangles.len()).sum::<usize>() as f64,
         st.cracks.len() as f64,
         st.cracks.iter().map(|c| c.area()).sum::<f64>() + 0.0, // + 0.0: no -0 when empty
+        st.cracks.iter().map(|c| c.tip_speed()).fold(0.0, f64::max),
     ]);
     v
 }

@@ -248,13 +248,26 @@ impl Simulation {
         }
     }
 
-    /// Takes one step, no longer than `max_dt` (s).
-    pub fn step_at_most(&mut self, max_dt: f64) -> Result<(), SolverError> {
-        self.in_pool(|s| s.step_inner(max_dt))
+    /// The step the next call to [`Self::step`] takes (s): the stable step
+    /// `state.dt`, except just before the scenario's end time, which is landed on
+    /// exactly. When the end is less than two stable steps away, what is left is
+    /// split into two equal steps, so no sliver of a step follows a full one.
+    /// Nothing else sets dt: not an output frame, a viewer, a recording or a pause
+    /// (METHOD.md section 6).
+    pub fn next_dt(&self) -> f64 {
+        let (dt, left) = (self.state.dt, self.model.end_time - self.state.time);
+        if left <= 0.0 || left > 2.0 * dt {
+            dt
+        } else if left <= dt {
+            left
+        } else {
+            0.5 * left
+        }
     }
 
-    fn step_inner(&mut self, max_dt: f64) -> Result<(), SolverError> {
-        let dt = self.state.dt.min(max_dt);
+    fn step_inner(&mut self) -> Result<(), SolverError> {
+        let dt = self.next_dt();
+        let lands = dt == self.model.end_time - self.state.time;
         let dt_c = 0.5 * (self.state.dt_prev + dt);
         let t_half = self.state.time + 0.5 * dt;
         let model = &self.model;
@@ -304,7 +317,8 @@ impl Simulation {
         };
         update_u(&mut st.u, &st.v, &mut self.partial);
         st.energy.kinetic = self.partial.iter().sum();
-        st.time += dt;
+        // Landing on the end time: exactly it, whatever the rounding of the sum.
+        st.time = if lands { model.end_time } else { st.time + dt };
         st.step += 1;
         st.dt_prev = dt;
 
@@ -317,31 +331,22 @@ impl Simulation {
         Ok(())
     }
 
-    /// Takes one full stable step.
+    /// Takes one step of [`Self::next_dt`].
     pub fn step(&mut self) -> Result<(), SolverError> {
-        self.step_at_most(f64::INFINITY)
+        self.in_pool(|s| s.step_inner())
     }
 
-    /// Steps until `time` is reached exactly (the last step is shortened), calling
-    /// `each_step` after every step.
-    pub fn advance_to(&mut self, time: f64, each_step: impl FnMut(&Simulation) + Send) -> Result<(), SolverError> {
-        self.in_pool(|s| s.advance_inner(time, each_step))
-    }
-
-    fn advance_inner(&mut self, time: f64, mut each_step: impl FnMut(&Simulation)) -> Result<(), SolverError> {
-        while self.state.time < time {
-            let left = time - self.state.time;
-            // Split what is left into equal steps no longer than the stable one,
-            // so no sliver of a step is left at the end.
-            let steps = (left / self.state.dt).ceil().max(1.0);
-            let last = steps == 1.0;
-            self.step_inner(if last { left } else { left / steps })?;
-            if last {
-                self.state.time = time;
+    /// Steps until the time reaches or passes `time`, calling `each_step` after
+    /// every step. `time` does not shorten a step (only the scenario's end time
+    /// does), so where a caller stops, and how often, never changes the run.
+    pub fn advance_to(&mut self, time: f64, mut each_step: impl FnMut(&Simulation) + Send) -> Result<(), SolverError> {
+        self.in_pool(|s| {
+            while s.state.time < time {
+                s.step_inner()?;
+                each_step(s);
             }
-            each_step(self);
-        }
-        Ok(())
+            Ok(())
+        })
     }
 
     /// Runs the element kernels with the current displacements and velocities over a
@@ -582,6 +587,36 @@ impl Simulation {
             self.in_pool(|s| s.elements(0.0))?;
         }
         Ok(())
+    }
+
+    /// A 64-bit FNV-1a hash of the state's bits: time, step, the next step, the
+    /// nodal displacements, velocities and forces, every Gauss point's and
+    /// particle's stress and plastic strain, and the crack triangles. Two runs
+    /// with equal digests are, for every practical purpose, bit for bit the same
+    /// (`summary.json` carries it, so runs can be compared without their files).
+    pub fn state_digest(&self) -> u64 {
+        let mut h = 0xcbf2_9ce4_8422_2325u64;
+        let mut eat = |x: f64| {
+            for b in x.to_bits().to_le_bytes() {
+                h = (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+            }
+        };
+        let st = &self.state;
+        eat(st.time);
+        eat(st.step as f64);
+        eat(st.dt);
+        for field in [&st.u, &st.v, &st.force] {
+            field.iter().flatten().for_each(|&x| eat(x));
+        }
+        let gauss = st.gauss.iter().chain(st.patches.iter().flat_map(|p| p.gauss.iter()));
+        for g in gauss {
+            g.stress.iter().flatten().for_each(|&x| eat(x));
+            g.eps_p.iter().for_each(|&x| eat(x));
+        }
+        for c in &st.cracks {
+            c.triangles.iter().flatten().flatten().for_each(|&x| eat(x));
+        }
+        h
     }
 
     /// Total linear momentum (kg m/s).

@@ -29,7 +29,9 @@ def main() -> int:
             times = [c for c in names if c == "sim_time"]
             values = [c for c in names if c.endswith("Scalars:scalars")]
             if times and values:
-                t = batch.column(times[0]).to_pylist()
+                # Durations in whole nanoseconds: as integers (to_pylist would make
+                # datetime.timedelta, which holds only microseconds).
+                t = [x.value for x in batch.column(times[0])]
                 v = batch.column(values[0]).to_pylist()
                 for ti, vi in zip(t, v):
                     forces[chunk.entity_path].append((ti, vi[0]))

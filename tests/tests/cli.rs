@@ -126,11 +126,19 @@ fn convergence_study_writes_csv_and_plot_and_the_meshes_agree_before_cracking() 
     cli(&["study", "convergence", "--end-time", "1.5e-3", "--out", out.to_str().expect("utf8"), "--quiet"])
         .expect("study");
     let (header, rows) = read_csv(&out.join("convergence.csv"));
-    assert_eq!(header, ["time", "reaction_right_end_x_k4", "reaction_right_end_x_k5", "reaction_right_end_x_k6"]);
+    let names: Vec<String> =
+        [4, 5, 6].iter().flat_map(|k| [format!("time_k{k}"), format!("reaction_right_end_x_k{k}")]).collect();
+    assert_eq!(header, names);
     assert_eq!(rows.len(), 16, "frames every 0.1 ms from 0 to 1.5 ms");
+    for r in &rows {
+        // Each frame at the first step at or after its time: within a step (16 us) of it.
+        let t0 = r[0];
+        assert!(r[2] - t0 < 2e-5 && r[4] - t0 < 2e-5 && r[2] - t0 > -2e-5 && r[4] - t0 > -2e-5, "{r:?}");
+    }
+    assert_eq!(rows[15][0], 1.5e-3, "the end time is landed on");
     // Mean force after the first wave (0.2 ms on), before any crack: within 5 %.
     let mean = |c: usize| rows[2..].iter().map(|r| r[c]).sum::<f64>() / (rows.len() - 2) as f64;
-    let (k4, k5, k6) = (mean(1), mean(2), mean(3));
+    let (k4, k5, k6) = (mean(1), mean(3), mean(5));
     eprintln!("mean reaction 0.2-1.5 ms: k4 {k4:.4e}, k5 {k5:.4e}, k6 {k6:.4e} N");
     assert!(k4 > 1e7, "the joint is loaded: {k4}");
     for (name, v) in [("k4", k4), ("k5", k5)] {
@@ -188,4 +196,46 @@ fn shot_writes_a_png_of_the_asked_size_and_rejects_bad_arguments() {
     assert!(format!("{e:#}").contains("iso, front, top, side"), "{e:#}");
     assert!(spgcrack::shot::parse_size("10x10").expect_err("too small").contains("16..=8192"));
     assert!(spgcrack::shot::parse_size("800").is_err());
+}
+
+#[test]
+fn robustness_study_runs_every_perturbation_and_the_unperturbed_runs_agree() {
+    let out = temp_dir("cli-robustness");
+    cli(&["study", "robustness", "--out", out.to_str().expect("utf8"), "--quiet"]).expect("study");
+    let text = std::fs::read_to_string(out.join("robustness.csv")).expect("csv");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).expect(name);
+    let labels: Vec<&str> = rows.iter().map(|r| r[col("run")]).collect();
+    assert_eq!(labels.len(), 9, "{labels:?}");
+    // time.cfl 0.9 and particle_cfl 0.8 are the plate's own values: one run, twice.
+    let row = |label: &str| rows.iter().find(|r| r[0] == label).unwrap_or_else(|| panic!("{label} in {labels:?}"));
+    assert_eq!(row("time.cfl = 0.9")[1..], row("particle_cfl = 0.8")[1..]);
+    for r in &rows {
+        assert_eq!(r[col("both_tips")], "true", "{r:?}: a crack at each notch tip");
+        let speed: f64 = r[col("max_tip_speed")].parse().expect("number");
+        assert!(speed > 0.0 && speed <= 2829.7, "{r:?}");
+    }
+    // The jitter is applied: the first enrichment moves, by about the jitter.
+    let first = |label: &str| row(label)[col("first_enrichment")].parse::<f64>().expect("time");
+    for seed in 1..=3 {
+        let (t, t0) = (first(&format!("jitter 1e-6 seed {seed}")), first("time.cfl = 0.9"));
+        assert!(t != t0 && ((t - t0) / t0).abs() < 1e-5, "seed {seed}: {t} against {t0}");
+    }
+    // The goals for the crack times (the final area, which goes on
+    // growing after the merge, spreads by about 20 %: see the closing note).
+    let spread = |name: &str| {
+        let v: Vec<f64> = rows.iter().map(|r| r[col(name)].parse::<f64>().expect("number")).collect();
+        let (lo, hi) = v.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+        let mut s = v.clone();
+        s.sort_by(f64::total_cmp);
+        (hi - lo) / s[s.len() / 2]
+    };
+    let (first_crack, merge) = (spread("first_crack"), spread("merge_time"));
+    eprintln!("spreads: first crack {:.2} %, merge {:.2} %", 100.0 * first_crack, 100.0 * merge);
+    assert!(first_crack <= 0.02 && merge <= 0.03, "first crack {first_crack}, merge {merge}");
+    let png = std::fs::read(out.join("robustness.png")).expect("png");
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(png.len() > 10_000, "a real picture: {} bytes", png.len());
 }

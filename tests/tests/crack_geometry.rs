@@ -154,19 +154,6 @@ fn notched_plate_cracks_start_at_both_notches_grow_and_merge() {
     for c in cracks {
         assert!(c.merged_with.len() == 1 && c.merge_time.is_some_and(|t| t < 0.07), "crack {} did not merge", c.id);
     }
-    // The same with the step sequence of a run that writes a frame every 0.5 ms
-    // (steps shortened to land on the frame times): the merge does not hinge on
-    // the exact steps.
-    let mut framed = tests::simulation(&loaded, None);
-    for k in 1..=140 {
-        let t = 0.0005 * k as f64;
-        while framed.state.time < t - 1e-12 {
-            framed.step_at_most(t - framed.state.time).expect("step");
-        }
-    }
-    let times: Vec<_> = framed.state.cracks.iter().map(|c| c.merge_time.map(|t| 1e3 * t)).collect();
-    eprintln!("framed steps: {} cracks, merge times (ms) {times:?}", framed.state.cracks.len());
-    assert!(framed.state.cracks.iter().all(|c| c.merge_time.is_some_and(|t| t < 0.07)), "{times:?}");
 }
 
 #[test]

@@ -96,7 +96,8 @@ fn a_recording_holds_every_frame_and_the_history_s_forces() {
         let logged = series(&chunks, &format!("/plots/reaction_force/{set}"));
         assert_eq!(logged.len(), frames, "{set}");
         for (row, (time, value)) in history.iter().zip(&logged) {
-            assert!((row[t] - time).abs() <= 1e-9 * row[t].abs().max(1e-3), "{set}: time {time} vs {}", row[t]);
+            // The sim_time timeline is a duration in whole nanoseconds.
+            assert!((row[t] - time).abs() <= 0.51e-9, "{set}: time {time} vs {}", row[t]);
             let scale = row[c].abs().max(1.0);
             assert!((row[c] - value).abs() <= 1e-12 * scale, "{set} at t = {time}: {value} vs {}", row[c]);
         }

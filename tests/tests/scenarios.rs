@@ -17,7 +17,7 @@ fn built_in_benchmarks_match_the_benchmark_definitions() {
 
     for (k, n) in [(4, 1920), (5, 3750), (6, 6480)] {
         let bars = load("jointed_bars", &[format!("mesh.k={k}")]).expect("bars");
-        assert!(matches!(bars.scenario.mesh, MeshSpec::JointedBars(ref p) if p.k == k));
+        assert!(matches!(bars.scenario.mesh.spec, MeshSpec::JointedBars(ref p) if p.k == k));
         assert_eq!(bars.scenario.material.hardening_modulus, 200e6);
         let sim = tests::simulation(&bars, Some(1));
         assert_eq!(sim.model.mesh.elements.len(), n);

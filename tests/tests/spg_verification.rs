@@ -233,12 +233,8 @@ fn clamped_bar_forces(cells: [usize; 3], particles: Option<usize>, elastic: bool
             sim.enrich_element(e).expect("enrich");
         }
     }
-    (1..=40)
-        .map(|k| {
-            sim.advance_to(k as f64 * 0.0005, |_| {}).expect("run");
-            sim.reaction("xmax").expect("set")[0]
-        })
-        .collect()
+    let times: Vec<f64> = (1..=40).map(|k| k as f64 * 0.0005).collect();
+    tests::sampled(&mut sim, &times, |s| s.reaction("xmax").expect("set")[0])
 }
 
 #[test]
@@ -280,12 +276,8 @@ fn all_enriched_bars_agree_with_the_hexahedra_for_every_particle_count() {
                 sim.enrich_element(e).expect("enrich");
             }
         }
-        (1..=50)
-            .map(|k| {
-                sim.advance_to(k as f64 * 2e-4, |_| {}).expect("run");
-                sim.reaction("xmax").expect("set")[0]
-            })
-            .collect::<Vec<f64>>()
+        let times: Vec<f64> = (1..=50).map(|k| k as f64 * 2e-4).collect();
+        tests::sampled(&mut sim, &times, |s| s.reaction("xmax").expect("set")[0])
     };
     let hex = bar(None);
     for n in [2, 3, 4] {

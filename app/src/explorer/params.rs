@@ -49,7 +49,7 @@ impl Params {
             particles_per_axis: sc.enrichment.particles_per_axis,
             yield_stress_mpa: sc.material.yield_stress / 1e6,
             velocity,
-            resolution: match &sc.mesh {
+            resolution: match &sc.mesh.spec {
                 MeshSpec::Block(_) | MeshSpec::NotchedPlate(_) => Resolution::Factor(1),
                 MeshSpec::JointedBars(b) => Resolution::BarsK(b.k),
                 MeshSpec::File { .. } => Resolution::Fixed,
@@ -81,7 +81,7 @@ impl Params {
             }
         }
         let list = |v: &[usize]| format!("[{}]", v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", "));
-        match (&base.mesh, self.resolution) {
+        match (&base.mesh.spec, self.resolution) {
             (MeshSpec::Block(m), Resolution::Factor(f)) if f != 1 => {
                 o.push(format!("mesh.cells={}", list(&m.cells.map(|c| c * f))));
             }
@@ -127,8 +127,8 @@ mod tests {
         let s = solver::scenario::from_text(&l.text, l.origin.clone(), None, &p.overrides(&l.scenario))
             .expect("valid")
             .scenario;
-        let MeshSpec::NotchedPlate(m) = &s.mesh else { panic!("still a plate") };
-        let MeshSpec::NotchedPlate(m0) = &l.scenario.mesh else { panic!("a plate") };
+        let MeshSpec::NotchedPlate(m) = &s.mesh.spec else { panic!("still a plate") };
+        let MeshSpec::NotchedPlate(m0) = &l.scenario.mesh.spec else { panic!("a plate") };
         assert_eq!(m.cells, [46, 68, 2]);
         let y = |row: usize, m: &solver::mesh::PlateParams| row as f64 * m.height / m.cells[1] as f64;
         assert_eq!(y(m.left_notch_row, m), y(m0.left_notch_row, m0));

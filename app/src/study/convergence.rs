@@ -31,17 +31,24 @@ pub fn convergence(args: &StudyArgs) -> anyhow::Result<()> {
         series.push((k, read_force(&dir.join("history.csv"))?));
         initiations.push(first_initiation(&dir.join("summary.json"))?);
     }
-    // CSV: time and one force column per mesh; frames fall on the same times.
-    let mut csv = String::from("time");
-    for (k, _) in &series {
-        csv.push_str(&format!(",reaction_right_end_x_k{k}"));
+    // CSV: a time and a force column per mesh (each mesh's frames fall on its own
+    // steps, the first at or after each output time); shorter columns end blank.
+    let mut csv = String::new();
+    for (i, (k, _)) in series.iter().enumerate() {
+        csv.push_str(&format!("{}time_k{k},reaction_right_end_x_k{k}", if i > 0 { "," } else { "" }));
     }
     csv.push('\n');
-    let rows = series.iter().map(|(_, s)| s.len()).min().unwrap_or(0);
+    let rows = series.iter().map(|(_, s)| s.len()).max().unwrap_or(0);
     for r in 0..rows {
-        csv.push_str(&format!("{:e}", series[0].1[r].0));
-        for (_, s) in &series {
-            csv.push_str(&format!(",{:e}", s[r].1));
+        for (i, (_, s)) in series.iter().enumerate() {
+            if i > 0 {
+                csv.push(',');
+            }
+            if let Some((t, f)) = s.get(r) {
+                csv.push_str(&format!("{t:e},{f:e}"));
+            } else {
+                csv.push(',');
+            }
         }
         csv.push('\n');
     }

@@ -3,6 +3,8 @@
 mod convergence;
 pub mod particles;
 mod plot;
+pub mod robustness;
 
 pub use convergence::convergence;
 pub use particles::particles;
+pub use robustness::robustness;

@@ -58,7 +58,8 @@ impl Simulation {
         false
     }
 
-    /// Initiates and advances cracks; returns how many elements were cut.
+    /// Initiates and advances cracks; returns how many elements were cut or
+    /// enriched (structure changes that need new forces and a new stable step).
     pub(crate) fn grow_cracks(&mut self) -> Result<usize, SolverError> {
         let p = &self.model.crack;
         if !p.enabled || !self.model.enrichment.enabled {
@@ -95,6 +96,7 @@ impl Simulation {
             let id = self.new_crack();
             if self.cut_element(id, e, xd, n_ref, None)? {
                 cut += 1;
+                self.time_new_front(id as usize, 0, xd, None);
             } else {
                 self.state.cracks.pop();
             }
@@ -130,8 +132,10 @@ impl Simulation {
                 if self.state.patch_of[next] == NO_PATCH {
                     self.enrich(next)?;
                     self.rebuild_assembly();
+                    cut += 1; // a structure change even if the speed rule holds the cut back
                 }
                 let xd = self.damage_centre(next);
+                let Some(d) = self.speed_allows(&s, xd) else { continue };
                 let xc = math::scale(math::add(s.a, s.b), 0.5);
                 let mut normal = math::cross(math::sub(xd, xc), math::sub(s.b, s.a));
                 if math::norm(normal) < 1e-9 * math::norm(math::sub(s.b, s.a)).powi(2) {
@@ -141,8 +145,10 @@ impl Simulation {
                 let normal = self.limit_kink(next, xd, normal, math::sub(s.b, s.a));
                 let from = self.model.face_neighbors[next].iter().position(|&o| o == s.element);
                 self.state.cracks[c].front[k - 1].active = false;
+                let segments = self.state.cracks[c].front.len();
                 if self.cut_element(c as u32, next, xd, normal, from)? {
                     cut += 1;
+                    self.time_new_front(c, segments, xd, Some((s.born, d)));
                 }
             }
         }
@@ -182,6 +188,32 @@ impl Simulation {
         math::add(math::scale(m, limit.cos()), math::scale(w, limit.sin()))
     }
 
+    /// Dates crack `c`'s front segments from index `first` on, just made by a cut
+    /// through damage centre `xd` (METHOD.md section 5, "Crack speed"): the tip,
+    /// running from `xd` at the speed limit, reaches a segment at distance `d_out`
+    /// at `t + d_out / v_max`, its birth time. `parent`: the birth time of the
+    /// segment the cut grew from and its distance `d_in` to `xd` (`None` for an
+    /// initiation). The advance's speed, `(d_in + d_out)` over the time between
+    /// the two births, is recorded with each new segment and in the crack's
+    /// statistics; with a limit it cannot exceed it, and since the path through
+    /// `xd` is no shorter than the straight one, neither can the front's.
+    fn time_new_front(&mut self, c: usize, first: usize, xd: Vec3, parent: Option<(f64, f64)>) {
+        let (t, dt, limit) = (self.state.time, self.state.dt_prev, self.model.crack_speed_limit);
+        let crack = &mut self.state.cracks[c];
+        for seg in &mut crack.front[first..] {
+            let d_out = super::front::point_segment_distance(xd, seg.a, seg.b);
+            seg.born = if limit.is_finite() { t + d_out / limit } else { t };
+            let Some((parent_born, d_in)) = parent else { continue };
+            // Without a limit a segment can be cut in the step it was born: that
+            // advance took at least the step.
+            let took = (seg.born - parent_born).max(dt);
+            seg.speed = if took > 0.0 { (d_in + d_out) / took } else { 0.0 };
+            crack.max_tip_speed = crack.max_tip_speed.max(seg.speed);
+            crack.advance_length += d_in + d_out;
+            crack.advance_time += took;
+        }
+    }
+
     /// Starts an empty crack initiated now; returns its id.
     fn new_crack(&mut self) -> u32 {
         let id = self.state.cracks.len() as u32;
@@ -194,6 +226,9 @@ impl Simulation {
             front: Vec::new(),
             merged_with: Vec::new(),
             merge_time: None,
+            max_tip_speed: 0.0,
+            advance_length: 0.0,
+            advance_time: 0.0,
         });
         id
     }
@@ -292,11 +327,30 @@ impl Simulation {
         Some(CrackFaceStencil { crack: crack.id, triangle: *tri, weights })
     }
 
-    /// Active front segments whose cone damage has reached the threshold: right
-    /// after a growth pass there are none unless a front is stuck.
+    /// Active front segments whose cone damage has reached the threshold and
+    /// whose wait for the speed limit is over: right after a growth pass there
+    /// are none unless a front is stuck.
     pub fn stuck_front_segments(&self) -> usize {
         let t = self.model.crack.threshold;
-        self.state.cracks.iter().flat_map(|c| &c.front).filter(|s| s.active && self.cone_damage(s) >= t).count()
+        let due = |s: &FrontSegment| {
+            let next = s.next as usize;
+            self.state.patch_of[next] == NO_PATCH || self.speed_allows(s, self.damage_centre(next)).is_some()
+        };
+        self.state
+            .cracks
+            .iter()
+            .flat_map(|c| &c.front)
+            .filter(|s| s.active && self.cone_damage(s) >= t && due(s))
+            .count()
+    }
+
+    /// The crack-speed rule (METHOD.md section 5): `Some(d_in)`, the segment's
+    /// distance to the next element's damage centre `xd`, once the tip, leaving
+    /// the segment at its birth and running at the limit, has reached `xd`.
+    fn speed_allows(&self, s: &FrontSegment, xd: Vec3) -> Option<f64> {
+        let d = super::front::point_segment_distance(xd, s.a, s.b);
+        let limit = self.model.crack_speed_limit;
+        (!limit.is_finite() || (self.state.time - s.born) * limit >= d).then_some(d)
     }
 
     /// Cuts element `e` for crack `id` by the plane through `centre` normal to
@@ -333,7 +387,16 @@ impl Simulation {
                 t = math::scale(t, -1.0);
             }
             let t = math::scale(t, 1.0 / math::norm(t));
-            front.push(FrontSegment { a, b, element: e as u32, next, outward: t, active: true });
+            front.push(FrontSegment {
+                a,
+                b,
+                element: e as u32,
+                next,
+                outward: t,
+                active: true,
+                born: self.state.time,
+                speed: 0.0,
+            });
         }
         let crack = &mut self.state.cracks[id as usize];
         crack.triangles.extend_from_slice(&tris);

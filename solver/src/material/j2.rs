@@ -29,6 +29,34 @@ pub struct MaterialParams {
 }
 
 impl MaterialParams {
+    /// Shear wave speed `c_s = sqrt(mu / rho)` (m/s).
+    pub fn shear_wave_speed(&self) -> f64 {
+        (self.youngs_modulus / (2.0 * (1.0 + self.poisson_ratio)) / self.density).sqrt()
+    }
+
+    /// Rayleigh wave speed (m/s), the speed no crack tip exceeds: the root
+    /// `x = (c_R / c_s)^2` in (0, 1) of the Rayleigh equation
+    /// `(2 - x)^2 = 4 sqrt(1 - x) sqrt(1 - k x)`, `k = (c_s / c_p)^2 =
+    /// (1 - 2 nu) / (2 (1 - nu))`, by bisection on [0.5, 1] (the root lies in
+    /// [0.76, 0.92] for 0 <= nu < 0.5). METHOD.md's `c_s (0.862 + 1.14 nu) / (1 + nu)`
+    /// approximates it to 1.4 % (0.13 % at nu = 0.3). 2829.6 m/s for the benchmarks' steel.
+    pub fn rayleigh_wave_speed(&self) -> f64 {
+        let nu = self.poisson_ratio;
+        let k = (1.0 - 2.0 * nu) / (2.0 * (1.0 - nu));
+        let f = |x: f64| (2.0 - x).powi(2) - 4.0 * (1.0 - x).sqrt() * (1.0 - k * x).sqrt();
+        // f < 0 just above 0 and f(1) = 1 > 0; f(0.5) < 0 for every nu in [0, 0.5).
+        let (mut lo, mut hi) = (0.5, 1.0);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if f(mid) < 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        (0.5 * (lo + hi)).sqrt() * self.shear_wave_speed()
+    }
+
     /// Checks the ranges; the error names the field, the value and the allowed range.
     pub fn validate(&self) -> Result<(), String> {
         let p = self;
@@ -152,6 +180,30 @@ mod tests {
         assert_eq!(e, 0.0);
         assert!((s[0] - (m.lambda + 2.0 * m.mu) * 1e-4).abs() < 1e-3);
         assert!((s[1] - m.lambda * 1e-4).abs() < 1e-3);
+    }
+
+    /// Against Viktorov's approximation `c_s (0.862 + 1.14 nu) / (1 + nu)` (1.4 %
+    /// at nu = 0, 0.1 % near 0.3 and 0.5) and the residual of the Rayleigh equation.
+    #[test]
+    fn rayleigh_speed_solves_the_rayleigh_equation_and_matches_viktorov() {
+        let steel = |nu: f64| MaterialParams {
+            youngs_modulus: 190e9,
+            poisson_ratio: nu,
+            density: 7850.0,
+            yield_stress: 250e6,
+            hardening_modulus: 0.0,
+        };
+        for (nu, tol) in [(0.0, 0.015), (0.1, 0.01), (0.2, 0.005), (0.3, 0.002), (0.4, 0.002), (0.49, 0.002)] {
+            let p = steel(nu);
+            let (c_r, c_s) = (p.rayleigh_wave_speed(), p.shear_wave_speed());
+            let viktorov = c_s * (0.862 + 1.14 * nu) / (1.0 + nu);
+            assert!((c_r / viktorov - 1.0).abs() < tol, "nu {nu}: {c_r} against {viktorov}");
+            let (x, k) = ((c_r / c_s).powi(2), (1.0 - 2.0 * nu) / (2.0 * (1.0 - nu)));
+            let residual = (2.0 - x).powi(2) - 4.0 * (1.0 - x).sqrt() * (1.0 - k * x).sqrt();
+            assert!(residual.abs() < 1e-12 && x > 0.7 && x < 0.95, "nu {nu}: x = {x}, residual {residual}");
+        }
+        let c_r = steel(0.3).rayleigh_wave_speed();
+        assert!((c_r - 2829.6).abs() < 0.1, "{c_r}");
     }
 
     #[test]

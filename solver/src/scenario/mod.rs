@@ -9,8 +9,8 @@ mod params;
 pub use builtin::{BUILTINS, builtin_text};
 pub use overrides::apply_override;
 pub use params::{
-    Axis, BoundaryKind, BoundarySpec, CrackParams, ElementParams, EnrichmentParams, MeshSpec, OutputParams, PriorKind,
-    Scenario, TimeParams,
+    Axis, BoundaryKind, BoundarySpec, CrackParams, ElementParams, EnrichmentParams, MeshSection, MeshSpec,
+    OutputParams, PriorKind, Scenario, TimeParams,
 };
 
 use std::path::{Path, PathBuf};

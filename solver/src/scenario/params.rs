@@ -17,8 +17,8 @@ pub struct Scenario {
     pub description: String,
     /// The unit system of every number, e.g. `"SI (m, kg, s, Pa)"`.
     pub units: String,
-    /// The mesh: a generator with its parameters, or a file.
-    pub mesh: MeshSpec,
+    /// The mesh: a generator with its parameters, or a file, and an optional jitter.
+    pub mesh: MeshSection,
     /// The material.
     pub material: MaterialParams,
     /// Boundary conditions on node sets.
@@ -38,6 +38,43 @@ pub struct Scenario {
     /// Crack initiation and growth.
     #[serde(default)]
     pub crack: CrackParams,
+}
+
+/// The `[mesh]` table: where the mesh comes from, and a small seeded perturbation
+/// of its interior nodes (for robustness studies).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MeshSection {
+    /// The generator and its parameters, or a file.
+    #[serde(flatten)]
+    pub spec: MeshSpec,
+    /// Relative jitter of the interior node coordinates (dimensionless), in [0, 0.01].
+    /// Default 0. Each node not on the body's surface moves by `jitter * h` times a
+    /// seeded uniform random vector in `[-1, 1]^3`, `h` the cube root of the
+    /// smallest element volume; surface nodes (notch faces included) stay, so the
+    /// geometry and the loads do not change. `spgcrack study robustness` uses 1e-6.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub jitter: f64,
+    /// Seed of the jitter's random numbers (any integer >= 0). Default 1.
+    #[serde(default = "default_jitter_seed", skip_serializing_if = "is_default_seed")]
+    pub jitter_seed: u64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
+fn default_jitter_seed() -> u64 {
+    1
+}
+
+fn is_default_seed(s: &u64) -> bool {
+    *s == default_jitter_seed()
+}
+
+impl From<MeshSpec> for MeshSection {
+    fn from(spec: MeshSpec) -> Self {
+        MeshSection { spec, jitter: 0.0, jitter_seed: default_jitter_seed() }
+    }
 }
 
 /// Where the mesh comes from.
@@ -238,7 +275,10 @@ pub struct CrackParams {
     /// 0.001 the weights span a factor of about e^4 over an element and the centre
     /// follows the damage (the notched plate's cracks turn towards each other). Far
     /// past the threshold it follows the single most damaged particle, often on a
-    /// shear band; `max_kink_deg` bounds how far the cut turns with it.
+    /// shear band; `max_kink_deg` bounds how far the cut turns with it. Checked
+    /// again with the crack-speed limit (2026-12): with 1 the plate's cracks still
+    /// run along element rows and do not link by 70 ms; 0.0005 and 0.001 link at
+    /// 46.9 and 47.0 ms, so 0.001 stays.
     pub tau: f64,
     /// Non-local averaging radius r_c as a fraction of the element size, in (0, 1].
     pub nonlocal_radius: f64,
@@ -251,11 +291,23 @@ pub struct CrackParams {
     /// The paper's plane (through the front segment and the damage centre) is turned
     /// about the segment to this limit when it deviates more, so a crack cannot run
     /// along the load (damage alone spreads in every direction through a yielding
-    /// ligament). 0: mode I growth; 90: the paper's plane unchanged. Default 20: with
-    /// 90 the notched plate's cracks run along the load, up and down both sides of
-    /// the ligament, and meet only through a loop at 52 ms; with 20 they cross the
-    /// ligament side by side and link at 45 ms.
+    /// ligament). 0: mode I growth; 90: the paper's plane unchanged. Default 20:
+    /// with the crack-speed limit (2026-12) the notched plate's cracks link at 47.0
+    /// ms with 20, at 51.8 ms with 45 and at 53.5 ms with 90, where they also run
+    /// along the load up and down the ligament (138 enriched elements and 5100 m^2
+    /// of crack against 74 and 2660 m^2 with 20). The limit was chosen while cracks
+    /// could jump (then: 45 ms with 20, a loop at 52 ms with 90); it still serves.
     pub max_kink_deg: f64,
+    /// Largest crack-tip speed (m/s), > 0; `inf` gives the paper's unlimited rule.
+    /// Default (absent): the material's Rayleigh wave speed, the root of the
+    /// Rayleigh equation (`MaterialParams::rayleigh_wave_speed`; about
+    /// `c_s (0.862 + 1.14 nu) / (1 + nu)`, `c_s = sqrt(mu / rho)`): 2829.6 m/s for
+    /// the benchmarks' steel. A front segment born at `t_0` cuts the next element only
+    /// once `t - t_0 >= d / max_speed`, `d` the distance from the segment to that
+    /// element's damage centre (METHOD.md section 5, "Crack speed"). Without it a
+    /// yielded ligament was crossed one element per step, at 9 to 30 km/s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_speed: Option<f64>,
 }
 
 impl Default for CrackParams {
@@ -268,6 +320,7 @@ impl Default for CrackParams {
             cone_angle_deg: 150.0,
             cone_radius: 1.0,
             max_kink_deg: 20.0,
+            max_speed: None,
         }
     }
 }
@@ -281,7 +334,9 @@ impl Scenario {
     /// the allowed range. Node sets are checked when the mesh is built.
     pub fn validate(&self) -> Result<(), String> {
         self.material.validate()?;
-        match &self.mesh {
+        let m = &self.mesh;
+        check((0.0..=0.01).contains(&m.jitter), "mesh.jitter", m.jitter, "in [0, 0.01]")?;
+        match &m.spec {
             MeshSpec::Block(p) => p.validate()?,
             MeshSpec::NotchedPlate(p) => p.validate()?,
             MeshSpec::JointedBars(p) => p.validate()?,
@@ -338,7 +393,16 @@ impl Scenario {
         )?;
         check(c.cone_radius > 0.0, "crack.cone_radius", c.cone_radius, "> 0")?;
         check((0.0..=90.0).contains(&c.max_kink_deg), "crack.max_kink_deg", c.max_kink_deg, "in [0, 90]")?;
+        if let Some(v) = c.max_speed {
+            check(v > 0.0, "crack.max_speed", v, "> 0 (m/s; inf for no limit)")?;
+        }
         Ok(())
+    }
+
+    /// The crack-tip speed limit (m/s) in effect: `crack.max_speed`, or the
+    /// material's Rayleigh wave speed.
+    pub fn crack_speed_limit(&self) -> f64 {
+        self.crack.max_speed.unwrap_or_else(|| self.material.rayleigh_wave_speed())
     }
 
     /// The output interval (s) in effect: the stated one, or end time / 100.
