@@ -1,12 +1,13 @@
 //! # spgcrack solver
 //!
-//! Explicit dynamics of elasto-plastic solids on 8-node hexahedra, to be enriched
+//! Explicit dynamics of elasto-plastic solids on 8-node hexahedra, enriched
 //! h-adaptively with Smoothed Particle Galerkin particles where plastic strain builds
-//! up, with cracks grown as triangle surfaces (METHOD.md in the project's shared
-//! notes). This crate is the numerics only: no GUI, no rendering, no Rerun.
+//! up, with cracks grown as triangle surfaces (docs/METHOD.md). This crate is the
+//! numerics only: no GUI, no rendering, no Rerun.
 //!
 //! Entry points: [`scenario::load`] a scenario, build a [`Simulation`], call
-//! [`Simulation::step`] or [`Simulation::advance_to`].
+//! [`Simulation::step`] or [`Simulation::advance_to`]. The steps they take depend
+//! on the scenario alone: where and how often a caller stops never changes them.
 
 mod adapt;
 pub mod crack;
