@@ -69,6 +69,13 @@ pub(crate) fn write(
             "active_front_segments": c.front.iter().filter(|s| s.active).count(),
             "max_tip_speed": c.max_tip_speed,
             "mean_tip_speed": c.mean_tip_speed(),
+            "bbox_min": bbox(c).0,
+            "bbox_max": bbox(c).1,
+            "initiation_element": c.elements.first().map(|e| e + 1),
+            "surface_elements": c.elements.iter()
+                .filter(|&&e| sim.model.face_neighbors[e as usize].contains(&u32::MAX))
+                .map(|e| e + 1)
+                .collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
         "crack_speed_limit": finite_or_null(sim.model.crack_speed_limit),
         "cracks_merged": sim.state.cracks.iter().any(|c| !c.merged_with.is_empty()),
@@ -76,6 +83,19 @@ pub(crate) fn write(
     let text = serde_json::to_string_pretty(&v)?;
     solver::io::write_atomic(path, text.as_bytes())?;
     Ok(())
+}
+
+/// The bounding box of a crack's triangles (reference configuration, m).
+fn bbox(c: &solver::crack::Crack) -> ([f64; 3], [f64; 3]) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in c.triangles.iter().flatten() {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    (lo, hi)
 }
 
 /// JSON has no infinity: an unlimited crack speed is written as `null`.

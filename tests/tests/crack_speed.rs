@@ -107,6 +107,22 @@ fn the_summaries_of_both_benchmarks_carry_tip_speeds_within_the_limit() {
             assert!(max <= limit && mean <= max && mean >= 0.0, "{scenario}: {c}");
         }
         assert!(cracks.iter().any(|c| c["max_tip_speed"].as_f64() > Some(0.0)), "{scenario}: some crack advanced");
+        // Each crack's extent and where it started, so a reader can tell its bar
+        // or notch: the bars' cracks lie in one bar each (y above or below 0.5).
+        let corner = |c: &serde_json::Value, key: &str| -> Vec<f64> {
+            c[key].as_array().expect(key).iter().map(|v| v.as_f64().expect("number")).collect()
+        };
+        for c in cracks {
+            let (lo, hi) = (corner(c, "bbox_min"), corner(c, "bbox_max"));
+            assert!((0..3).all(|i| lo[i] <= hi[i]), "{scenario}: {c}");
+            let first = c["initiation_element"].as_u64().expect("initiation element");
+            assert_eq!(c["surface_elements"][0].as_u64(), Some(first), "{scenario}: it starts on the surface");
+        }
+        if scenario == "jointed_bars" {
+            let top = cracks.iter().filter(|c| corner(c, "bbox_min")[1] >= 0.5 - 1e-9).count();
+            let bottom = cracks.iter().filter(|c| corner(c, "bbox_max")[1] <= 0.5 + 1e-9).count();
+            assert_eq!((top, bottom), (1, 1), "one crack in each bar");
+        }
         let (header, rows) = tests::read_csv(&out.join("history.csv"));
         let col = header.iter().position(|h| h == "tip_speed").expect("tip_speed column");
         let fastest = rows.iter().map(|r| r[col]).fold(0.0, f64::max);

@@ -71,6 +71,25 @@ pub fn convergence(args: &StudyArgs) -> anyhow::Result<()> {
         "reaction force (MN)",
         &curves,
     )?;
+    // Agreement with the finest mesh, before and after the first crack of any
+    // mesh: rms difference relative to the finest mesh's largest force, on the
+    // finest mesh's frame times (the others interpolated).
+    if let (Some((kf, fine)), Some(t_crack)) = (series.last(), initiations.iter().flatten().copied().reduce(f64::min)) {
+        let peak = fine.iter().map(|p| p.1.abs()).fold(0.0, f64::max);
+        for (k, s) in &series[..series.len() - 1] {
+            let rms = |keep: &dyn Fn(f64) -> bool| {
+                let d: Vec<f64> = fine.iter().filter(|p| keep(p.0)).map(|&(t, f)| interpolate(s, t) - f).collect();
+                (d.iter().map(|x| x * x).sum::<f64>() / d.len().max(1) as f64).sqrt() / peak
+            };
+            println!(
+                "k = {k} against k = {kf}: rms {:.2} % before the first crack ({:.2} ms), {:.2} % after (of the largest force {:.3e} N)",
+                100.0 * rms(&|t| t < t_crack),
+                1e3 * t_crack,
+                100.0 * rms(&|t| t >= t_crack),
+                peak
+            );
+        }
+    }
     if !args.quiet {
         eprintln!(
             "wrote {} and {}",
@@ -79,6 +98,17 @@ pub fn convergence(args: &StudyArgs) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// `s` (time-ordered `(t, f)`) at time `t`, linear between samples, held at the ends.
+fn interpolate(s: &[(f64, f64)], t: f64) -> f64 {
+    let i = s.partition_point(|p| p.0 < t);
+    match (s.get(i.wrapping_sub(1)), s.get(i)) {
+        (Some(a), Some(b)) if b.0 > a.0 => a.1 + (b.1 - a.1) * (t - a.0) / (b.0 - a.0),
+        (_, Some(b)) => b.1,
+        (Some(a), None) => a.1,
+        (None, None) => f64::NAN,
+    }
 }
 
 /// `(time, reaction_right_end_x)` of a history file.

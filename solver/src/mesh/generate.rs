@@ -58,7 +58,12 @@ impl Default for PlateParams {
 }
 
 /// Two lap-jointed bars (paper section 5.2) with `k` cubic elements across each
-/// bar's square section. Defaults are BENCHMARKS.md's (k = 4: 1920 elements).
+/// bar's square section. Defaults are BENCHMARKS.md's (k = 4: 1920 elements): the
+/// top bar spans x in [0, top_length], y in [section, 2 section]; the bottom bar
+/// x in [top_length - overlap, top_length - overlap + bottom_length], y in
+/// [0, section]; z in [0, section] for both. Equal lengths give the point-symmetric
+/// body of the former spec (the half turn about the joint's centre maps it onto
+/// itself, loads included).
 ///
 /// Node sets: `left_end` (x = 0, top bar), `right_end` (x = total length, bottom bar),
 /// `all`; element sets `top_bar`, `bottom_bar`. The bars share their nodes on the
@@ -66,21 +71,27 @@ impl Default for PlateParams {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BarsParams {
-    /// Elements across each bar's section (>= 1). 4, 5, 6 are the paper's meshes.
+    /// Elements across each bar's section (1 to 100). 4, 5, 6 are the paper's meshes.
     pub k: usize,
-    /// Length of each bar (m). Default 7.5.
-    pub bar_length: f64,
+    /// Length of the top bar (m), a multiple of the element size. Default 8.0.
+    pub top_length: f64,
+    /// Length of the bottom bar (m), a multiple of the element size. Default 7.0.
+    pub bottom_length: f64,
     /// Side of each bar's square section (m). Default 0.5.
     pub section: f64,
-    /// Length of the overlap (m); must be a multiple of the element size. Default 0.5.
+    /// Length of the overlap (m), a multiple of the element size, shorter than
+    /// either bar. Default 0.5.
     pub overlap: f64,
 }
 
 impl Default for BarsParams {
     fn default() -> Self {
-        BarsParams { k: 4, bar_length: 7.5, section: 0.5, overlap: 0.5 }
+        BarsParams { k: 4, top_length: 8.0, bottom_length: 7.0, section: 0.5, overlap: 0.5 }
     }
 }
+
+/// Most elements a generator makes (the memory of about 2 GB of model data).
+pub const MAX_GENERATED_ELEMENTS: usize = 20_000_000;
 
 /// A structured grid of nodes `(i, j, k)`, from which generators pick cells.
 struct Grid {
@@ -268,21 +279,36 @@ impl PlateParams {
 impl BarsParams {
     /// Checks the parameters.
     pub fn validate(&self) -> Result<(), String> {
-        if self.k == 0 {
-            return Err("mesh.k = 0: must be >= 1".into());
+        if !(1..=100).contains(&self.k) {
+            return Err(format!("mesh.k = {}: must be in 1..=100", self.k));
         }
-        if !(self.bar_length > 0.0 && self.section > 0.0 && self.overlap > 0.0) {
-            return Err("mesh.bar_length, mesh.section and mesh.overlap must be > 0".into());
-        }
-        let h = self.section / self.k as f64;
-        for (name, len) in [("bar_length", self.bar_length), ("overlap", self.overlap)] {
-            let cells = len / h;
-            if (cells - cells.round()).abs() > 1e-9 * cells.max(1.0) {
-                return Err(format!("mesh.{name} = {len} is not a multiple of the element size section / k = {h}"));
+        for (name, len) in [
+            ("top_length", self.top_length),
+            ("bottom_length", self.bottom_length),
+            ("section", self.section),
+            ("overlap", self.overlap),
+        ] {
+            if !(len > 0.0 && len.is_finite()) {
+                return Err(format!("mesh.{name} = {len}: must be > 0 (m)"));
             }
         }
-        if self.overlap >= self.bar_length {
-            return Err(format!("mesh.overlap = {} must be shorter than mesh.bar_length", self.overlap));
+        let h = self.section / self.k as f64;
+        for (name, len) in
+            [("top_length", self.top_length), ("bottom_length", self.bottom_length), ("overlap", self.overlap)]
+        {
+            let cells = len / h;
+            if cells > MAX_GENERATED_ELEMENTS as f64 || (cells - cells.round()).abs() > 1e-9 * cells.max(1.0) {
+                return Err(format!(
+                    "mesh.{name} = {len} is not a multiple of the element size section / k = {h} (at most {MAX_GENERATED_ELEMENTS} of them)"
+                ));
+            }
+        }
+        if self.overlap >= self.top_length.min(self.bottom_length) {
+            return Err(format!("mesh.overlap = {} must be shorter than both bars", self.overlap));
+        }
+        let cells = (self.top_length + self.bottom_length) / h * (self.k * self.k) as f64;
+        if cells > MAX_GENERATED_ELEMENTS as f64 {
+            return Err(format!("mesh: {cells:.3e} elements, at most {MAX_GENERATED_ELEMENTS}"));
         }
         Ok(())
     }
@@ -291,17 +317,18 @@ impl BarsParams {
     pub fn build(&self) -> Mesh {
         let k = self.k;
         let h = self.section / k as f64;
-        let bar_cells = (self.bar_length / h).round() as usize;
+        let top_cells = (self.top_length / h).round() as usize;
+        let bottom_cells = (self.bottom_length / h).round() as usize;
         let overlap_cells = (self.overlap / h).round() as usize;
-        let nx = 2 * bar_cells - overlap_cells;
+        let nx = top_cells + bottom_cells - overlap_cells;
         let g = Grid { n: [nx, 2 * k, k], origin: [0.0; 3], step: [h; 3] };
         let (mut top, mut bottom) = (Vec::new(), Vec::new());
         let mut elements = Vec::new();
         for kk in 0..k {
             for j in 0..2 * k {
                 for i in 0..nx {
-                    let in_top = j >= k && i < bar_cells;
-                    let in_bottom = j < k && i >= nx - bar_cells;
+                    let in_top = j >= k && i < top_cells;
+                    let in_bottom = j < k && i >= top_cells - overlap_cells;
                     if in_top {
                         top.push(elements.len() as u32);
                     }
@@ -354,13 +381,44 @@ mod tests {
             let b = BarsParams { k, ..Default::default() };
             let m = b.build();
             assert_eq!(m.elements.len(), n, "k = {k}");
-            assert_eq!(m.element_sets["top_bar"].len(), n / 2);
+            // 8.0 m and 7.0 m of 0.5 / k elements.
+            assert_eq!(m.element_sets["top_bar"].len(), 16 * k * k * k, "k = {k}");
+            assert_eq!(m.element_sets["bottom_bar"].len(), 14 * k * k * k, "k = {k}");
             assert_eq!(m.check_elements(), Ok(()));
-            // The weld: the overlap face is interior, so the two bars' surfaces lose
-            // 2 * (overlap cells * k) faces compared with two separate bars.
-            let bar_faces = 2 * (15 * k * k) * 2 + 2 * k * k;
-            assert_eq!(m.boundary_faces().len(), 2 * bar_faces - 2 * (k * k), "k = {k}");
+            // The weld: each bar alone has 4 n k + 2 k^2 faces (n cells long); the
+            // overlap face (overlap cells x k) is interior, on both bars.
+            let bar_faces = |n: usize| 4 * n * k + 2 * k * k;
+            assert_eq!(m.boundary_faces().len(), bar_faces(16 * k) + bar_faces(14 * k) - 2 * (k * k), "k = {k}");
             assert_eq!(m.node_sets["left_end"].len(), (k + 1) * (k + 1));
+            let (lo, hi) = m.bounding_box();
+            let want = [14.5, 1.0, 0.5];
+            assert!(lo == [0.0; 3] && (0..3).all(|i| (hi[i] - want[i]).abs() < 1e-12), "k = {k}: {lo:?} {hi:?}");
         }
+    }
+
+    #[test]
+    fn equal_bars_map_onto_themselves_under_the_half_turn_and_unequal_ones_do_not() {
+        // The half turn about the joint's centre line: (x, y) -> (L - x, 2 s - y).
+        let image_is_a_node = |b: &BarsParams| {
+            let m = b.build();
+            let length = b.top_length + b.bottom_length - b.overlap;
+            let key = |p: [f64; 3]| p.map(|c| (c * 1e6).round() as i64);
+            let all: std::collections::HashSet<_> = m.nodes.iter().map(|&p| key(p)).collect();
+            m.nodes.iter().all(|p| all.contains(&key([length - p[0], 2.0 * b.section - p[1], p[2]])))
+        };
+        let symmetric = BarsParams { top_length: 7.5, bottom_length: 7.5, ..Default::default() };
+        assert_eq!(symmetric.build().elements.len(), 1920);
+        assert!(image_is_a_node(&symmetric));
+        assert!(!image_is_a_node(&BarsParams::default()));
+    }
+
+    #[test]
+    fn bars_refuse_lengths_off_the_grid_and_huge_meshes() {
+        let bad = |b: BarsParams| b.validate().expect_err("refused");
+        assert!(bad(BarsParams { top_length: 8.01, ..Default::default() }).contains("mesh.top_length = 8.01"));
+        assert!(bad(BarsParams { bottom_length: 1e308, ..Default::default() }).contains("mesh.bottom_length"));
+        assert!(bad(BarsParams { overlap: 7.0, ..Default::default() }).contains("shorter than both bars"));
+        assert!(bad(BarsParams { k: 0, ..Default::default() }).contains("1..=100"));
+        assert!(BarsParams::default().validate().is_ok());
     }
 }
