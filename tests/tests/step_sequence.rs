@@ -111,7 +111,7 @@ fn the_explorer_session_with_any_budget_gives_the_headless_run() {
             // What the UI does between calls: take a frame; now and then pause,
             // single-step and run on, as a user would.
             let _ = s.update();
-            if i == 0 && calls % 50 == 0 {
+            if i == 0 && calls.is_multiple_of(50) {
                 s.apply(Command::Pause);
                 s.advance(budget);
                 s.apply(Command::Step);

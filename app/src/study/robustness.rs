@@ -133,7 +133,8 @@ pub fn min_median_max(values: &[f64]) -> Option<(f64, f64, f64)> {
 /// The study's table: one line per outcome, min / median / max and the spread
 /// `(max - min) / median` in percent.
 pub fn table(outcomes: &[Outcome]) -> String {
-    let rows: [(&str, f64, Box<dyn Fn(&Outcome) -> Option<f64>>); 5] = [
+    type Metric = Box<dyn Fn(&Outcome) -> Option<f64>>;
+    let rows: [(&str, f64, Metric); 5] = [
         ("first enrichment (ms)", 1e3, Box::new(|o| o.first_enrichment)),
         ("first crack (ms)", 1e3, Box::new(|o| o.first_crack)),
         ("merge (ms)", 1e3, Box::new(|o| o.merge)),
@@ -142,7 +143,7 @@ pub fn table(outcomes: &[Outcome]) -> String {
     ];
     let mut s = format!("{:24} {:>10} {:>10} {:>10} {:>9}  runs\n", "", "min", "median", "max", "spread");
     for (name, scale, get) in &rows {
-        let values: Vec<f64> = outcomes.iter().filter_map(|o| get(o)).map(|v| v * scale).collect();
+        let values: Vec<f64> = outcomes.iter().filter_map(get).map(|v| v * scale).collect();
         let missing = outcomes.len() - values.len();
         match min_median_max(&values) {
             Some((lo, mid, hi)) => s.push_str(&format!(
