@@ -241,6 +241,10 @@ pub struct RunArgs {
     /// No progress line.
     #[arg(long)]
     pub quiet: bool,
+    /// Refuse a run estimated to take more steps than this (end time over the
+    /// initial stable step; enriched elements make the real count larger).
+    #[arg(long, default_value_t = solver::DEFAULT_MAX_STEPS, value_name = "N")]
+    pub max_steps: u64,
     /// Rerun output.
     #[command(flatten)]
     pub rerun: RerunArgs,
@@ -292,6 +296,7 @@ pub fn run_cli(cli: Cli) -> anyhow::Result<()> {
                 vtk_every: 0,
                 threads: None,
                 quiet: false,
+                max_steps: solver::DEFAULT_MAX_STEPS,
                 rerun: cli.rerun,
             };
             crate::run::run(&args).map(|_| ())

@@ -1,6 +1,7 @@
-//! Ctrl-C during a headless run: the first one asks the run to stop at the next
-//! frame and close its outputs properly (history, summary, recording); a second
-//! one exits at once.
+//! Ctrl-C, SIGTERM or SIGHUP during a headless run (the `ctrlc` crate's
+//! `termination` feature): the first one asks the run to stop at the next frame
+//! and close its outputs properly (history, summary, recording); a second one
+//! exits at once.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 

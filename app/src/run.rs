@@ -56,9 +56,11 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
         let stem = std::path::Path::new(&args.scenario).file_stem().map(|s| s.to_string_lossy().into_owned());
         PathBuf::from("out").join(stem.unwrap_or_else(|| "run".into()))
     });
-    std::fs::create_dir_all(&out).with_context(|| format!("cannot create output folder {}", out.display()))?;
     let threads = args.threads.map(usize::from);
     let mut sim = Simulation::new(&loaded, threads)?;
+    sim.check_steps(args.max_steps).map_err(|e| anyhow::anyhow!("{}: {e}", loaded.origin))?;
+    // Only now that the inputs are good: no empty output folder for a bad scenario.
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create output folder {}", out.display()))?;
     let sc = &loaded.scenario;
     let end = sc.time.end_time;
     let interval = sc.frame_interval();

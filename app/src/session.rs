@@ -224,6 +224,7 @@ impl Session {
                 Simulation::from_model(model, threads).map_err(|e| format!("{name}: {e}"))?
             }
         };
+        sim.check_steps(solver::DEFAULT_MAX_STEPS).map_err(|e| format!("{}: {e}", loaded.origin))?;
         let frames = FrameBuilder::new(&sim);
         let row_interval = loaded.scenario.frame_interval() / ROWS_PER_FRAME_INTERVAL;
         let rows = vec![solver::history_values(&sim)];

@@ -18,6 +18,9 @@ fn read_nodes(path: &std::path::Path) -> anyhow::Result<Vec<[f64; 3]>> {
         let f: Vec<&str> = t.split(',').map(str::trim).collect();
         let parsed: Result<Vec<f64>, _> = f.iter().map(|v| v.parse::<f64>()).collect();
         match parsed {
+            Ok(v) if (1..=3).contains(&v.len()) && v.iter().any(|x| !x.is_finite()) => {
+                bail!("{}:{}: coordinates must be finite numbers, found '{t}'", path.display(), i + 1)
+            }
             Ok(v) if (1..=3).contains(&v.len()) => nodes.push([0, 1, 2].map(|k| v.get(k).copied().unwrap_or(0.0))),
             _ if i == 0 => continue, // header
             _ => bail!("{}:{}: expected 'x[,y[,z]]' numbers, found '{t}'", path.display(), i + 1),
@@ -41,8 +44,8 @@ pub fn render(args: &ShapeArgs) -> anyhow::Result<String> {
     let mut out = String::new();
     let nodes = read_nodes(&args.nodes)?;
     let at: Vec<f64> = args.at.split(',').map(|v| v.trim().parse::<f64>()).collect::<Result<_, _>>().context("--at")?;
-    if at.is_empty() || at.len() > 3 {
-        bail!("--at takes x,y,z (1 to 3 numbers), got '{}'", args.at);
+    if at.is_empty() || at.len() > 3 || at.iter().any(|x| !x.is_finite()) {
+        bail!("--at takes x,y,z (1 to 3 finite numbers), got '{}'", args.at);
     }
     let x = [0, 1, 2].map(|k| at.get(k).copied().unwrap_or(0.0));
     let prior = match args.prior.as_str() {

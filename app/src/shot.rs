@@ -30,6 +30,7 @@ pub fn shot(args: &ShotArgs) -> anyhow::Result<()> {
         anyhow::bail!("--magnification {}: must be a finite number >= 0", args.magnification);
     }
     let mut sim = Simulation::new(&loaded, args.threads.map(usize::from))?;
+    sim.check_steps(solver::DEFAULT_MAX_STEPS).map_err(|e| anyhow::anyhow!("{}: {e}", loaded.origin))?;
     let mut progress = Progress::new(args.at, !args.quiet);
     sim.advance_to(args.at, |s| progress.update(s.state.time, s.state.step))
         .with_context(|| format!("{} stopped before t = {} s", loaded.origin, args.at))?;

@@ -29,4 +29,19 @@ mod spg;
 pub use frame::{Frame, FrameBuilder, FrameCrack, FrameParticles, FrameTopology};
 pub use model::Model;
 pub use output::{history_header, history_values};
-pub use simulation::{Energies, EnrichmentRecord, Simulation, SolverError, State};
+pub use simulation::{DEFAULT_MAX_STEPS, Energies, EnrichmentRecord, Simulation, SolverError, State};
+
+/// A number as a message shows it: plain for ordinary magnitudes, in exponent
+/// form for tiny or huge ones (1e-308, not 308 zeros).
+pub(crate) struct Num(pub(crate) f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let a = self.0.abs();
+        if a == 0.0 || (1e-4..1e6).contains(&a) || !a.is_finite() {
+            write!(f, "{}", self.0)
+        } else {
+            write!(f, "{:e}", self.0)
+        }
+    }
+}

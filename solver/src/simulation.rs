@@ -115,6 +115,9 @@ pub struct State {
     pub structure_version: u64,
 }
 
+/// Default of `--max-steps`: 1e8 steps, about three days at the plate's 400 steps/s.
+pub const DEFAULT_MAX_STEPS: u64 = 100_000_000;
+
 /// `patch_of` value of an element that is not enriched.
 pub(crate) const NO_PATCH: u32 = u32::MAX;
 
@@ -327,6 +330,27 @@ impl Simulation {
         let changed = self.adapt()? + self.grow_cracks()?;
         if changed > 0 {
             self.elements(0.0)?;
+        }
+        Ok(())
+    }
+
+    /// Steps still to take to the scenario's end time at the current stable step
+    /// (a lower bound once elements are enriched: their steps are shorter).
+    /// Infinite when the step has underflowed to zero.
+    pub fn estimated_steps(&self) -> f64 {
+        let left = (self.model.end_time - self.state.time).max(0.0);
+        if left == 0.0 { 0.0 } else { left / self.state.dt }
+    }
+
+    /// Refuses a run estimated ([`Self::estimated_steps`]) to need more than
+    /// `max` steps; the message has the estimate and says how to go on.
+    pub fn check_steps(&self, max: u64) -> Result<(), String> {
+        let steps = self.estimated_steps();
+        if steps > max as f64 {
+            return Err(format!(
+                "time.end_time = {:e} s at the stable step {:.3e} s needs at least {steps:.3e} steps, more than --max-steps {max} (raise it, or shorten the run)",
+                self.model.end_time, self.state.dt
+            ));
         }
         Ok(())
     }

@@ -239,3 +239,46 @@ fn robustness_study_runs_every_perturbation_and_the_unperturbed_runs_agree() {
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     assert!(png.len() > 10_000, "a real picture: {} bytes", png.len());
 }
+
+/// Inputs that once hung the program, aborted it or filled a disk (issue 16): each
+/// ends in a refusal that names the culprit, and writes no output folder.
+#[test]
+fn inputs_that_hung_aborted_or_filled_a_disk_are_refused_up_front() {
+    let dir = temp_dir("cli-bad-table");
+    let nodes = dir.join("nan.csv");
+    std::fs::write(&nodes, "x,y,z\n0,0,0\n1,0,0\nnan,1,0\n").expect("write");
+    let good_nodes = dir.join("square.csv");
+    std::fs::write(&good_nodes, "x,y,z\n0,0,0\n1,0,0\n1,1,0\n0,1,0\n").expect("write");
+    let inp = dir.join("huge_set.inp");
+    std::fs::write(
+        &inp,
+        "*NODE\n1,0,0,0\n2,1,0,0\n3,1,1,0\n4,0,1,0\n5,0,0,1\n6,1,0,1\n7,1,1,1\n8,0,1,1\n*ELEMENT, TYPE=C3D8\n1, 1,2,3,4,5,6,7,8\n*NSET, NSET=BIG, GENERATE\n1, 10000000000\n",
+    )
+    .expect("write");
+    let mesh_set = format!("mesh.path={}", inp.to_str().expect("utf8"));
+    let (n, good) = (nodes.to_str().expect("utf8"), good_nodes.to_str().expect("utf8"));
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["run", "tension_bar", "--set", "output.interval=1e-15"], "output.max_frames"),
+        (vec!["run", "tension_bar", "--set", "time.cfl=1e-308"], "time.cfl"),
+        (vec!["run", "tension_bar", "--end-time", "1e9"], "time.end_time / output.max_frames"),
+        (vec!["run", "tension_bar", "--end-time", "1e9", "--set", "output.interval=0"], "--max-steps"),
+        (vec!["run", "jointed_bars", "--set", "mesh.bottom_length=1e308"], "mesh.bottom_length"),
+        (vec!["run", "tension_bar", "--set", "mesh.cells=[2000, 2000, 2000]"], "mesh.cells = [2000, 2000, 2000]"),
+        (vec!["run", "tension_bar", "--set", "mesh.generator=\"file\"", "--set", &mesh_set], "GENERATE 1, 10000000000"),
+        (vec!["shape-functions", "--nodes", n, "--at", "0.5,0.5,0"], "finite"),
+        (vec!["shape-functions", "--nodes", good, "--at", "nan,0.5,0"], "finite"),
+    ];
+    for (i, (args, culprit)) in cases.iter().enumerate() {
+        let out = dir.join(format!("out{i}"));
+        let mut all = args.clone();
+        if args[0] == "run" {
+            all.extend(["--out", out.to_str().expect("utf8"), "--quiet"]);
+        }
+        let start = std::time::Instant::now();
+        let e = format!("{:#}", cli(&all).expect_err("refused"));
+        eprintln!("{args:?}: {e}");
+        assert!(e.contains(culprit), "{args:?}: the message should name {culprit:?}: {e}");
+        assert!(!out.exists(), "{args:?}: no output folder for refused inputs");
+        assert!(start.elapsed().as_secs() < 30, "{args:?}: refused up front, not after running");
+    }
+}

@@ -317,8 +317,11 @@ fn a_scenario_the_solver_refuses_leaves_the_panel_on_the_run_that_goes_on() {
 }
 
 #[test]
-fn a_tiny_output_interval_does_not_hang_the_session() {
-    let mut s = Session::new(&bar(), &["output.interval=1e-30".into()], Some(1)).expect("builds");
+fn a_tiny_output_interval_is_refused_and_a_short_one_does_not_hang_the_session() {
+    let e = Session::new(&bar(), &["output.interval=1e-30".into()], Some(1)).err().expect("refused");
+    assert!(e.contains("output.interval = 1e-30") && e.contains("output.max_frames"), "{e}");
+    // 1e5 frames over the bar's 10 ms: 1e-7 s, shorter than any step.
+    let mut s = Session::new(&bar(), &["output.interval=1e-7".into()], Some(1)).expect("builds");
     s.apply(Command::Run);
     s.advance(Budget::Steps(5));
     assert_eq!(s.simulation().state.step, 5);

@@ -35,7 +35,8 @@ fn each_bad_value_gets_an_error_naming_the_parameter_and_range() {
         ("material.yield_stress=0", "material.yield_stress = 0 is out of range"),
         ("material.hardening_modulus=-5", "material.hardening_modulus = -5 is out of range: must be >= 0"),
         ("time.end_time=0", "time.end_time = 0 is out of range: must be > 0"),
-        ("time.cfl=1.5", "time.cfl = 1.5 is out of range: must be in (0, 1]"),
+        ("time.cfl=1.5", "time.cfl = 1.5 is out of range: must be in [0.001, 1]"),
+        ("output.max_frames=0", "output.max_frames = 0 is out of range: must be >= 1"),
         (
             "enrichment.adapt_threshold=0.005",
             "enrichment.adapt_threshold = 0.005 is out of range: must be <= crack.threshold (0.004)",

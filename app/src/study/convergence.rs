@@ -25,6 +25,7 @@ pub fn convergence(args: &StudyArgs) -> anyhow::Result<()> {
             vtk_every: 0,
             threads: args.threads,
             quiet: args.quiet,
+            max_steps: solver::DEFAULT_MAX_STEPS,
             rerun: Default::default(),
         };
         crate::run::run(&run).with_context(|| format!("jointed bars, k = {k}"))?;

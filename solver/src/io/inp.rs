@@ -87,6 +87,13 @@ pub fn read_inp(text: &str, path: &Path) -> Result<Mesh, MeshFileError> {
                     if s == 0 || b < a {
                         return Err(err(format!("GENERATE {a}, {b}, {s}: need first <= last and step >= 1")));
                     }
+                    let count = (b - a) / s + 1;
+                    if count > crate::mesh::MAX_GENERATED_ELEMENTS as u64 {
+                        return Err(err(format!(
+                            "GENERATE {a}, {b}, {s}: {count} members, at most {}",
+                            crate::mesh::MAX_GENERATED_ELEMENTS
+                        )));
+                    }
                     set.ids.extend((a..=b).step_by(s as usize).map(|id| (id, n)));
                 } else {
                     for f in &fields {

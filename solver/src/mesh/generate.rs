@@ -165,6 +165,18 @@ fn nodes_at(nodes: &[[f64; 3]], axis: usize, value: f64, scale: f64) -> Vec<u32>
     (0..nodes.len() as u32).filter(|&n| (nodes[n as usize][axis] - value).abs() <= tol).collect()
 }
 
+/// Refuses a grid of more than [`MAX_GENERATED_ELEMENTS`] cells (counted without
+/// overflow).
+fn check_cell_count(cells: [usize; 3]) -> Result<(), String> {
+    match cells.iter().try_fold(1usize, |n, &c| n.checked_mul(c)) {
+        Some(n) if n <= MAX_GENERATED_ELEMENTS => Ok(()),
+        n => Err(format!(
+            "mesh.cells = {cells:?}: {} elements, at most {MAX_GENERATED_ELEMENTS}",
+            n.map_or_else(|| "more than 2^64".to_string(), |n| n.to_string())
+        )),
+    }
+}
+
 impl BlockParams {
     /// Checks the parameters.
     pub fn validate(&self) -> Result<(), String> {
@@ -174,7 +186,7 @@ impl BlockParams {
         if self.cells.contains(&0) {
             return Err(format!("mesh.cells = {:?}: every count must be >= 1", self.cells));
         }
-        Ok(())
+        check_cell_count(self.cells)
     }
 
     /// Builds the mesh.
@@ -207,7 +219,7 @@ impl PlateParams {
     /// Checks the parameters.
     pub fn validate(&self) -> Result<(), String> {
         let [nx, ny, nz] = self.cells;
-        if [self.width, self.height, self.thickness].iter().any(|s| !(*s > 0.0)) {
+        if [self.width, self.height, self.thickness].iter().any(|s| !(*s > 0.0) || !s.is_finite()) {
             return Err("mesh.width, mesh.height and mesh.thickness must be > 0".into());
         }
         if nx < 2 || ny < 2 || nz < 1 {
@@ -225,7 +237,7 @@ impl PlateParams {
                 return Err(format!("mesh.{name} = {row}: must be in [1, {}]", ny - 1));
             }
         }
-        Ok(())
+        check_cell_count(self.cells)
     }
 
     /// Builds the mesh.
@@ -289,7 +301,7 @@ impl BarsParams {
             ("overlap", self.overlap),
         ] {
             if !(len > 0.0 && len.is_finite()) {
-                return Err(format!("mesh.{name} = {len}: must be > 0 (m)"));
+                return Err(format!("mesh.{name} = {}: must be > 0 (m)", crate::Num(len)));
             }
         }
         let h = self.section / self.k as f64;
@@ -299,7 +311,8 @@ impl BarsParams {
             let cells = len / h;
             if cells > MAX_GENERATED_ELEMENTS as f64 || (cells - cells.round()).abs() > 1e-9 * cells.max(1.0) {
                 return Err(format!(
-                    "mesh.{name} = {len} is not a multiple of the element size section / k = {h} (at most {MAX_GENERATED_ELEMENTS} of them)"
+                    "mesh.{name} = {} is not a multiple of the element size section / k = {h} (at most {MAX_GENERATED_ELEMENTS} of them)",
+                    crate::Num(len)
                 ));
             }
         }

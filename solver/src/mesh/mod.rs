@@ -3,7 +3,7 @@
 
 mod generate;
 
-pub use generate::{BarsParams, BlockParams, PlateParams};
+pub use generate::{BarsParams, BlockParams, MAX_GENERATED_ELEMENTS, PlateParams};
 
 use crate::element::hex8::{BadElement, check_element};
 use crate::math::Vec3;

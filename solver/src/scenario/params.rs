@@ -2,6 +2,7 @@
 //! scenario's `units` note says which unit system its numbers are in (the solver
 //! assumes none, it only needs them consistent).
 
+use crate::Num;
 use crate::material::MaterialParams;
 use crate::mesh::{BarsParams, BlockParams, PlateParams};
 use serde::{Deserialize, Serialize};
@@ -153,7 +154,7 @@ impl BoundarySpec {
 pub struct TimeParams {
     /// Simulated end time (s). Must be > 0.
     pub end_time: f64,
-    /// Fraction of the stable step taken, in (0, 1]. Default 0.9. The stable step is
+    /// Fraction of the stable step taken, in [0.001, 1]. Default 0.9. The stable step is
     /// the smallest element's critical step on its own (`V_e / A_max / c` times a
     /// factor per element shape: 0.73 for a cube at Poisson's ratio 0.3), which
     /// bounds the mesh's.
@@ -171,11 +172,14 @@ fn default_cfl() -> f64 {
 pub struct OutputParams {
     /// Simulated time between frames (s); 0 means 100 frames over the run.
     pub interval: f64,
+    /// Most frames a run may ask for (`time.end_time / interval`), >= 1. Default
+    /// 100000 (about 30 MB of `history.csv`); raise it for finer histories.
+    pub max_frames: u64,
 }
 
 impl Default for OutputParams {
     fn default() -> Self {
-        OutputParams { interval: 0.0 }
+        OutputParams { interval: 0.0, max_frames: 100_000 }
     }
 }
 
@@ -343,10 +347,22 @@ impl Scenario {
             MeshSpec::File { path } => check(!path.is_empty(), "mesh.path", "\"\"", "a file path")?,
         }
         let t = &self.time;
-        check(t.end_time > 0.0 && t.end_time.is_finite(), "time.end_time", t.end_time, "> 0")?;
-        check(t.cfl > 0.0 && t.cfl <= 1.0, "time.cfl", t.cfl, "in (0, 1]")?;
+        check(t.end_time > 0.0 && t.end_time.is_finite(), "time.end_time", Num(t.end_time), "> 0")?;
+        check(t.cfl >= 1e-3 && t.cfl <= 1.0, "time.cfl", Num(t.cfl), "in [0.001, 1]")?;
         let o = &self.output;
-        check(o.interval >= 0.0 && o.interval.is_finite(), "output.interval", o.interval, ">= 0")?;
+        check(o.interval >= 0.0 && o.interval.is_finite(), "output.interval", Num(o.interval), ">= 0")?;
+        check(o.max_frames >= 1, "output.max_frames", o.max_frames, ">= 1")?;
+        let frames = t.end_time / self.frame_interval();
+        check(
+            frames <= o.max_frames as f64,
+            "output.interval",
+            Num(o.interval),
+            &format!(
+                "at least time.end_time / output.max_frames = {:e} s ({frames:.3e} frames asked for, at most output.max_frames = {}; raise it to allow more)",
+                t.end_time / o.max_frames as f64,
+                o.max_frames
+            ),
+        )?;
         for (i, b) in self.boundary.iter().enumerate() {
             let name = format!("boundary.{i}");
             check(!b.components.is_empty(), &format!("{name}.components"), "[]", "a non-empty list of x, y, z")?;
