@@ -19,7 +19,7 @@ pub struct Cli {
     #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
     pub overrides: Vec<String>,
     /// Without a command, with a --rerun flag: simulated end time (s).
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = positive_seconds)]
     pub end_time: Option<f64>,
     /// Rerun output (without a command: a headless run).
     #[command(flatten)]
@@ -102,7 +102,7 @@ pub struct StudyArgs {
     #[arg(long, value_delimiter = ',', default_values_t = vec![4, 5, 6], value_parser = clap::value_parser!(usize))]
     pub ks: Vec<usize>,
     /// Simulated end time (s) [default: the scenario's 10 ms].
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = positive_seconds)]
     pub end_time: Option<f64>,
     /// Output folder.
     #[arg(long, default_value = "out/convergence", value_name = "DIR")]
@@ -193,7 +193,7 @@ pub struct ShotArgs {
     #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
     pub overrides: Vec<String>,
     /// Simulated time (s) of the picture.
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = finite_seconds)]
     pub at: f64,
     /// The PNG to write.
     #[arg(long, value_name = "FILE.png")]
@@ -227,7 +227,7 @@ pub struct RunArgs {
     #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
     pub overrides: Vec<String>,
     /// Simulated end time (s), overriding time.end_time.
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = positive_seconds)]
     pub end_time: Option<f64>,
     /// Output folder [default: `out/SCENARIO-NAME`].
     #[arg(long, value_name = "DIR")]
@@ -281,6 +281,22 @@ pub fn main() -> std::process::ExitCode {
             eprintln!("error: {e:#}");
             std::process::ExitCode::FAILURE
         }
+    }
+}
+
+/// A time flag's value: a finite number of seconds > 0.
+fn positive_seconds(v: &str) -> Result<f64, String> {
+    match v.trim().parse::<f64>() {
+        Ok(t) if t > 0.0 && t.is_finite() => Ok(t),
+        _ => Err(format!("'{v}': must be a finite time > 0 (s)")),
+    }
+}
+
+/// A time flag's value: a finite number of seconds (the range is checked later).
+fn finite_seconds(v: &str) -> Result<f64, String> {
+    match v.trim().parse::<f64>() {
+        Ok(t) if t.is_finite() => Ok(t),
+        _ => Err(format!("'{v}': must be a finite time (s)")),
     }
 }
 

@@ -265,6 +265,8 @@ fn inputs_that_hung_aborted_or_filled_a_disk_are_refused_up_front() {
         (vec!["run", "jointed_bars", "--set", "mesh.bottom_length=1e308"], "mesh.bottom_length"),
         (vec!["run", "tension_bar", "--set", "mesh.cells=[2000, 2000, 2000]"], "mesh.cells = [2000, 2000, 2000]"),
         (vec!["run", "tension_bar", "--set", "mesh.generator=\"file\"", "--set", &mesh_set], "GENERATE 1, 10000000000"),
+        (vec!["run", "tension_bar", "--end-time", "-1"], "'-1': must be a finite time > 0 (s)"),
+        (vec!["run", "tension_bar", "--end-time", "nan"], "'nan': must be a finite time > 0 (s)"),
         (vec!["shape-functions", "--nodes", n, "--at", "0.5,0.5,0"], "finite"),
         (vec!["shape-functions", "--nodes", good, "--at", "nan,0.5,0"], "finite"),
     ];

@@ -84,7 +84,7 @@ pub fn from_text(
         }
         let s: Scenario = toml::Value::Table(table.clone())
             .try_into()
-            .map_err(|e: toml::de::Error| fail(format!("after --set overrides: {}", e.message())))?;
+            .map_err(|e: toml::de::Error| fail(format!("after the overrides (--set, --end-time): {}", e.message())))?;
         (s, toml::to_string(&table).unwrap_or_default())
     };
     scenario.validate().map_err(fail)?;
