@@ -114,7 +114,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
         vtk.frame(&sim)?;
         record(&sim, &mut recorder)?;
         frames += 1;
-        next_frame = next_multiple_after(sim.state.time, interval);
+        next_frame = solver::next_frame_time(sim.state.time, interval);
     }
     progress.finish();
     let wall_secs = start.elapsed().as_secs_f64();
@@ -148,29 +148,4 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
         );
     }
     Ok(RunReport { out, steps: sim.state.step, frames, wall_secs })
-}
-
-/// The first multiple of `interval` (> 0) after `t` (>= 0).
-fn next_multiple_after(t: f64, interval: f64) -> f64 {
-    let mut next = ((t / interval).floor() + 1.0) * interval;
-    if next <= t {
-        next += interval; // rounding put the multiple on t itself
-    }
-    next
-}
-
-#[cfg(test)]
-mod tests {
-    use super::next_multiple_after;
-
-    #[test]
-    fn the_next_frame_time_is_the_first_multiple_past_now() {
-        assert_eq!(next_multiple_after(0.0, 0.5), 0.5);
-        assert_eq!(next_multiple_after(0.49, 0.5), 0.5);
-        assert_eq!(next_multiple_after(0.5, 0.5), 1.0);
-        assert_eq!(next_multiple_after(1.7, 0.5), 2.0);
-        // 3 * 0.1 is 0.30000000000000004: 0.3 has not passed the third frame time.
-        assert_eq!(next_multiple_after(0.3, 0.1), 3.0 * 0.1);
-        assert_eq!(next_multiple_after(3.0 * 0.1, 0.1), 4.0 * 0.1);
-    }
 }

@@ -326,8 +326,7 @@ impl Session {
         let t = self.sim.state.time;
         if t >= self.next_row || t >= end {
             self.rows.push(solver::history_values(&self.sim));
-            // The next multiple of the interval after t (no loop: a tiny interval cannot hang it).
-            self.next_row = ((t / self.row_interval).floor() + 1.0) * self.row_interval;
+            self.next_row = solver::next_frame_time(t, self.row_interval);
         }
         self.dirty = true;
         true

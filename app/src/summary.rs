@@ -58,7 +58,7 @@ pub(crate) fn write(
             "max_momentum_change": sim.state.enrichment.max_momentum_change,
             "shepard_points": sim.state.enrichment.shepard_points,
         },
-        "cracks": sim.state.cracks.iter().map(|c| json!({
+        "cracks": sim.state.cracks.iter().map(|c| (c, bbox(c))).map(|(c, (lo, hi))| json!({
             "id": c.id,
             "initiation_time": c.initiation_time,
             "triangles": c.triangles.len(),
@@ -69,8 +69,8 @@ pub(crate) fn write(
             "active_front_segments": c.front.iter().filter(|s| s.active).count(),
             "max_tip_speed": c.max_tip_speed,
             "mean_tip_speed": c.mean_tip_speed(),
-            "bbox_min": bbox(c).0,
-            "bbox_max": bbox(c).1,
+            "bbox_min": lo,
+            "bbox_max": hi,
             "initiation_element": c.elements.first().map(|e| e + 1),
             "surface_elements": c.elements.iter()
                 .filter(|&&e| sim.model.face_neighbors[e as usize].contains(&u32::MAX))

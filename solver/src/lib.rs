@@ -28,7 +28,7 @@ mod spg;
 
 pub use frame::{Frame, FrameBuilder, FrameCrack, FrameParticles, FrameTopology};
 pub use model::Model;
-pub use output::{history_header, history_values};
+pub use output::{history_header, history_values, next_frame_time};
 pub use simulation::{DEFAULT_MAX_STEPS, Energies, EnrichmentRecord, Simulation, SolverError, State};
 
 /// A number as a message shows it: plain for ordinary magnitudes, in exponent

@@ -3,6 +3,15 @@
 
 use crate::simulation::Simulation;
 
+/// The first multiple of `interval` (> 0) after `t` (>= 0): when the next history
+/// row or frame is due. A frame is taken at the first step that reaches or
+/// passes it (METHOD.md section 6); one step passing several multiples gives one
+/// frame. No loop, so a tiny interval cannot hang a caller.
+pub fn next_frame_time(t: f64, interval: f64) -> f64 {
+    let next = ((t / interval).floor() + 1.0) * interval;
+    if next <= t { next + interval } else { next } // rounding put the multiple on t itself
+}
+
 /// Column names of a history row for this model.
 pub fn history_header(sim: &Simulation) -> Vec<String> {
     let mut h: Vec<String> = ["time", "step", "dt"].map(String::from).to_vec();
@@ -54,4 +63,20 @@ pub fn history_values(sim: &Simulation) -> Vec<f64> {
         st.cracks.iter().map(|c| c.tip_speed()).fold(0.0, f64::max),
     ]);
     v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::next_frame_time;
+
+    #[test]
+    fn the_next_frame_time_is_the_first_multiple_past_now() {
+        assert_eq!(next_frame_time(0.0, 0.5), 0.5);
+        assert_eq!(next_frame_time(0.49, 0.5), 0.5);
+        assert_eq!(next_frame_time(0.5, 0.5), 1.0);
+        assert_eq!(next_frame_time(1.7, 0.5), 2.0);
+        // 3 * 0.1 is 0.30000000000000004: 0.3 has not passed the third frame time.
+        assert_eq!(next_frame_time(0.3, 0.1), 3.0 * 0.1);
+        assert_eq!(next_frame_time(3.0 * 0.1, 0.1), 4.0 * 0.1);
+    }
 }

@@ -613,6 +613,31 @@ impl Simulation {
         Ok(())
     }
 
+    /// `f` of the state at each of `times` (ascending, s), stepping as far as the
+    /// last one: linear between the two steps around each time, since steps do
+    /// not land on the times (METHOD.md section 6). For histories of runs with
+    /// different steps compared at the same times.
+    pub fn sample_at<const N: usize>(
+        &mut self,
+        times: &[f64],
+        f: impl Fn(&Simulation) -> [f64; N],
+    ) -> Result<Vec<[f64; N]>, SolverError> {
+        let mut before = (self.state.time, f(self));
+        let mut now = before;
+        let mut out = Vec::with_capacity(times.len());
+        for &t in times {
+            while self.state.time < t {
+                before = now;
+                self.step()?;
+                now = (self.state.time, f(self));
+            }
+            let ((t0, f0), (t1, f1)) = (before, now);
+            let w = if t1 > t0 { (t - t0).max(0.0) / (t1 - t0) } else { 1.0 };
+            out.push(std::array::from_fn(|i| f0[i] + w * (f1[i] - f0[i])));
+        }
+        Ok(out)
+    }
+
     /// A 64-bit FNV-1a hash of the state's bits: time, step, the next step, the
     /// nodal displacements, velocities and forces, every Gauss point's and
     /// particle's stress and plastic strain, and the crack triangles. Two runs

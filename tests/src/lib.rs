@@ -242,27 +242,6 @@ pub fn rerun_sdk() -> std::path::PathBuf {
     venv
 }
 
-/// `f` of the simulation at each of `times` (ascending, s), linearly interpolated
-/// between the two steps around each time: the steps do not land on them
-/// (METHOD.md section 6), and histories of runs with different steps are
-/// compared at the same times.
-pub fn sampled(sim: &mut Simulation, times: &[f64], f: impl Fn(&Simulation) -> f64) -> Vec<f64> {
-    let mut before = (sim.state.time, f(sim));
-    let mut now = before;
-    times
-        .iter()
-        .map(|&t| {
-            while sim.state.time < t {
-                before = now;
-                sim.step().expect("step");
-                now = (sim.state.time, f(sim));
-            }
-            let ((t0, f0), (t1, f1)) = (before, now);
-            if t1 > t0 { f0 + (f1 - f0) * (t - t0).max(0.0) / (t1 - t0) } else { f1 }
-        })
-        .collect()
-}
-
 /// Runs the `spgcrack` command line in-process with `args` (no program name).
 pub fn cli(args: &[&str]) -> anyhow::Result<()> {
     use clap::Parser;

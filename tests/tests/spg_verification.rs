@@ -234,7 +234,7 @@ fn clamped_bar_forces(cells: [usize; 3], particles: Option<usize>, elastic: bool
         }
     }
     let times: Vec<f64> = (1..=40).map(|k| k as f64 * 0.0005).collect();
-    tests::sampled(&mut sim, &times, |s| s.reaction("xmax").expect("set")[0])
+    sim.sample_at(&times, |s| [s.reaction("xmax").expect("set")[0]]).expect("run").concat()
 }
 
 #[test]
@@ -277,7 +277,7 @@ fn all_enriched_bars_agree_with_the_hexahedra_for_every_particle_count() {
             }
         }
         let times: Vec<f64> = (1..=50).map(|k| k as f64 * 2e-4).collect();
-        tests::sampled(&mut sim, &times, |s| s.reaction("xmax").expect("set")[0])
+        sim.sample_at(&times, |s| [s.reaction("xmax").expect("set")[0]]).expect("run").concat()
     };
     let hex = bar(None);
     for n in [2, 3, 4] {

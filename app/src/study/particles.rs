@@ -83,27 +83,12 @@ pub fn sharp_wave(cells: [usize; 3], particles: Option<usize>, threads: Option<u
             sim.enrich_element(e)?;
         }
     }
-    let mut h = WaveHistory { time: Vec::new(), held: Vec::new(), pulled: Vec::new() };
-    // The ends' forces at each sample time, interpolated between the two steps
-    // around it (steps do not land on sample times, METHOD.md section 6).
-    let ends = |sim: &solver::Simulation| -> anyhow::Result<(f64, f64, f64)> {
-        let held = sim.reaction("xmin").context("no node set xmin")?[0];
-        Ok((sim.state.time, held, sim.reaction("xmax").context("no node set xmax")?[0]))
-    };
-    let (mut before, mut now) = (ends(&sim)?, ends(&sim)?);
-    for k in 1..=SAMPLES {
-        let t = END_TIME * k as f64 / SAMPLES as f64;
-        while sim.state.time < t {
-            before = now;
-            sim.step()?;
-            now = ends(&sim)?;
-        }
-        let w = if now.0 > before.0 { (t - before.0).max(0.0) / (now.0 - before.0) } else { 1.0 };
-        h.time.push(t);
-        h.held.push(before.1 + w * (now.1 - before.1));
-        h.pulled.push(before.2 + w * (now.2 - before.2));
-    }
-    Ok(h)
+    sim.reaction("xmin").context("no node set xmin")?;
+    sim.reaction("xmax").context("no node set xmax")?;
+    let time: Vec<f64> = (1..=SAMPLES).map(|k| END_TIME * k as f64 / SAMPLES as f64).collect();
+    let force = |s: &solver::Simulation, set: &str| s.reaction(set).map_or(f64::NAN, |r| r[0]);
+    let ends = sim.sample_at(&time, |s| [force(s, "xmin"), force(s, "xmax")])?;
+    Ok(WaveHistory { time, held: ends.iter().map(|e| e[0]).collect(), pulled: ends.iter().map(|e| e[1]).collect() })
 }
 
 /// Root-mean-square difference of the histories `f` and `r` (equal lengths),

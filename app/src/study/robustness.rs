@@ -81,7 +81,7 @@ fn run_one(args: &RobustnessArgs, variant: &Variant) -> anyhow::Result<Outcome> 
     sim.advance_to(end, |s| {
         if s.state.time >= next || s.state.time >= end {
             area_history.push((1e3 * s.state.time, s.state.cracks.iter().map(|c| c.area()).sum()));
-            next = ((s.state.time / interval).floor() + 1.0) * interval;
+            next = solver::next_frame_time(s.state.time, interval);
         }
     })
     .with_context(|| format!("{}: {}", loaded.origin, variant.label))?;

@@ -90,8 +90,10 @@ impl Default for BarsParams {
     }
 }
 
-/// Most elements a generator makes (the memory of about 2 GB of model data).
-pub const MAX_GENERATED_ELEMENTS: usize = 20_000_000;
+/// Most elements a generator makes, and most members of a file's generated set.
+/// A run takes about 2.6 KB per hexahedron (measured: 20 000 elements 61 MB peak,
+/// 200 000 elements 522 MB), so 5e6 is about 13 GB, within a 24 GB machine.
+pub const MAX_GENERATED_ELEMENTS: usize = 5_000_000;
 
 /// A structured grid of nodes `(i, j, k)`, from which generators pick cells.
 struct Grid {

@@ -72,12 +72,6 @@ fn is_default_seed(s: &u64) -> bool {
     *s == default_jitter_seed()
 }
 
-impl From<MeshSpec> for MeshSection {
-    fn from(spec: MeshSpec) -> Self {
-        MeshSection { spec, jitter: 0.0, jitter_seed: default_jitter_seed() }
-    }
-}
-
 /// Where the mesh comes from.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "generator", rename_all = "snake_case")]
