@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 /// Three-dimensional ductile crack propagation with h-adaptive meshfree-enriched FEM.
 #[derive(Debug, Parser)]
-#[command(name = "spgcrack", version, about, args_conflicts_with_subcommands = true)]
+#[command(name = "spgcrack", version = crate::VERSION, about, args_conflicts_with_subcommands = true)]
 pub struct Cli {
     /// What to do; with none, opens the explorer on the notched-plate benchmark
     /// (or, with a --rerun flag, runs headless into the recording).

@@ -80,7 +80,7 @@ impl Recorder {
                 "{} ({}), recorded by {APP_ID} {}. Units: {}; timeline sim_time in seconds.",
                 sc.name,
                 loaded.origin,
-                env!("CARGO_PKG_VERSION"),
+                crate::VERSION,
                 sc.units
             )),
         )?;

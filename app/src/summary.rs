@@ -41,6 +41,7 @@ pub(crate) fn write(
             "steps_per_second": sim.state.step as f64 / wall_secs.max(1e-9),
             "threads": threads.unwrap_or_else(rayon_threads),
             "state_digest": format!("{:016x}", sim.state_digest()),
+            "program": crate::VERSION,
         },
         "final": {
             "kinetic_energy": e.kinetic,
