@@ -9,8 +9,16 @@ use std::path::Path;
 use std::process::Command;
 
 fn git(args: &[&str]) -> Option<String> {
-    let out = Command::new("git").args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().ok()?;
+    let out = match Command::new("git").args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output() {
+        Ok(out) => out,
+        Err(e) => {
+            println!("cargo:warning=git {}: {e}", args.join(" "));
+            return None;
+        }
+    };
     if !out.status.success() {
+        let why = String::from_utf8_lossy(&out.stderr);
+        println!("cargo:warning=git {}: {}", args.join(" "), why.trim());
         return None;
     }
     let s = String::from_utf8(out.stdout).ok()?.trim().to_owned();

@@ -216,6 +216,9 @@ pub struct ShotArgs {
     /// No progress line.
     #[arg(long)]
     pub quiet: bool,
+    /// Memory limit, as for `run` [default: the memory available at the start].
+    #[arg(long, value_name = "SIZE", value_parser = solver::memory::parse_size)]
+    pub max_memory: Option<u64>,
 }
 
 /// Arguments of `spgcrack run`.
@@ -245,6 +248,10 @@ pub struct RunArgs {
     /// initial stable step; enriched elements make the real count larger).
     #[arg(long, default_value_t = solver::DEFAULT_MAX_STEPS, value_name = "N")]
     pub max_steps: u64,
+    /// Refuse a mesh, and stop enrichment, whose estimated memory is above this
+    /// size (8GiB, 500MB, 2e9) [default: the memory available at the start].
+    #[arg(long, value_name = "SIZE", value_parser = solver::memory::parse_size)]
+    pub max_memory: Option<u64>,
     /// Rerun output.
     #[command(flatten)]
     pub rerun: RerunArgs,
@@ -313,6 +320,7 @@ pub fn run_cli(cli: Cli) -> anyhow::Result<()> {
                 threads: None,
                 quiet: false,
                 max_steps: solver::DEFAULT_MAX_STEPS,
+                max_memory: None,
                 rerun: cli.rerun,
             };
             crate::run::run(&args).map(|_| ())

@@ -57,7 +57,8 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
         PathBuf::from("out").join(stem.unwrap_or_else(|| "run".into()))
     });
     let threads = args.threads.map(usize::from);
-    let mut sim = Simulation::new(&loaded, threads)?;
+    let max_memory = args.max_memory.unwrap_or_else(solver::memory::default_limit);
+    let mut sim = Simulation::new_within(&loaded, threads, max_memory)?;
     sim.check_steps(args.max_steps).map_err(|e| anyhow::anyhow!("{}: {e}", loaded.origin))?;
     // Only now that the inputs are good: no empty output folder for a bad scenario.
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create output folder {}", out.display()))?;

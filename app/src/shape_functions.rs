@@ -9,27 +9,7 @@ use solver::meshfree::{Prior, gmf};
 /// Reads `x,y,z` rows (a header line is allowed) into node positions.
 fn read_nodes(path: &std::path::Path) -> anyhow::Result<Vec<[f64; 3]>> {
     let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let mut nodes = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let t = line.trim();
-        if t.is_empty() || t.starts_with('#') {
-            continue;
-        }
-        let f: Vec<&str> = t.split(',').map(str::trim).collect();
-        let parsed: Result<Vec<f64>, _> = f.iter().map(|v| v.parse::<f64>()).collect();
-        match parsed {
-            Ok(v) if (1..=3).contains(&v.len()) && v.iter().any(|x| !x.is_finite()) => {
-                bail!("{}:{}: coordinates must be finite numbers, found '{t}'", path.display(), i + 1)
-            }
-            Ok(v) if (1..=3).contains(&v.len()) => nodes.push([0, 1, 2].map(|k| v.get(k).copied().unwrap_or(0.0))),
-            _ if i == 0 => continue, // header
-            _ => bail!("{}:{}: expected 'x[,y[,z]]' numbers, found '{t}'", path.display(), i + 1),
-        }
-    }
-    if nodes.is_empty() {
-        bail!("{}: no nodes", path.display());
-    }
-    Ok(nodes)
+    Ok(solver::io::read_nodes_csv(&text, path)?)
 }
 
 /// Runs the command.

@@ -29,7 +29,8 @@ pub fn shot(args: &ShotArgs) -> anyhow::Result<()> {
     if !(args.magnification >= 0.0 && args.magnification.is_finite()) {
         anyhow::bail!("--magnification {}: must be a finite number >= 0", args.magnification);
     }
-    let mut sim = Simulation::new(&loaded, args.threads.map(usize::from))?;
+    let max_memory = args.max_memory.unwrap_or_else(solver::memory::default_limit);
+    let mut sim = Simulation::new_within(&loaded, args.threads.map(usize::from), max_memory)?;
     sim.check_steps(solver::DEFAULT_MAX_STEPS).map_err(|e| anyhow::anyhow!("{}: {e}", loaded.origin))?;
     let mut progress = Progress::new(args.at, !args.quiet);
     sim.advance_to(args.at, |s| progress.update(s.state.time, s.state.step))

@@ -31,9 +31,19 @@ impl Simulation {
         // indices in element order, so the result does not depend on the thread
         // count. Installed one by one in that order.
         let count = due.len();
+        let np = self.model.enrichment.particles_per_axis.pow(3);
+        let base = self.state.u.len();
+        if count > 0 {
+            let particles = (base - self.model.mesh.nodes.len() + count * np) as u64;
+            let needed = crate::memory::estimate(self.model.mesh.elements.len() as u64, particles);
+            if needed > self.max_memory {
+                let what = format!("{count} more SPG patches ({particles} particles in all)");
+                let reason = crate::memory::check(&what, needed, self.max_memory).err().unwrap_or_default();
+                self.adapt_due = due;
+                return Err(SolverError::Memory { reason, time: self.state.time });
+            }
+        }
         let result = if count > 0 {
-            let np = self.model.enrichment.particles_per_axis.pow(3);
-            let base = self.state.u.len();
             let keys: Vec<BasisKey> = due.iter().map(|&e| self.basis_key(e)).collect();
             let fresh: Vec<usize> =
                 (0..count).filter(|&i| !keys[..i].contains(&keys[i]) && !self.bases.contains_key(&keys[i])).collect();

@@ -139,10 +139,28 @@ fn jitter_interior(mesh: &mut Mesh, jitter: f64, seed: u64) {
 
 impl Model {
     /// Builds the model of a loaded scenario: generates or reads the mesh, checks
-    /// elements and boundary sets.
+    /// elements and boundary sets. Refuses a mesh whose estimated memory
+    /// ([`crate::memory::estimate`]) is more than is available now.
     pub fn new(loaded: &LoadedScenario) -> Result<Self, ScenarioError> {
+        Self::new_within(loaded, crate::memory::default_limit())
+    }
+
+    /// [`Self::new`] with a memory limit (B): the estimate is checked before a
+    /// generated mesh is built, and before a read mesh gets its tables.
+    pub fn new_within(loaded: &LoadedScenario, max_memory: u64) -> Result<Self, ScenarioError> {
         let fail = |message: String| ScenarioError { origin: loaded.origin.clone(), message };
         let s = &loaded.scenario;
+        let check = |elements: u64, what: &str| {
+            crate::memory::check(
+                &format!("{what} of {elements} elements"),
+                crate::memory::estimate(elements, 0),
+                max_memory,
+            )
+            .map_err(&fail)
+        };
+        if let Some(n) = s.mesh.spec.element_count() {
+            check(n, "the generated mesh")?;
+        }
         let mesh = match &s.mesh.spec {
             MeshSpec::Block(p) => p.build(),
             MeshSpec::NotchedPlate(p) => p.build(),
@@ -152,7 +170,9 @@ impl Model {
                     Some(dir) => dir.join(path),
                     None => std::path::PathBuf::from(path),
                 };
-                crate::io::read_mesh_file(&p).map_err(|e| fail(format!("mesh.path: {e}")))?
+                let mesh = crate::io::read_mesh_file(&p).map_err(|e| fail(format!("mesh.path: {e}")))?;
+                check(mesh.elements.len() as u64, &format!("the mesh {}", p.display()))?;
+                mesh
             }
         };
         Self::build(mesh, s, &fail)
@@ -160,8 +180,16 @@ impl Model {
 
     /// Builds the model of a scenario on a given mesh (the scenario's own mesh
     /// specification is ignored): for meshes made in code.
+    /// Refuses a mesh that would need more memory than is available now.
     pub fn from_mesh(mesh: Mesh, scenario: &crate::scenario::Scenario) -> Result<Self, ScenarioError> {
         let fail = |message: String| ScenarioError { origin: scenario.name.clone(), message };
+        let elements = mesh.elements.len() as u64;
+        crate::memory::check(
+            &format!("the mesh of {elements} elements"),
+            crate::memory::estimate(elements, 0),
+            crate::memory::default_limit(),
+        )
+        .map_err(fail)?;
         Self::build(mesh, scenario, &fail)
     }
 
@@ -186,6 +214,15 @@ impl Model {
         for (e, conn) in mesh.elements.iter().enumerate() {
             let re = RefElement::new(&mesh.element_coords(e))
                 .ok_or_else(|| fail(format!("element {}: singular Jacobian", e + 1)))?;
+            let element_mass = material.density * re.dv0.iter().sum::<f64>();
+            if !element_mass.is_finite() {
+                return Err(fail(format!(
+                    "element {}: its mass (density {} kg/m^3 x volume {:e} m^3) overflows floating point: check the coordinates' and the density's units",
+                    e + 1,
+                    crate::Num(material.density),
+                    re.dv0.iter().sum::<f64>()
+                )));
+            }
             for (q, n) in shape.iter().enumerate() {
                 for a in 0..8 {
                     mass[conn[a] as usize] += material.density * re.dv0[q] * n[a];
@@ -211,6 +248,12 @@ impl Model {
                     known.join(", ")
                 ))
             })?;
+            if nodes.is_empty() {
+                return Err(fail(format!(
+                    "boundary.{b}.set = \"{}\": the node set is empty (the mesh defines it without nodes)",
+                    bc.set
+                )));
+            }
             for &n in nodes {
                 for ax in &bc.components {
                     let axis = match ax {

@@ -55,6 +55,14 @@ pub enum SolverError {
         /// Simulated time (s).
         time: f64,
     },
+    /// Enrichment would take more memory than the limit.
+    #[error("enrichment at t = {time:.6e} s: {reason}")]
+    Memory {
+        /// The estimate and the limit ([`crate::memory::check`]).
+        reason: String,
+        /// Simulated time (s).
+        time: f64,
+    },
     /// The thread pool could not be built.
     #[error("cannot start {threads} worker threads: {reason}")]
     Threads {
@@ -163,6 +171,9 @@ pub struct Simulation {
     pub(crate) patch_out: Vec<PatchOut>,
     /// Elements found due for enrichment (reused buffer).
     pub(crate) adapt_due: Vec<usize>,
+    /// Memory limit of the run (B): enrichment that would need more stops the
+    /// run with [`SolverError::Memory`].
+    pub max_memory: u64,
     /// The uncut bases built so far, by element shape (a generated mesh has one or
     /// a handful of shapes; an irregular mesh one per enriched element).
     pub(crate) bases: std::collections::HashMap<crate::spg::patch::BasisKey, crate::spg::patch::Basis>,
@@ -174,10 +185,20 @@ pub struct Simulation {
 impl Simulation {
     /// Builds the simulation of a scenario. `threads`: worker threads for the element
     /// loop (`None`: all cores; results are identical for any count).
+    /// Refuses a mesh that would need more memory than is available now.
     pub fn new(loaded: &LoadedScenario, threads: Option<usize>) -> Result<Self, ScenarioError> {
-        let model = Model::new(loaded)?;
-        Self::from_model(model, threads)
-            .map_err(|e| ScenarioError { origin: loaded.origin.clone(), message: e.to_string() })
+        Self::new_within(loaded, threads, crate::memory::default_limit())
+    }
+
+    /// [`Self::new`] with a memory limit (B, `--max-memory`), checked for the
+    /// mesh before it is built and for each enrichment before its particles
+    /// are made.
+    pub fn new_within(loaded: &LoadedScenario, threads: Option<usize>, max_memory: u64) -> Result<Self, ScenarioError> {
+        let model = Model::new_within(loaded, max_memory)?;
+        let mut sim = Self::from_model(model, threads)
+            .map_err(|e| ScenarioError { origin: loaded.origin.clone(), message: e.to_string() })?;
+        sim.max_memory = max_memory;
+        Ok(sim)
     }
 
     /// Builds a simulation around a model, at rest and stress-free.
@@ -224,6 +245,7 @@ impl Simulation {
             patch_force: Vec::new(),
             patch_out: Vec::new(),
             adapt_due: Vec::with_capacity(ne),
+            max_memory: u64::MAX,
             bases: Default::default(),
             partial: vec![0.0; nn.div_ceil(NODE_CHUNK)],
             #[cfg(feature = "parallel")]

@@ -89,6 +89,42 @@ fn an_inverted_element_stops_the_run_with_a_readable_error_and_keeps_the_history
 }
 
 #[test]
+fn enrichment_past_the_memory_limit_stops_the_run_and_keeps_the_outputs() {
+    let out = temp_dir("cli-memory");
+    let elements = 1564u64; // the plate's mesh
+    let start = solver::memory::estimate(elements, 0);
+    // Room for the mesh and one patch of 64 particles, not for two.
+    let limit = start + 64 * solver::memory::BYTES_PER_PARTICLE + 1000;
+    let err = cli(&[
+        "run",
+        "notched_plate",
+        "--end-time",
+        "0.035",
+        "--max-memory",
+        &limit.to_string(),
+        "--out",
+        out.to_str().expect("utf8"),
+        "--quiet",
+    ])
+    .expect_err("stops at an enrichment");
+    let msg = format!("{err:#}");
+    assert!(msg.contains("SPG patches") && msg.contains("more than --max-memory"), "{msg}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary")).expect("json");
+    assert_eq!(summary["mesh"]["elements"], elements);
+    assert!(
+        summary["status"].as_str().expect("status").starts_with("failed: enrichment at t ="),
+        "{}",
+        summary["status"]
+    );
+    // The plate's first enrichment is at 28.0 ms (docs/VALIDATION.md): the history gets there.
+    let (_, rows) = read_csv(&out.join("history.csv"));
+    let last = rows.last().expect("rows")[0];
+    assert!((0.027..0.035).contains(&last), "stopped at t = {last}");
+    assert!(summary["enrichment"]["enriched_elements"].as_u64().expect("count") <= 1);
+}
+
+#[test]
 fn bench_reports_element_cycles() {
     cli(&["bench", "--elements", "64", "--steps", "3", "--threads", "2", "--json"]).expect("bench");
     let sim = spgcrack::bench::plastic_block(64, 1).expect("block");
@@ -256,6 +292,19 @@ fn inputs_that_hung_aborted_or_filled_a_disk_are_refused_up_front() {
     )
     .expect("write");
     let mesh_set = format!("mesh.path={}", inp.to_str().expect("utf8"));
+    let empty = dir.join("empty_set.inp");
+    std::fs::write(
+        &empty,
+        "*NODE\n1,0,0,0\n2,1,0,0\n3,1,1,0\n4,0,1,0\n5,0,0,1\n6,1,0,1\n7,1,1,1\n8,0,1,1\n*ELEMENT, TYPE=C3D8\n1, 1,2,3,4,5,6,7,8\n*NSET, NSET=xmin\n*NSET, NSET=ymin\n1\n",
+    )
+    .expect("write");
+    let empty_set = format!("mesh.path={}", empty.to_str().expect("utf8"));
+    // A typo in the file, with --end-time (an override): the file's line is named.
+    let typo = dir.join("typo.toml");
+    let bar = solver::scenario::builtin_text("tension_bar").expect("built-in");
+    std::fs::write(&typo, bar.replace("yield_stress =", "yeld_stress =")).expect("write");
+    let typo_line = bar.lines().position(|l| l.starts_with("yield_stress =")).expect("yield line") + 1;
+    let typo_culprit = format!("typo.toml: TOML parse error at line {typo_line}");
     let (n, good) = (nodes.to_str().expect("utf8"), good_nodes.to_str().expect("utf8"));
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["run", "tension_bar", "--set", "output.interval=1e-15"], "output.max_frames"),
@@ -269,6 +318,20 @@ fn inputs_that_hung_aborted_or_filled_a_disk_are_refused_up_front() {
         (vec!["run", "tension_bar", "--end-time", "nan"], "'nan': must be a finite time > 0 (s)"),
         (vec!["shape-functions", "--nodes", n, "--at", "0.5,0.5,0"], "finite"),
         (vec!["shape-functions", "--nodes", good, "--at", "nan,0.5,0"], "finite"),
+        (
+            vec!["run", "tension_bar", "--set", "mesh.cells=[150, 150, 150]", "--max-memory", "1GiB"],
+            "the generated mesh of 3375000 elements needs about 8.19 GiB, more than --max-memory 1.00 GiB",
+        ),
+        (vec!["run", "tension_bar", "--max-memory", "10"], "at least 1 MiB"),
+        (
+            vec!["run", "tension_bar", "--set", "mesh.generator=\"file\"", "--set", &empty_set],
+            "boundary.0.set = \"xmin\": the node set is empty",
+        ),
+        (vec!["run", typo.to_str().expect("utf8"), "--end-time", "1e-3"], &typo_culprit),
+        (
+            vec!["run", "tension_bar", "--end-time", "1e-3", "--set", "time.cfl=\"fast\""],
+            "--set time.cfl=\"fast\": invalid type",
+        ),
     ];
     for (i, (args, culprit)) in cases.iter().enumerate() {
         let out = dir.join(format!("out{i}"));
@@ -279,7 +342,8 @@ fn inputs_that_hung_aborted_or_filled_a_disk_are_refused_up_front() {
         let start = std::time::Instant::now();
         let e = format!("{:#}", cli(&all).expect_err("refused"));
         eprintln!("{args:?}: {e}");
-        assert!(e.contains(culprit), "{args:?}: the message should name {culprit:?}: {e}");
+        let first = e.lines().next().unwrap_or("");
+        assert!(first.contains(culprit), "{args:?}: the message's first line should name {culprit:?}: {e}");
         assert!(!out.exists(), "{args:?}: no output folder for refused inputs");
         assert!(start.elapsed().as_secs() < 30, "{args:?}: refused up front, not after running");
     }

@@ -317,6 +317,42 @@ fn a_scenario_the_solver_refuses_leaves_the_panel_on_the_run_that_goes_on() {
 }
 
 #[test]
+fn a_too_large_or_broken_file_is_refused_as_a_notice_and_the_run_goes_on() {
+    let session = Session::new(&bar(), &[], Some(1)).expect("builds");
+    let driver = Driver::Inline { session: Box::new(session), budget: Budget::Steps(1) };
+    let explorer = Explorer::new(driver, bar(), None).expect("explorer");
+    let mut harness =
+        harness_builder().with_size([900.0, 600.0]).build_ui_state(|ui, a: &mut Explorer| a.ui(ui), explorer);
+    harness.step();
+    let huge_text =
+        solver::scenario::builtin_text("tension_bar").expect("built-in").replace("[20, 2, 2]", "[2000, 2000, 2000]");
+    let huge = Source { text: huge_text, origin: "huge.toml".into(), base_dir: None, mesh_text: None };
+    let generate = "*NODE\n1,0,0,0\n2,1,0,0\n3,1,1,0\n4,0,1,0\n5,0,0,1\n6,1,0,1\n7,1,1,1\n8,0,1,1\n\
+                    *ELEMENT, TYPE=C3D8\n1, 1,2,3,4,5,6,7,8\n*NSET, NSET=BIG, GENERATE\n1, 10000000000\n";
+    let bar_text = solver::scenario::builtin_text("tension_bar").expect("built-in").to_string();
+    let broken = Source {
+        text: bar_text,
+        origin: "big.inp".into(),
+        base_dir: None,
+        mesh_text: Some(("big.inp".into(), generate.into())),
+    };
+    for (source, culprit) in
+        [(huge, "8000000000 elements, at most 5000000"), (broken, "big.inp:13: GENERATE 1, 10000000000")]
+    {
+        harness.state_mut().open(source);
+        harness.step();
+        harness.step();
+        let status = harness.state().status().expect("status");
+        assert_eq!(status.name, "Tension bar", "the old run goes on");
+        // Refused while reading (a notice) or by the solver (the status's error).
+        let shown = harness.state().notice().into_iter().chain(status.error.clone()).collect::<Vec<_>>().join(" | ");
+        assert!(shown.contains(culprit), "{culprit}: {shown}");
+        let nodes = harness.state().frame().map(|f| f.topology.nodes.len());
+        assert_eq!(nodes, Some(21 * 3 * 3), "still the bar's 20 x 2 x 2 mesh");
+    }
+}
+
+#[test]
 fn a_tiny_output_interval_is_refused_and_a_short_one_does_not_hang_the_session() {
     let e = Session::new(&bar(), &["output.interval=1e-30".into()], Some(1)).err().expect("refused");
     assert!(e.contains("output.interval = 1e-30") && e.contains("output.max_frames"), "{e}");

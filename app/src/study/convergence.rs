@@ -26,6 +26,7 @@ pub fn convergence(args: &StudyArgs) -> anyhow::Result<()> {
             threads: args.threads,
             quiet: args.quiet,
             max_steps: solver::DEFAULT_MAX_STEPS,
+            max_memory: None,
             rerun: Default::default(),
         };
         crate::run::run(&run).with_context(|| format!("jointed bars, k = {k}"))?;

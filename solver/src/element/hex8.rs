@@ -71,6 +71,9 @@ pub enum BadElement {
         /// The smallest determinant found at the corners and Gauss points.
         min_det: f64,
     },
+    /// Its size or volume is not a finite number (coordinates near the limit
+    /// of floating point, such as 1e308).
+    Overflow,
 }
 
 impl std::fmt::Display for BadElement {
@@ -84,6 +87,12 @@ impl std::fmt::Display for BadElement {
                 "inverted or degenerate element: Jacobian determinant {min_det:.3e} <= 0 \
                  (check the node order: 1-4 counter-clockwise around one face, 5-8 above them)"
             ),
+            BadElement::Overflow => {
+                write!(
+                    f,
+                    "element too large: its size or volume overflows floating point (check the coordinates' units)"
+                )
+            }
         }
     }
 }
@@ -101,7 +110,14 @@ pub fn check_element(conn: &[u32; 8], x: &[Vec3; 8]) -> Result<(), BadElement> {
     };
     let mut min_det = f64::INFINITY;
     for xi in NODE_XI.iter().chain(GAUSS_POINTS.iter()) {
-        min_det = min_det.min(math::det(&jacobian(x, *xi)));
+        let det = math::det(&jacobian(x, *xi));
+        if !det.is_finite() {
+            return Err(BadElement::Overflow);
+        }
+        min_det = min_det.min(det);
+    }
+    if !scale.is_finite() {
+        return Err(BadElement::Overflow);
     }
     // Relative to the element's size, so a tiny but valid element passes.
     if !(min_det > 1e-12 * scale) {

@@ -30,6 +30,12 @@ pub fn read_inp(text: &str, path: &Path) -> Result<Mesh, MeshFileError> {
                 return Err(err(format!("element data ended after {} of 9 values", pending.len())));
             }
             block = keyword(kw).map_err(err)?;
+            // A set exists from its header on, even with no members (an empty
+            // set is refused by name where a boundary uses it).
+            if let Block::Set { name, nodes, .. } = &block {
+                let sets = if *nodes { &mut raw.node_sets } else { &mut raw.element_sets };
+                sets.entry(name.clone()).or_default();
+            }
             continue;
         }
         let fields: Vec<&str> = t.split(',').map(str::trim).filter(|f| !f.is_empty()).collect();

@@ -1,15 +1,17 @@
-//! Files in and out: mesh import (Abaqus/CalculiX `.inp`, LS-DYNA `.k`), VTK output
-//! and the history CSV. None of it runs inside the step loop.
+//! Files in and out: mesh import (Abaqus/CalculiX `.inp`, LS-DYNA `.k`), node
+//! lists (CSV), VTK output and the history CSV. None of it runs inside the step loop.
 
 mod history;
 mod inp;
 mod kfile;
+mod nodes_csv;
 mod raw_mesh;
 mod vtk;
 
 pub use history::HistoryWriter;
 pub use inp::read_inp;
 pub use kfile::read_kfile;
+pub use nodes_csv::{MAX_CSV_NODES, read_nodes_csv};
 pub use raw_mesh::MeshFileError;
 pub use vtk::{Cells, Field, PvdWriter, write_vtu};
 

@@ -180,6 +180,11 @@ fn check_cell_count(cells: [usize; 3]) -> Result<(), String> {
 }
 
 impl BlockParams {
+    /// Hexahedra the generator makes (valid parameters).
+    pub fn element_count(&self) -> u64 {
+        self.cells.iter().map(|&c| c as u64).product()
+    }
+
     /// Checks the parameters.
     pub fn validate(&self) -> Result<(), String> {
         if self.size.iter().any(|s| !(*s > 0.0) || !s.is_finite()) {
@@ -218,6 +223,11 @@ impl BlockParams {
 }
 
 impl PlateParams {
+    /// Hexahedra the generator makes (valid parameters).
+    pub fn element_count(&self) -> u64 {
+        self.cells.iter().map(|&c| c as u64).product()
+    }
+
     /// Checks the parameters.
     pub fn validate(&self) -> Result<(), String> {
         let [nx, ny, nz] = self.cells;
@@ -291,6 +301,13 @@ impl PlateParams {
 }
 
 impl BarsParams {
+    /// Hexahedra the generator makes (valid parameters): both bars' cells.
+    pub fn element_count(&self) -> u64 {
+        let h = self.section / self.k as f64;
+        let cells = (self.top_length / h).round() + (self.bottom_length / h).round();
+        cells as u64 * (self.k * self.k) as u64
+    }
+
     /// Checks the parameters.
     pub fn validate(&self) -> Result<(), String> {
         if !(1..=100).contains(&self.k) {

@@ -79,14 +79,42 @@ pub fn from_text(
         (s, text.to_string())
     } else {
         let mut table: toml::Table = toml::from_str(text).map_err(|e| fail(e.to_string()))?;
+        let typed = |t: &toml::Table| -> Result<Scenario, toml::de::Error> { toml::Value::Table(t.clone()).try_into() };
         for o in overrides {
             apply_override(&mut table, o).map_err(|m| fail(format!("--set {o}: {m}")))?;
         }
-        let s: Scenario = toml::Value::Table(table.clone())
-            .try_into()
-            .map_err(|e: toml::de::Error| fail(format!("after the overrides (--set, --end-time): {}", e.message())))?;
+        let s = match typed(&table) {
+            Ok(s) => s,
+            Err(e) => return Err(fail(attribute(text, overrides, &e))),
+        };
         (s, toml::to_string(&table).unwrap_or_default())
     };
     scenario.validate().map_err(fail)?;
     Ok(LoadedScenario { scenario, origin, base_dir, text })
+}
+
+/// Says where a scenario that fails to deserialize once `overrides` are applied
+/// went wrong: in the file (with its line and column, when the text alone fails
+/// the same way), or at the first override after which it fails.
+fn attribute(text: &str, overrides: &[String], err: &toml::de::Error) -> String {
+    if let Err(own) = toml::from_str::<Scenario>(text)
+        && own.message() == err.message()
+    {
+        return own.to_string();
+    }
+    let Ok(mut table) = toml::from_str::<toml::Table>(text) else {
+        return err.message().to_string();
+    };
+    for o in overrides {
+        if apply_override(&mut table, o).is_err() {
+            break;
+        }
+        let after: Result<Scenario, _> = toml::Value::Table(table.clone()).try_into();
+        if let Err(e) = after
+            && e.message() == err.message()
+        {
+            return format!("--set {o}: {}", e.message());
+        }
+    }
+    format!("after the overrides (--set, --end-time): {}", err.message())
 }

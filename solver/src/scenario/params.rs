@@ -89,6 +89,19 @@ pub enum MeshSpec {
     },
 }
 
+impl MeshSpec {
+    /// Hexahedra a generator makes, known before the mesh is built (`None` for
+    /// a mesh file: its count is known once it is read).
+    pub fn element_count(&self) -> Option<u64> {
+        match self {
+            MeshSpec::Block(p) => Some(p.element_count()),
+            MeshSpec::NotchedPlate(p) => Some(p.element_count()),
+            MeshSpec::JointedBars(p) => Some(p.element_count()),
+            MeshSpec::File { .. } => None,
+        }
+    }
+}
+
 /// A displacement direction.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
