@@ -38,7 +38,7 @@ pub fn plastic_block_with(elements: u64, threads: usize, particles: Option<u8>) 
     let text = format!(
         r#"
 name = "bench block"
-units = "SI (m, kg, s, Pa)"
+units = "SI"
 [mesh]
 generator = "block"
 size = [{n}.0, {n}.0, {n}.0]

@@ -28,6 +28,8 @@ pub struct Recorder {
     /// The visible-surface key (which elements are enriched) of the last logged indices.
     surface_key: Option<Vec<bool>>,
     reaction_components: Vec<(String, usize)>,
+    /// Seconds per time unit of the scenario (the `sim_time` timeline is in s).
+    time_si: f64,
 }
 
 fn tmp_name(path: &Path) -> PathBuf {
@@ -65,7 +67,7 @@ impl Recorder {
             let url = url.unwrap_or_else(|| "rerun+http://127.0.0.1:9876/proxy".to_string());
             builder.connect_grpc_opts(url.clone()).map_err(|e| anyhow::anyhow!("--rerun-connect {url}: {e}"))?
         };
-        let mut r = Recorder { rec, save, surface_key: None, reaction_components: Vec::new() };
+        let mut r = Recorder { rec, save, surface_key: None, reaction_components: Vec::new(), time_si: 1.0 };
         r.log_static(loaded, frame)?;
         Ok(Some(r))
     }
@@ -77,29 +79,30 @@ impl Recorder {
         rec.log_static(
             "info",
             &rerun::TextDocument::new(format!(
-                "{} ({}), recorded by {APP_ID} {}. Units: {}; timeline sim_time in seconds.",
+                "{} ({}), recorded by {APP_ID} {}. Units: {}; timeline sim_time in seconds (SI).",
                 sc.name,
                 loaded.origin,
                 crate::VERSION,
-                sc.units
+                sc.units.describe()
             )),
         )?;
         rec.log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Y_UP())?;
         let header = &frame.topology.history_header;
+        let units = frame.topology.units.table();
+        self.time_si = units.time.si;
         for (set, name) in &frame.topology.reaction_columns {
             if let Some(col) = header.iter().position(|h| h == name) {
                 let axis = name.rsplit('_').next().unwrap_or("");
                 rec.log_static(
                     format!("plots/reaction_force/{set}"),
-                    &rerun::SeriesLines::new().with_names([format!("{set} {axis} (N)")]),
+                    &rerun::SeriesLines::new().with_names([format!("{set} {axis} ({})", units.force.symbol)]),
                 )?;
                 self.reaction_components.push((set.clone(), col));
             }
         }
-        for (e, n) in
-            [("kinetic", "kinetic energy (J)"), ("internal", "internal energy (J)"), ("external", "external work (J)")]
-        {
-            rec.log_static(format!("plots/energy/{e}"), &rerun::SeriesLines::new().with_names([n]))?;
+        for (e, n) in [("kinetic", "kinetic energy"), ("internal", "internal energy"), ("external", "external work")] {
+            let name = format!("{n} ({})", units.energy.symbol);
+            rec.log_static(format!("plots/energy/{e}"), &rerun::SeriesLines::new().with_names([name]))?;
         }
         for (e, n) in
             [("enriched", "enriched elements"), ("particles", "particles"), ("crack_triangles", "crack triangles")]
@@ -112,7 +115,7 @@ impl Recorder {
     /// Logs one frame at its `sim_time` and `step`.
     pub fn log(&mut self, frame: &Frame) -> anyhow::Result<()> {
         let rec = &self.rec;
-        rec.set_duration_secs("sim_time", frame.time);
+        rec.set_duration_secs("sim_time", frame.time * self.time_si);
         rec.set_time_sequence("step", frame.step as i64);
         let topo = &frame.topology;
         let options = ViewOptions::default();

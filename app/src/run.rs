@@ -88,7 +88,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
     };
     record(&sim, &mut recorder)?;
     let header = history_header(&sim);
-    let mut history = solver::io::HistoryWriter::create(&out.join("history.csv"), &header)
+    let mut history = solver::io::HistoryWriter::create(&out.join("history.csv"), &header, sc.units)
         .with_context(|| format!("cannot write {}", out.join("history.csv").display()))?;
     let mut vtk = crate::vtk_frames::VtkFrames::new(&out, args.vtk_every);
     history.row(&history_values(&sim))?;

@@ -24,6 +24,7 @@ pub(crate) fn write(
             "origin": loaded.origin,
             "name": loaded.scenario.name,
             "units": loaded.scenario.units,
+            "unit_table": loaded.scenario.units.table(),
             "parameters": loaded.scenario,
             "text": loaded.text,
         },

@@ -21,6 +21,8 @@ pub struct FrameTopology {
     pub quad_element: Vec<u32>,
     /// Names of the history columns, as in `history.csv`.
     pub history_header: Vec<String>,
+    /// The unit system of every number in the frame and its history row.
+    pub units: crate::units::UnitSystem,
     /// Per reaction set, the history column of its loaded direction (the first
     /// component its boundary conditions prescribe): `(set, column)`. What plots
     /// and recordings show as "the reaction force of the set".
@@ -39,6 +41,7 @@ impl FrameTopology {
             quads,
             quad_element: faces.iter().map(|&(e, _)| e).collect(),
             history_header: crate::history_header(sim),
+            units: sim.model.units,
             reaction_columns: sim
                 .model
                 .reaction_sets

@@ -27,6 +27,7 @@ pub mod scenario;
 pub mod simd;
 mod simulation;
 mod spg;
+pub mod units;
 
 pub use frame::{Frame, FrameBuilder, FrameCrack, FrameParticles, FrameTopology};
 pub use model::Model;

@@ -58,6 +58,9 @@ pub struct Model {
     /// Largest crack-tip speed in effect (m/s): `crack.max_speed` or the Rayleigh
     /// wave speed.
     pub crack_speed_limit: f64,
+    /// The unit system the scenario's numbers are in (for labels only: the
+    /// solver is unit-free).
+    pub units: crate::units::UnitSystem,
 }
 
 /// [`Model::step_factor`] of every element, computed once per element shape (a
@@ -310,6 +313,7 @@ impl Model {
             cfl: s.time.cfl,
             end_time: s.time.end_time,
             crack_speed_limit: s.crack_speed_limit(),
+            units: s.units,
             enrichment: s.enrichment.clone(),
             boundaries: s.boundary.clone(),
             reaction_sets,

@@ -56,7 +56,8 @@ impl Lcg {
 /// Reads a CSV file written by the runner: header and rows of numbers.
 pub fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut lines = text.lines();
+    // Comment lines (the units) are skipped.
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
     let header: Vec<String> = lines.next().unwrap_or("").split(',').map(String::from).collect();
     let rows = lines
         .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap_or_else(|_| panic!("bad number {v}"))).collect())

@@ -258,7 +258,7 @@ fn the_explorer_takes_frames_and_restarts_with_the_panel_parameters() {
 
     // New parameters from the panel, then a restart.
     let before = Params::of(&solver::scenario::load("tension_bar", &[]).expect("built-in").scenario);
-    harness.state_mut().params.yield_stress_mpa = 321.0;
+    harness.state_mut().params.yield_stress = 321e6;
     assert!(harness.state().params.needs_restart(&before));
     let rows_before = harness.state().history.rows.len();
     harness.state_mut().restart();

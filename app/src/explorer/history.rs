@@ -7,12 +7,15 @@ pub struct History {
     pub header: Vec<String>,
     /// Rows in time order.
     pub rows: Vec<Vec<f64>>,
+    /// The unit system of the values.
+    pub units: solver::units::UnitSystem,
 }
 
 impl History {
-    /// Forgets the rows and takes a new header (a restart).
-    pub fn reset(&mut self, header: &[String]) {
+    /// Forgets the rows and takes a new header and unit system (a restart).
+    pub fn reset(&mut self, header: &[String], units: solver::units::UnitSystem) {
         self.header = header.to_vec();
+        self.units = units;
         self.rows.clear();
     }
 
@@ -33,15 +36,17 @@ impl History {
 
     /// `[time in ms, column * scale]` points of column `name`.
     pub fn series(&self, name: &str, scale: f64) -> Vec<[f64; 2]> {
+        let ms = self.units.table().time.si * 1e3;
         match self.column(name) {
-            Some(c) => self.rows.iter().map(|r| [r[0] * 1e3, r[c] * scale]).collect(),
+            Some(c) => self.rows.iter().map(|r| [r[0] * ms, r[c] * scale]).collect(),
             None => Vec::new(),
         }
     }
 
     /// The rows as CSV text (header line, then one line per row, full precision).
     pub fn to_csv(&self) -> String {
-        let mut s = self.header.join(",");
+        let mut s = solver::io::units_comment(self.units);
+        s.push_str(&self.header.join(","));
         s.push('\n');
         for r in &self.rows {
             let line: Vec<String> = r.iter().map(|v| format!("{v:e}")).collect();
@@ -59,7 +64,7 @@ mod tests {
     #[test]
     fn rows_keep_time_order_and_series_scale_to_milliseconds() {
         let mut h = History::default();
-        h.reset(&["time".into(), "f".into()]);
+        h.reset(&["time".into(), "f".into()], solver::units::UnitSystem::Si);
         h.extend([vec![0.0, 1.0], vec![1e-3, 2.0], vec![1e-3, 9.0], vec![2e-3, 3.0]]);
         assert_eq!(h.series("f", 0.5), vec![[0.0, 0.5], [1.0, 1.0], [2.0, 1.5]]);
         assert!(h.series("missing", 1.0).is_empty());

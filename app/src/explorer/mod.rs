@@ -333,7 +333,7 @@ impl Explorer {
                 }
             }
             if u.restarted {
-                self.history.reset(&u.frame.topology.history_header);
+                self.history.reset(&u.frame.topology.history_header, u.frame.topology.units);
             }
             self.history.extend(u.rows);
             self.frame = Some(u.frame);
@@ -538,9 +538,11 @@ impl Explorer {
                 } else {
                     "paused"
                 };
-                ui.label(format!("{state}  t = {:.3} / {:.1} ms", f.time * 1e3, s.end_time * 1e3));
+                let units = f.topology.units.table();
+                let ms = units.time.si * 1e3;
+                ui.label(format!("{state}  t = {:.3} / {:.1} ms", f.time * ms, s.end_time * ms));
                 ui.separator();
-                ui.label(format!("dt = {:.3e} s", f.dt));
+                ui.label(format!("dt = {:.3e} {}", f.dt, units.time.symbol));
                 ui.separator();
                 ui.label(match &self.driver {
                     Driver::Inline { budget: Budget::Steps(n), .. } => format!("{n} steps/frame"),
@@ -552,10 +554,11 @@ impl Explorer {
                 ui.label(format!("{} enriched, {} particles", f.enriched_elements(), f.particles.reference.len()));
                 ui.separator();
                 ui.label(format!(
-                    "{} cracks, {} triangles, {} m^2",
+                    "{} cracks, {} triangles, {} {}",
                     f.cracks.len(),
                     f.crack_triangles(),
-                    three_digits(f.crack_area)
+                    three_digits(f.crack_area),
+                    units.area.symbol
                 ));
                 if !matches!(self.driver, Driver::Inline { budget: Budget::Steps(_), .. }) {
                     ui.separator();

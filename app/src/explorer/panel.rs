@@ -119,11 +119,24 @@ impl Explorer {
         let p = &mut self.params;
         ui.label("Particles per axis (restart)");
         ui.add(Slider::new(&mut p.particles_per_axis, 2..=6).clamping(SliderClamping::Edits));
+        // Ranges are those of steel-like metals (50 to 1000 MPa, 0.1 to 50 m/s),
+        // shown in the scenario's units.
+        let units = p.units.table();
+        let (stress_symbol, shown_per_unit) = super::params::stress_display(p.units);
+        let per_pa = shown_per_unit / units.stress.si;
         ui.label("Yield stress (restart)");
-        ui.add(Slider::new(&mut p.yield_stress_mpa, 50.0..=1000.0).suffix(" MPa").clamping(SliderClamping::Edits));
+        let mut shown = p.yield_stress * shown_per_unit;
+        let slider = Slider::new(&mut shown, 50e6 * per_pa..=1000e6 * per_pa).suffix(format!(" {stress_symbol}"));
+        if ui.add(slider.clamping(SliderClamping::Edits)).changed() {
+            p.yield_stress = shown / shown_per_unit;
+        }
         ui.label("Loading velocity (restart)");
+        let per_mps = 1.0 / units.velocity.si;
         ui.add(
-            Slider::new(&mut p.velocity, 0.1..=50.0).logarithmic(true).suffix(" m/s").clamping(SliderClamping::Edits),
+            Slider::new(&mut p.velocity, 0.1 * per_mps..=50.0 * per_mps)
+                .logarithmic(true)
+                .suffix(format!(" {}", units.velocity.symbol))
+                .clamping(SliderClamping::Edits),
         );
         ui.label("Mesh resolution (restart)");
         match &mut p.resolution {

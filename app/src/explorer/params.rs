@@ -25,12 +25,22 @@ pub struct Params {
     pub max_kink_deg: f64,
     /// Particles per axis of an enriched element (2 to 6).
     pub particles_per_axis: usize,
-    /// Initial yield stress (MPa).
-    pub yield_stress_mpa: f64,
-    /// Loading speed (m/s): the magnitude of every non-zero prescribed velocity.
+    /// Initial yield stress, in the scenario's stress unit.
+    pub yield_stress: f64,
+    /// Loading speed, in the scenario's velocity unit: the magnitude of every
+    /// non-zero prescribed velocity.
     pub velocity: f64,
+    /// The scenario's unit system (what the panel labels its values in).
+    pub units: solver::units::UnitSystem,
     /// Mesh resolution.
     pub resolution: Resolution,
+}
+
+/// How the panel shows a stress: MPa for SI (a yield stress in Pa has too many
+/// digits), the system's own unit otherwise. `(symbol, displayed per scenario unit)`.
+pub fn stress_display(units: solver::units::UnitSystem) -> (&'static str, f64) {
+    let t = units.table();
+    if t.stress.si == 1.0 { ("MPa", 1e-6) } else { (t.stress.symbol, 1.0) }
 }
 
 impl Params {
@@ -47,8 +57,9 @@ impl Params {
             crack_threshold: sc.crack.threshold,
             max_kink_deg: sc.crack.max_kink_deg,
             particles_per_axis: sc.enrichment.particles_per_axis,
-            yield_stress_mpa: sc.material.yield_stress / 1e6,
+            yield_stress: sc.material.yield_stress,
             velocity,
+            units: sc.units,
             resolution: match &sc.mesh.spec {
                 MeshSpec::Block(_) | MeshSpec::NotchedPlate(_) => Resolution::Factor(1),
                 MeshSpec::JointedBars(b) => Resolution::BarsK(b.k),
@@ -61,7 +72,7 @@ impl Params {
     /// thresholds and the kink limit).
     pub fn needs_restart(&self, applied: &Params) -> bool {
         self.particles_per_axis != applied.particles_per_axis
-            || self.yield_stress_mpa != applied.yield_stress_mpa
+            || self.yield_stress != applied.yield_stress
             || self.velocity != applied.velocity
             || self.resolution != applied.resolution
     }
@@ -73,7 +84,7 @@ impl Params {
             format!("crack.threshold={:e}", self.crack_threshold),
             format!("crack.max_kink_deg={:e}", self.max_kink_deg),
             format!("enrichment.particles_per_axis={}", self.particles_per_axis),
-            format!("material.yield_stress={:e}", self.yield_stress_mpa * 1e6),
+            format!("material.yield_stress={:e}", self.yield_stress),
         ];
         for (i, b) in base.boundary.iter().enumerate() {
             if b.kind == BoundaryKind::Velocity && b.velocity != 0.0 {

@@ -1,17 +1,19 @@
-//! Live plots (egui_plot): reaction forces and energies against time, in units
-//! chosen from the magnitudes (N, kN, MN, GN; J, kJ, MJ, GJ).
+//! Live plots (egui_plot): reaction forces and energies against time, converted
+//! from the scenario's unit system to SI and shown with the prefix that suits
+//! their magnitude (mN to GN; mJ to GJ).
 
 use super::history::History;
 use egui_plot::{Legend, Line, Plot};
 
-/// The SI prefix that puts `max_abs` between 1 and 1000: `(scale, prefix)`.
+/// The SI prefix that puts `max_abs` between 1 and 1000 (milli to giga):
+/// `(scale, prefix)`.
 pub fn unit_scale(max_abs: f64) -> (f64, &'static str) {
-    for (e, p) in [(9, "G"), (6, "M"), (3, "k")] {
+    for (e, p) in [(9, "G"), (6, "M"), (3, "k"), (0, "")] {
         if max_abs >= 10f64.powi(e) {
             return (10f64.powi(-e), p);
         }
     }
-    (1.0, "")
+    if max_abs > 0.0 { (1e3, "m") } else { (1.0, "") }
 }
 
 fn max_abs(history: &History, names: &[&str]) -> f64 {
@@ -23,9 +25,12 @@ fn max_abs(history: &History, names: &[&str]) -> f64 {
 pub fn show(ui: &mut egui::Ui, history: &History, reactions: &[(String, String)], height: f32) {
     let width = (ui.available_width() - 8.0) / 2.0;
     let columns: Vec<&str> = reactions.iter().map(|(_, c)| c.as_str()).collect();
-    let (fs, fp) = unit_scale(max_abs(history, &columns));
+    let units = history.units.table();
+    let (fs, fp) = unit_scale(max_abs(history, &columns) * units.force.si);
+    let fs = fs * units.force.si;
     let energies = [("kinetic_energy", "kinetic"), ("internal_energy", "internal"), ("external_work", "external work")];
-    let (es, ep) = unit_scale(max_abs(history, &energies.map(|e| e.0)));
+    let (es, ep) = unit_scale(max_abs(history, &energies.map(|e| e.0)) * units.energy.si);
+    let es = es * units.energy.si;
     let forces: Vec<(String, Vec<[f64; 2]>)> = reactions
         .iter()
         .map(|(set, c)| (format!("{set} {}", c.rsplit('_').next().unwrap_or("")), history.series(c, fs)))
@@ -58,7 +63,9 @@ fn plot(ui: &mut egui::Ui, id: &str, title: &str, size: [f32; 2], lines: Vec<(St
 mod tests {
     #[test]
     fn units_put_the_largest_value_between_one_and_a_thousand() {
-        assert_eq!(super::unit_scale(0.5), (1.0, ""));
+        assert_eq!(super::unit_scale(0.5), (1e3, "m"));
+        assert_eq!(super::unit_scale(5.0), (1.0, ""));
+        assert_eq!(super::unit_scale(0.0), (1.0, ""));
         assert_eq!(super::unit_scale(2.5e4), (1e-3, "k"));
         assert_eq!(super::unit_scale(7.0e7), (1e-6, "M"));
         assert_eq!(super::unit_scale(1.0e9), (1e-9, "G"));

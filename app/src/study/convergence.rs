@@ -116,7 +116,7 @@ fn interpolate(s: &[(f64, f64)], t: f64) -> f64 {
 /// `(time, reaction_right_end_x)` of a history file.
 fn read_force(path: &Path) -> anyhow::Result<Vec<(f64, f64)>> {
     let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let mut lines = text.lines();
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
     let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
     let col = header
         .iter()

@@ -87,6 +87,7 @@ impl Simulation {
             }
         }
         candidates.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        order_near_ties_by_element(&mut candidates, |c| (c.0, c.1));
         for (_, e, xd, sigma, f) in candidates {
             if self.near_a_crack(e, INITIATION_SPACING) {
                 continue;
@@ -526,4 +527,36 @@ pub fn stencil_displacement(weights: &[(u32, f64)], u: &[Vec3]) -> Vec3 {
         d = math::add(d, math::scale(u[node as usize], w));
     }
     d
+}
+
+/// Relative difference below which two damages count as equal: the mirror
+/// elements of a symmetric body (the plate's two layers) differ by round-off
+/// only, and round-off must not pick the crack (a run in mm would pick the
+/// other one than in m).
+pub(crate) const DAMAGE_TIE: f64 = 1e-9;
+
+/// Reorders `items`, sorted by decreasing damage, so that runs of damages
+/// within [`DAMAGE_TIE`] (relative) of the run's first are in element order.
+/// `key` gives an item's damage and element.
+pub(crate) fn order_near_ties_by_element<T>(items: &mut [T], key: impl Fn(&T) -> (f64, usize)) {
+    let mut start = 0;
+    while start < items.len() {
+        let lead = key(&items[start]).0;
+        let mut end = start + 1;
+        while end < items.len() && (lead - key(&items[end]).0) <= DAMAGE_TIE * lead.abs() {
+            end += 1;
+        }
+        items[start..end].sort_by_key(|x| key(x).1);
+        start = end;
+    }
+}
+
+#[cfg(test)]
+mod tie_tests {
+    #[test]
+    fn near_ties_go_by_element_and_real_differences_by_damage() {
+        let mut v = vec![(0.005 * (1.0 + 1e-12), 7usize), (0.005, 3), (0.0049, 1), (0.0049 * (1.0 - 1e-12), 0)];
+        super::order_near_ties_by_element(&mut v, |x| *x);
+        assert_eq!(v.iter().map(|x| x.1).collect::<Vec<_>>(), [3, 7, 0, 1]);
+    }
 }

@@ -6,6 +6,12 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
+/// The first line of a history CSV: `# units: SI (length m, time s, ...)`.
+/// Readers skip lines that start with `#` (pandas: `comment="#"`).
+pub fn units_comment(units: crate::units::UnitSystem) -> String {
+    format!("# units: {}\n", units.describe())
+}
+
 /// Writes the history table.
 pub struct HistoryWriter {
     out: Option<BufWriter<File>>,
@@ -15,10 +21,11 @@ pub struct HistoryWriter {
 }
 
 impl HistoryWriter {
-    /// Creates the file and writes the header.
-    pub fn create(path: &Path, header: &[String]) -> std::io::Result<Self> {
+    /// Creates the file and writes the units comment and the header.
+    pub fn create(path: &Path, header: &[String], units: crate::units::UnitSystem) -> std::io::Result<Self> {
         let tmp = path.with_extension("csv.tmp");
         let mut out = BufWriter::new(File::create(&tmp)?);
+        write!(out, "{}", units_comment(units))?;
         writeln!(out, "{}", header.join(","))?;
         Ok(HistoryWriter { out: Some(out), tmp, path: path.to_path_buf(), columns: header.len() })
     }

@@ -8,7 +8,7 @@ mod nodes_csv;
 mod raw_mesh;
 mod vtk;
 
-pub use history::HistoryWriter;
+pub use history::{HistoryWriter, units_comment};
 pub use inp::read_inp;
 pub use kfile::read_kfile;
 pub use nodes_csv::{MAX_CSV_NODES, read_nodes_csv};

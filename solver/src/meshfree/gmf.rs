@@ -108,6 +108,22 @@ const MAX_STALLS: usize = 3;
 /// (inside it lambda converges; a point at 1/1000 of the set's size from a hull
 /// face needs about 1000).
 const HULL_LIMIT: f64 = 2.0e3;
+
+/// Distance from the hull's boundary, relative to the node set's size, within
+/// which a point may count as on the boundary (Shepard functions). No point
+/// farther inside can pass the certificate (for any direction some node lies
+/// that far ahead). For a point on a face, Newton's direction aligns with the
+/// face normal to about 1e-6 within a few steps and then no better than 1e-9
+/// (round-off); 1e-9 left the outcome to round-off (the plate in mm and in m
+/// differed), 1e-6 decides at the same early step in both.
+const HULL_TOUCH: f64 = 1e-6;
+
+/// Smallest residual, relative to the node set's size, at which the hull
+/// certificate is tested: below it the direction `-R / |R|` is round-off (a
+/// point 1.3e-6 inside a face passed the certificate at 2e-12 in mm but not in
+/// m, where Newton converged instead). Outside the hull the residual stays above
+/// the distance to it, so outside points are still caught.
+const CERTIFICATE_RESIDUAL: f64 = 1e-8;
 /// Longest Newton step in `|d lambda| * node-set size`; with `MAX_ITERATIONS`
 /// steps lambda can reach twice `HULL_LIMIT`.
 const TRUST: f64 = 20.0;
@@ -210,11 +226,17 @@ pub fn gmf(nodes: &[Vec3], x: Vec3, prior: Prior) -> Result<Gmf, GmfError> {
             break h;
         }
         let inv = math::inverse(&h).map(|(m, _)| m);
-        // Certificate of a point outside the hull: every node lies behind the plane
-        // through x normal to -R (R points from x into the nodes' hull).
+        // Certificate of a point outside the hull, or on its boundary: every node
+        // lies behind the plane through x normal to -R (R points from x into the
+        // nodes' hull), to within HULL_TOUCH. A point on a face (a particle in the
+        // row a crack hides the far side of) is decided here, well above
+        // round-off, and not by a race between this test and the residual's
+        // convergence, which round-off decided (a run in mm went one way, in m
+        // the other).
         let d = math::scale(r, -1.0 / res);
         if iterations > 0
-            && y.iter().zip(&wg).filter(|(_, (w, _))| *w > 0.0).all(|(v, _)| math::dot(*v, d) <= 1e-12 * scale)
+            && res > CERTIFICATE_RESIDUAL * scale
+            && y.iter().zip(&wg).filter(|(_, (w, _))| *w > 0.0).all(|(v, _)| math::dot(*v, d) <= HULL_TOUCH * scale)
         {
             return Ok(shepard(&y, &wg, active, iterations));
         }

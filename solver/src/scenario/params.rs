@@ -16,8 +16,11 @@ pub struct Scenario {
     /// What the scenario models and where its numbers come from.
     #[serde(default)]
     pub description: String,
-    /// The unit system of every number, e.g. `"SI (m, kg, s, Pa)"`.
-    pub units: String,
+    /// The consistent unit system every number is in: `"SI"` (default),
+    /// `"mm-t-s"`, `"mm-ms-kg"` or `"mm-ms-g"` ([`crate::units`]). The solver is
+    /// unit-free; labels, defaults and the plausibility check follow this.
+    #[serde(default)]
+    pub units: crate::units::UnitSystem,
     /// The mesh: a generator with its parameters, or a file, and an optional jitter.
     pub mesh: MeshSection,
     /// The material.

@@ -1,0 +1,172 @@
+//! Unit systems: a scenario and its exact twin in another consistent unit system
+//! (every length, time, mass-derived value converted) are the same run. Times,
+//! forces, energies and crack areas agree after conversion, step by step,
+//! through enrichment and cracking; the counts agree exactly.
+
+use solver::Simulation;
+use solver::units::UnitSystem;
+
+/// The twin of an SI scenario text in `to`: every dimensional value converted.
+fn twin(si_text: &str, to: UnitSystem) -> String {
+    let t = to.table();
+    let mut doc: toml::Table = toml::from_str(si_text).expect("SI scenario");
+    doc.insert("units".into(), toml::Value::String(to.name().into()));
+    let scale = |v: &mut toml::Value, f: f64| match v {
+        toml::Value::Float(x) => *x /= f,
+        toml::Value::Integer(i) => *v = toml::Value::Float(*i as f64 / f),
+        toml::Value::Array(a) => {
+            for x in a {
+                match x {
+                    toml::Value::Float(y) => *y /= f,
+                    toml::Value::Integer(i) => *x = toml::Value::Float(*i as f64 / f),
+                    other => panic!("not a number: {other}"),
+                }
+            }
+        }
+        other => panic!("not a number: {other}"),
+    };
+    if let Some(mesh) = doc.get_mut("mesh").and_then(toml::Value::as_table_mut) {
+        for key in
+            ["width", "height", "thickness", "top_length", "bottom_length", "section", "overlap", "size", "origin"]
+        {
+            if let Some(v) = mesh.get_mut(key) {
+                scale(v, t.length.si);
+            }
+        }
+    }
+    if let Some(m) = doc.get_mut("material").and_then(toml::Value::as_table_mut) {
+        for key in ["youngs_modulus", "yield_stress", "hardening_modulus"] {
+            if let Some(v) = m.get_mut(key) {
+                scale(v, t.stress.si);
+            }
+        }
+        scale(m.get_mut("density").expect("density"), t.density.si);
+    }
+    if let Some(bcs) = doc.get_mut("boundary").and_then(toml::Value::as_array_mut) {
+        for bc in bcs {
+            let bc = bc.as_table_mut().expect("boundary table");
+            if let Some(v) = bc.get_mut("velocity") {
+                scale(v, t.velocity.si);
+            }
+            if let Some(v) = bc.get_mut("ramp_time") {
+                scale(v, t.time.si);
+            }
+        }
+    }
+    for (section, key, f) in
+        [("time", "end_time", t.time.si), ("output", "interval", t.time.si), ("crack", "max_speed", t.velocity.si)]
+    {
+        if let Some(v) = doc.get_mut(section).and_then(toml::Value::as_table_mut).and_then(|s| s.get_mut(key)) {
+            scale(v, f);
+        }
+    }
+    toml::to_string(&doc).expect("twin text")
+}
+
+/// Every `every` steps and at the end: the history row, in SI.
+fn history_in_si(text: &str, every: u64) -> (Vec<String>, Vec<Vec<f64>>) {
+    let loaded = solver::scenario::from_text(text, "twin".into(), None, &[]).expect("loads");
+    let units = loaded.scenario.units.table();
+    let mut sim = Simulation::new(&loaded, Some(2)).expect("builds");
+    let header = solver::history_header(&sim);
+    let factor: Vec<f64> = header
+        .iter()
+        .map(|h| match h.as_str() {
+            "time" | "dt" => units.time.si,
+            "kinetic_energy" | "internal_energy" | "external_work" => units.energy.si,
+            "crack_area" => units.area.si,
+            "tip_speed" => units.velocity.si,
+            h if h.starts_with("reaction_") => units.force.si,
+            _ => 1.0, // counts, plastic strain, step
+        })
+        .collect();
+    let si = |row: Vec<f64>| row.iter().zip(&factor).map(|(v, f)| v * f).collect::<Vec<f64>>();
+    let mut rows = vec![si(solver::history_values(&sim))];
+    while sim.state.time < sim.model.end_time {
+        sim.step().expect("steps");
+        if sim.state.step.is_multiple_of(every) || sim.state.time >= sim.model.end_time {
+            rows.push(si(solver::history_values(&sim)));
+        }
+    }
+    (header, rows)
+}
+
+/// The largest magnitude column `c` is compared against: its own peak, or for a
+/// reaction component the peak of every reaction (a transverse component is
+/// round-off of the loaded one).
+fn peak(h: &(Vec<String>, Vec<Vec<f64>>), c: usize) -> f64 {
+    let of = |c: usize| h.1.iter().map(|r| r[c].abs()).fold(0.0, f64::max);
+    let p = if h.0[c].starts_with("reaction_") {
+        (0..h.0.len()).filter(|&k| h.0[k].starts_with("reaction_")).map(of).fold(0.0, f64::max)
+    } else {
+        of(c)
+    };
+    p.max(f64::MIN_POSITIVE)
+}
+
+/// Compares two SI histories column by column, relative to [`peak`].
+fn assert_same_run(name: &str, a: &(Vec<String>, Vec<Vec<f64>>), b: &(Vec<String>, Vec<Vec<f64>>), tol: f64) {
+    assert_eq!(a.0, b.0, "{name}: same columns");
+    assert_eq!(a.1.len(), b.1.len(), "{name}: same number of steps");
+    let mut worst = (0.0f64, String::new());
+    for (c, col) in a.0.iter().enumerate() {
+        let peak = peak(a, c);
+        for (i, (ra, rb)) in a.1.iter().zip(&b.1).enumerate() {
+            let d = (ra[c] - rb[c]).abs() / peak;
+            if d > worst.0 {
+                worst = (d, format!("{col} at row {i} (t = {:.6e} s): {:e} vs {:e}", ra[0], ra[c], rb[c]));
+            }
+        }
+    }
+    // Where the runs part: the first row with a difference above 1e-12.
+    for (i, (ra, rb)) in a.1.iter().zip(&b.1).enumerate() {
+        let d =
+            a.0.iter()
+                .enumerate()
+                .map(|(c, col)| {
+                    let peak = peak(a, c);
+                    ((ra[c] - rb[c]).abs() / peak, col)
+                })
+                .fold((0.0, &a.0[0]), |m, x| if x.0 > m.0 { x } else { m });
+        if d.0 > 1e-12 {
+            eprintln!("{name}: first difference above 1e-12 at row {i} (t = {:.6e} s): {:.2e} in {}", ra[0], d.0, d.1);
+            break;
+        }
+    }
+    eprintln!("{name}: {} rows, largest difference {:.2e} of the column's peak: {}", a.1.len(), worst.0, worst.1);
+    assert!(worst.0 <= tol, "{name}: {}", worst.1);
+}
+
+/// The plate to 36 ms: through its first enrichment (28.0 ms), both cracks'
+/// initiation (28.35 ms) and 8 ms of growth. At 36.2 ms a particle that sees 5
+/// nodes lying in one plane not along an axis takes another path through the
+/// GMF Newton iteration in mm than in m (its Hessian is singular in the plane's
+/// normal, so the step there is round-off), and the runs part: ARCHITECTURE.md,
+/// "Scale invariance".
+#[test]
+fn the_plate_in_mm_t_s_is_the_plate_in_si() {
+    let si = solver::scenario::builtin_text("notched_plate").expect("built-in");
+    let si = &si.replace("end_time = 0.07", "end_time = 0.036");
+    assert!(si.contains("end_time = 0.036"), "the plate's end time is where the test expects it");
+    let mm = twin(si, UnitSystem::MmTS);
+    assert!(mm.contains("youngs_modulus = 190000.0") && mm.contains("width = 135000.0"), "{mm}");
+    let a = history_in_si(si, 20);
+    let b = history_in_si(&mm, 20);
+    let crack_col = a.0.iter().position(|h| h == "crack_area").expect("crack_area");
+    assert!(a.1.last().expect("rows")[crack_col] > 200.0, "the plate cracks (m^2)");
+    assert_same_run("plate SI vs mm-t-s", &a, &b, 1e-9);
+}
+
+#[test]
+fn the_jointed_bars_in_mm_ms_kg_are_the_bars_in_si() {
+    let si = solver::scenario::builtin_text("jointed_bars").expect("built-in");
+    // To 4 ms: both bars have cracked through (docs/VALIDATION.md).
+    let si = &si.replace("end_time = 0.01", "end_time = 0.004");
+    assert!(si.contains("end_time = 0.004"), "the bars' end time is where the test expects it");
+    let mm = twin(si, UnitSystem::MmMsKg);
+    let a = history_in_si(si, 50);
+    let b = history_in_si(&mm, 50);
+    let cracks = a.0.iter().position(|h| h == "cracks").expect("cracks");
+    assert!(a.1.last().expect("rows")[cracks] >= 2.0, "both bars crack");
+    assert_same_run("bars SI vs mm-ms-kg", &a, &b, 1e-9);
+}
