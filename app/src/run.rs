@@ -63,6 +63,9 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
     // Only now that the inputs are good: no empty output folder for a bad scenario.
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create output folder {}", out.display()))?;
     let sc = &loaded.scenario;
+    for w in sc.warnings() {
+        eprintln!("warning: {}: {w}", loaded.origin);
+    }
     let end = sc.time.end_time;
     let interval = sc.frame_interval();
     if !args.quiet {

@@ -25,6 +25,7 @@ pub(crate) fn write(
             "name": loaded.scenario.name,
             "units": loaded.scenario.units,
             "unit_table": loaded.scenario.units.table(),
+            "warnings": loaded.scenario.warnings(),
             "parameters": loaded.scenario,
             "text": loaded.text,
         },

@@ -2,7 +2,7 @@
 //! commands reach the solver (inline and over the solver thread), a restart with
 //! new parameters takes effect, errors come back as messages.
 
-use egui_kittest::kittest::Queryable;
+use egui_kittest::kittest::{NodeT, Queryable};
 use solver::{Frame, FrameBuilder, Simulation, history_values};
 use spgcrack::explorer::{Driver, Explorer, Params};
 use spgcrack::session::{Budget, Command, Session, Source, Update};
@@ -406,4 +406,39 @@ fn turning_the_kink_limit_while_running_changes_the_crack_path() {
     );
     assert_ne!(cut(&a), cut(&b), "the crack paths should differ");
     assert!(merged(&a) < 0.05, "with the default limit the cracks link by 50 ms");
+}
+
+#[test]
+fn a_mm_t_s_scenario_is_shown_in_its_own_units() {
+    // A 10 mm steel cube in mm-t-s: E 190000 MPa, 7.85e-9 t/mm^3, pulled at
+    // 5000 mm/s; kinetic energy of order 10 mJ.
+    let text = "name = \"mm cube\"\nunits = \"mm-t-s\"\n[mesh]\ngenerator = \"block\"\nsize = [10.0, 10.0, 10.0]\ncells = [4, 4, 4]\n\
+                [material]\nyoungs_modulus = 190000.0\npoisson_ratio = 0.3\ndensity = 7.85e-9\nyield_stress = 250.0\nhardening_modulus = 100.0\n\
+                [[boundary]]\nset = \"xmin\"\nkind = \"fixed\"\ncomponents = [\"x\"]\n\
+                [[boundary]]\nset = \"xmax\"\ncomponents = [\"x\"]\nvelocity = 5000.0\n\
+                [time]\nend_time = 2e-6\n[enrichment]\nenabled = false\n";
+    let source = Source { text: text.into(), origin: "cube.toml".into(), base_dir: None, mesh_text: None };
+    let session = Session::new(&source, &[], Some(1)).expect("builds");
+    let driver = Driver::Inline { session: Box::new(session), budget: Budget::Steps(20) };
+    let explorer = Explorer::new(driver, source, None).expect("explorer");
+    assert_eq!(explorer.notice(), None, "steel in mm-t-s is plausible: no warning");
+    let mut harness =
+        harness_builder().with_size([1200.0, 800.0]).build_ui_state(|ui, a: &mut Explorer| a.ui(ui), explorer);
+    harness.get_by_label("Run").click();
+    for _ in 0..20 {
+        harness.step();
+    }
+    // The panel's sliders hold the scenario's own numbers: 250 MPa and 5000 mm/s.
+    let (stress, shown) = spgcrack::explorer::stress_display(harness.state().params.units);
+    assert_eq!((stress, shown), ("MPa", 1.0));
+    let sliders: Vec<f64> = harness
+        .query_all(egui_kittest::kittest::By::new().role(egui::accesskit::Role::Slider))
+        .filter_map(|n| n.accesskit_node().numeric_value())
+        .collect();
+    assert!(sliders.contains(&250.0) && sliders.contains(&5000.0), "sliders: {sliders:?}");
+    // The plots convert to SI and pick the prefix: millijoules here.
+    harness.get_by_label("Energy (mJ)");
+    let e = harness.state().history.rows.last().expect("rows")
+        [harness.state().history.column("kinetic_energy").expect("KE")];
+    assert!((1.0..1000.0).contains(&e), "kinetic energy {e} mJ");
 }

@@ -138,11 +138,10 @@ fn assert_same_run(name: &str, a: &(Vec<String>, Vec<Vec<f64>>), b: &(Vec<String
 }
 
 /// The plate to 36 ms: through its first enrichment (28.0 ms), both cracks'
-/// initiation (28.35 ms) and 8 ms of growth. At 36.2 ms a particle that sees 5
-/// nodes lying in one plane not along an axis takes another path through the
-/// GMF Newton iteration in mm than in m (its Hessian is singular in the plane's
-/// normal, so the step there is round-off), and the runs part: ARCHITECTURE.md,
-/// "Scale invariance".
+/// initiation (28.35 ms) and 8 ms of growth. At 36.2 ms a particle that is a
+/// vertex of the hull of the 5 nodes it still sees (a crack hides the rest) is
+/// given Shepard functions in mm and converged max-ent ones (nearly Kronecker)
+/// in m, and the runs part: ARCHITECTURE.md, "Scale invariance".
 #[test]
 fn the_plate_in_mm_t_s_is_the_plate_in_si() {
     let si = solver::scenario::builtin_text("notched_plate").expect("built-in");
@@ -169,4 +168,42 @@ fn the_jointed_bars_in_mm_ms_kg_are_the_bars_in_si() {
     let cracks = a.0.iter().position(|h| h == "cracks").expect("cracks");
     assert!(a.1.last().expect("rows")[cracks] >= 2.0, "both bars crack");
     assert_same_run("bars SI vs mm-ms-kg", &a, &b, 1e-9);
+}
+
+#[test]
+fn a_run_echoes_its_unit_table_and_warns_of_a_material_in_other_units() {
+    let out = tests::temp_dir("units-run");
+    // The tension bar's SI numbers declared mm-t-s: E = 190e9 MPa is 1.9e20 Pa.
+    tests::cli(&[
+        "run",
+        "tension_bar",
+        "--set",
+        "units=\"mm-t-s\"",
+        "--end-time",
+        "1e-4",
+        "--out",
+        out.to_str().expect("utf8"),
+        "--quiet",
+        "--vtk-every",
+        "0",
+    ])
+    .expect("runs: a warning is no refusal");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary")).expect("json");
+    let sc = &summary["scenario"];
+    assert_eq!(sc["units"], "mm-t-s");
+    assert_eq!(sc["unit_table"]["stress"]["symbol"], "MPa");
+    assert_eq!(sc["unit_table"]["stress"]["si"], 1e6);
+    assert_eq!(sc["unit_table"]["energy"]["symbol"], "mJ");
+    let warnings = sc["warnings"].as_array().expect("warnings");
+    assert_eq!(warnings.len(), 1);
+    assert!(warnings[0].as_str().expect("text").contains("another unit system"), "{warnings:?}");
+    let history = std::fs::read_to_string(out.join("history.csv")).expect("history");
+    assert!(
+        history.starts_with("# units: mm-t-s (length mm, time s, mass t, force N, stress MPa, energy mJ"),
+        "{history}"
+    );
+    // The SI bar itself has no warning.
+    let si = solver::scenario::load("tension_bar", &[]).expect("built-in");
+    assert!(si.scenario.warnings().is_empty());
 }

@@ -11,7 +11,7 @@ mod plots;
 mod view3d;
 
 pub use history::History;
-pub use params::{Params, Resolution};
+pub use params::{Params, Resolution, stress_display};
 
 use crate::session::{Budget, Command, Session, Source, Status, Update};
 use dialogs::{Pending, Picked, Purpose};
@@ -269,6 +269,9 @@ impl Explorer {
     pub fn open(&mut self, source: Source) {
         match solver::scenario::from_text(&source.text, source.origin.clone(), source.base_dir.clone(), &[]) {
             Ok(l) => {
+                if let Some(w) = l.scenario.warnings().first() {
+                    self.set_notice(format!("warning: {}: {w}", l.origin));
+                }
                 let failed = self.status.as_ref().map_or(0, |s| s.failed_restarts);
                 let old_base = std::mem::replace(&mut self.base, l.scenario);
                 let old_source = std::mem::replace(&mut self.source, source);

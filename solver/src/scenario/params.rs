@@ -425,8 +425,15 @@ impl Scenario {
         Ok(())
     }
 
-    /// The crack-tip speed limit (m/s) in effect: `crack.max_speed`, or the
-    /// material's Rayleigh wave speed.
+    /// What looks wrong without being invalid: a material off by the classic
+    /// factor of 1e3 or more for the scenario's unit system
+    /// ([`crate::units::UnitSystem::plausibility`]). The run goes on.
+    pub fn warnings(&self) -> Vec<String> {
+        self.units.plausibility(self.material.youngs_modulus, self.material.density).into_iter().collect()
+    }
+
+    /// The crack-tip speed limit (velocity unit of the scenario) in effect:
+    /// `crack.max_speed`, or the material's Rayleigh wave speed.
     pub fn crack_speed_limit(&self) -> f64 {
         self.crack.max_speed.unwrap_or_else(|| self.material.rayleigh_wave_speed())
     }
