@@ -68,6 +68,8 @@ mod tests {
         h.extend([vec![0.0, 1.0], vec![1e-3, 2.0], vec![1e-3, 9.0], vec![2e-3, 3.0]]);
         assert_eq!(h.series("f", 0.5), vec![[0.0, 0.5], [1.0, 1.0], [2.0, 1.5]]);
         assert!(h.series("missing", 1.0).is_empty());
-        assert_eq!(h.to_csv(), "time,f\n0e0,1e0\n1e-3,2e0\n2e-3,3e0\n");
+        let units =
+            "# units: SI (length m, time s, mass kg, force N, stress Pa, energy J, velocity m/s, density kg/m^3)\n";
+        assert_eq!(h.to_csv(), format!("{units}time,f\n0e0,1e0\n1e-3,2e0\n2e-3,3e0\n"));
     }
 }
