@@ -16,7 +16,8 @@ import rerun as rr
 def main() -> int:
     rrd, history_path = sys.argv[1], sys.argv[2]
     with open(history_path, newline="") as f:
-        rows = list(csv.DictReader(f))
+        # The first line is the units comment ("# units: SI (...)").
+        rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
     frames = len(rows)
 
     per_entity = defaultdict(int)
