@@ -77,8 +77,10 @@ fn the_plate_after_enrichment() {
 
 #[test]
 fn the_plate_after_cracking() {
-    // Particles off: the crack faces inside the open enriched elements show.
-    let (frame, img) = plate_at(0.030, ViewPreset::Iso, ViewOptions { particles: false, ..ViewOptions::default() });
+    // Particles off: the crack faces inside the open enriched elements show
+    // (at 32 ms: the cracks start in the back layer, z < 7.5, since near-tied
+    // candidates go by element; at 30 ms they hardly show from this side).
+    let (frame, img) = plate_at(0.032, ViewPreset::Iso, ViewOptions { particles: false, ..ViewOptions::default() });
     assert!(frame.crack_triangles() > 0);
     assert!(crack_pixels(&img) > 20, "the crack faces show: {} pixels", crack_pixels(&img));
     egui_kittest::image_snapshot_options(&img, "plate_cracked", &options());
