@@ -23,10 +23,17 @@ fn obj(triangles: &[[Vec3; 3]]) -> String {
     s
 }
 
-fn vtu(path: &Path, triangles: &[[Vec3; 3]], ids: &[f64]) -> std::io::Result<()> {
+fn vtu(path: &Path, units: solver::units::UnitSystem, triangles: &[[Vec3; 3]], ids: &[f64]) -> std::io::Result<()> {
     let points: Vec<Vec3> = triangles.iter().flatten().copied().collect();
     let cells: Vec<[u32; 3]> = (0..triangles.len() as u32).map(|i| [3 * i, 3 * i + 1, 3 * i + 2]).collect();
-    write_vtu(path, &points, Cells::Triangles(&cells), &[], &[Field { name: "crack", components: 1, values: ids }])
+    write_vtu(
+        path,
+        units,
+        &points,
+        Cells::Triangles(&cells),
+        &[],
+        &[Field { name: "crack", components: 1, values: ids }],
+    )
 }
 
 /// Writes the four files into `dir`.
@@ -47,6 +54,6 @@ pub(crate) fn write(dir: &Path, sim: &Simulation) -> std::io::Result<()> {
     }
     write_atomic(&dir.join("cracks_reference.obj"), obj(&reference).as_bytes())?;
     write_atomic(&dir.join("cracks_deformed.obj"), obj(&deformed).as_bytes())?;
-    vtu(&dir.join("cracks_reference.vtu"), &reference, &ref_ids)?;
-    vtu(&dir.join("cracks_deformed.vtu"), &deformed, &def_ids)
+    vtu(&dir.join("cracks_reference.vtu"), sim.model.units, &reference, &ref_ids)?;
+    vtu(&dir.join("cracks_deformed.vtu"), sim.model.units, &deformed, &def_ids)
 }

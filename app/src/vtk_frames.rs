@@ -58,6 +58,7 @@ impl VtkFrames {
         let pname = format!("particles_{frame:05}.vtu");
         write_vtu(
             &self.dir.join(&pname),
+            sim.model.units,
             &pos,
             Cells::Vertices,
             &[
@@ -80,6 +81,7 @@ impl VtkFrames {
         let cname = format!("cracks_{frame:05}.vtu");
         write_vtu(
             &self.dir.join(&cname),
+            sim.model.units,
             &pts,
             Cells::Triangles(&tris),
             &[],
@@ -110,6 +112,7 @@ pub fn write_single(path: &Path, sim: &Simulation) -> std::io::Result<()> {
     let vel: Vec<f64> = sim.state.v.iter().flatten().copied().collect();
     write_vtu(
         path,
+        sim.model.units,
         &sim.positions(),
         Cells::Hex(&sim.model.mesh.elements),
         &[

@@ -184,10 +184,14 @@ fn a_run_echoes_its_unit_table_and_warns_of_a_material_in_other_units() {
         "--out",
         out.to_str().expect("utf8"),
         "--quiet",
-        "--vtk-every",
-        "0",
     ])
     .expect("runs: a warning is no refusal");
+    let vtu = std::fs::read_to_string(out.join("frame_00000.vtu")).expect("a VTK frame");
+    assert!(
+        vtu.lines().nth(1).is_some_and(|l| l.starts_with("<!-- spgcrack, units: mm-t-s (length mm")),
+        "{}",
+        &vtu[..200]
+    );
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary")).expect("json");
     let sc = &summary["scenario"];

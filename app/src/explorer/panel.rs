@@ -119,6 +119,17 @@ impl Explorer {
         let p = &mut self.params;
         ui.label("Particles per axis (restart)");
         ui.add(Slider::new(&mut p.particles_per_axis, 2..=6).clamping(SliderClamping::Edits));
+        // The unit system: a bare .inp or .k deck's numbers do not say theirs.
+        ui.label("Units (restart)");
+        let mut units = p.units;
+        egui::ComboBox::from_id_salt("units").width(110.0).selected_text(units.name()).show_ui(ui, |ui| {
+            for s in solver::units::UnitSystem::ALL {
+                ui.selectable_value(&mut units, s, s.name());
+            }
+        });
+        if units != p.units {
+            p.set_units(units);
+        }
         // Ranges are those of steel-like metals (50 to 1000 MPa, 0.1 to 50 m/s),
         // shown in the scenario's units.
         let units = p.units.table();

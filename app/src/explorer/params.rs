@@ -75,6 +75,7 @@ impl Params {
             || self.yield_stress != applied.yield_stress
             || self.velocity != applied.velocity
             || self.resolution != applied.resolution
+            || self.units != applied.units
     }
 
     /// The overrides that turn `base` (the scenario as loaded) into these parameters.
@@ -90,6 +91,9 @@ impl Params {
             if b.kind == BoundaryKind::Velocity && b.velocity != 0.0 {
                 o.push(format!("boundary.{i}.velocity={:e}", b.velocity.signum() * self.velocity));
             }
+        }
+        if self.units != base.units {
+            o.extend(unit_overrides(base, self.units));
         }
         let list = |v: &[usize]| format!("[{}]", v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", "));
         match (&base.mesh.spec, self.resolution) {
@@ -110,6 +114,55 @@ impl Params {
     }
 }
 
+/// The overrides that put `base` into the unit system `to` (the same physics;
+/// a mesh file's coordinates are read in `to`): `Scenario::in_units` as `--set`s.
+/// The panel's own values (yield stress, velocity) come from the panel.
+fn unit_overrides(base: &Scenario, to: solver::units::UnitSystem) -> Vec<String> {
+    let c = base.in_units(to);
+    let mut o = vec![
+        format!("units=\"{}\"", to.name()),
+        format!("material.youngs_modulus={:e}", c.material.youngs_modulus),
+        format!("material.hardening_modulus={:e}", c.material.hardening_modulus),
+        format!("material.density={:e}", c.material.density),
+        format!("time.end_time={:e}", c.time.end_time),
+        format!("output.interval={:e}", c.output.interval),
+    ];
+    for (i, b) in c.boundary.iter().enumerate() {
+        o.push(format!("boundary.{i}.ramp_time={:e}", b.ramp_time));
+    }
+    if let Some(v) = c.crack.max_speed {
+        o.push(format!("crack.max_speed={v:e}"));
+    }
+    let xs = |v: [f64; 3]| format!("[{:e}, {:e}, {:e}]", v[0], v[1], v[2]);
+    match &c.mesh.spec {
+        MeshSpec::Block(m) => o.extend([format!("mesh.size={}", xs(m.size)), format!("mesh.origin={}", xs(m.origin))]),
+        MeshSpec::NotchedPlate(m) => o.extend([
+            format!("mesh.width={:e}", m.width),
+            format!("mesh.height={:e}", m.height),
+            format!("mesh.thickness={:e}", m.thickness),
+        ]),
+        MeshSpec::JointedBars(m) => o.extend([
+            format!("mesh.top_length={:e}", m.top_length),
+            format!("mesh.bottom_length={:e}", m.bottom_length),
+            format!("mesh.section={:e}", m.section),
+            format!("mesh.overlap={:e}", m.overlap),
+        ]),
+        MeshSpec::File { .. } => {}
+    }
+    o
+}
+
+impl Params {
+    /// Switches the panel to the unit system `to`, converting its yield stress
+    /// and velocity so that they mean the same.
+    pub fn set_units(&mut self, to: solver::units::UnitSystem) {
+        let (a, b) = (self.units.table(), to.table());
+        self.yield_stress *= a.stress.si / b.stress.si;
+        self.velocity *= a.velocity.si / b.velocity.si;
+        self.units = to;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -127,6 +180,32 @@ mod tests {
                 .expect("valid overrides");
             assert_eq!(again.scenario, l.scenario, "{name}");
         }
+    }
+
+    #[test]
+    fn switching_units_in_the_panel_gives_the_same_physics() {
+        let l = plate();
+        let mut p = Params::of(&l.scenario);
+        p.set_units(solver::units::UnitSystem::MmTS);
+        assert!(p.needs_restart(&Params::of(&l.scenario)));
+        let s = solver::scenario::from_text(&l.text, l.origin.clone(), None, &p.overrides(&l.scenario))
+            .expect("valid")
+            .scenario;
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs());
+        assert_eq!(s.units, solver::units::UnitSystem::MmTS);
+        assert!(close(s.material.yield_stress, 250.0) && close(s.material.youngs_modulus, 190e3));
+        assert!(close(s.material.density, 7.85e-9));
+        assert!(close(s.boundary[1].velocity, 5000.0) && close(s.time.end_time, 0.07));
+        match s.mesh.spec {
+            MeshSpec::NotchedPlate(m) => assert!(close(m.width, 135e3) && close(m.thickness, 15e3)),
+            other => panic!("{other:?}"),
+        }
+        // Back to SI: the scenario as loaded.
+        p.set_units(solver::units::UnitSystem::Si);
+        let back = solver::scenario::from_text(&l.text, l.origin.clone(), None, &p.overrides(&l.scenario))
+            .expect("valid")
+            .scenario;
+        assert!(close(back.material.yield_stress, 250e6) && back.units == solver::units::UnitSystem::Si);
     }
 
     #[test]

@@ -42,9 +42,11 @@ fn data_array(out: &mut String, f: &Field) {
     out.push_str("</DataArray>\n");
 }
 
-/// Writes one `.vtu` file.
+/// Writes one `.vtu` file; a comment after the XML declaration names the unit
+/// system of its coordinates and fields (VTK itself has no units).
 pub fn write_vtu(
     path: &Path,
+    units: crate::units::UnitSystem,
     points: &[Vec3],
     cells: Cells,
     point_data: &[Field],
@@ -56,7 +58,9 @@ pub fn write_vtu(
         Cells::Triangles(t) => (t.len(), 3, 5),
     };
     let mut s = String::with_capacity(64 * (points.len() + n_cells));
-    s.push_str("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<UnstructuredGrid>\n");
+    s.push_str("<?xml version=\"1.0\"?>\n");
+    let _ = writeln!(s, "<!-- spgcrack, units: {} -->", units.describe());
+    s.push_str("<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<UnstructuredGrid>\n");
     let _ = writeln!(s, "<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">", points.len(), n_cells);
     s.push_str("<Points>\n");
     let flat: Vec<f64> = points.iter().flatten().copied().collect();

@@ -425,6 +425,53 @@ impl Scenario {
         Ok(())
     }
 
+    /// The same physical scenario with its numbers in the unit system `to`:
+    /// moduli, density, velocities, times, lengths of a generated mesh and the
+    /// crack-speed limit converted. A mesh file's coordinates are not touched:
+    /// they are read in `to` (what choosing the units of a bare deck means).
+    pub fn in_units(&self, to: crate::units::UnitSystem) -> Scenario {
+        let (a, b) = (self.units.table(), to.table());
+        let stress = a.stress.si / b.stress.si;
+        let length = a.length.si / b.length.si;
+        let time = a.time.si / b.time.si;
+        let velocity = a.velocity.si / b.velocity.si;
+        let mut s = self.clone();
+        s.units = to;
+        let m = &mut s.material;
+        m.youngs_modulus *= stress;
+        m.yield_stress *= stress;
+        m.hardening_modulus *= stress;
+        m.density *= a.density.si / b.density.si;
+        for bc in &mut s.boundary {
+            bc.velocity *= velocity;
+            bc.ramp_time *= time;
+        }
+        s.time.end_time *= time;
+        s.output.interval *= time;
+        if let Some(v) = &mut s.crack.max_speed {
+            *v *= velocity;
+        }
+        match &mut s.mesh.spec {
+            MeshSpec::Block(p) => {
+                p.size = p.size.map(|x| x * length);
+                p.origin = p.origin.map(|x| x * length);
+            }
+            MeshSpec::NotchedPlate(p) => {
+                p.width *= length;
+                p.height *= length;
+                p.thickness *= length;
+            }
+            MeshSpec::JointedBars(p) => {
+                p.top_length *= length;
+                p.bottom_length *= length;
+                p.section *= length;
+                p.overlap *= length;
+            }
+            MeshSpec::File { .. } => {}
+        }
+        s
+    }
+
     /// What looks wrong without being invalid: a material off by the classic
     /// factor of 1e3 or more for the scenario's unit system
     /// ([`crate::units::UnitSystem::plausibility`]). The run goes on.
