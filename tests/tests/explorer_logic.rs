@@ -294,14 +294,20 @@ fn opening_a_file_restarts_on_it_and_a_wrong_file_says_why() {
     assert!(harness.state().notice().expect("a notice").contains("cannot read"));
 }
 
-#[test]
-fn a_scenario_the_solver_refuses_leaves_the_panel_on_the_run_that_goes_on() {
+/// The explorer on the tension bar, one solver step per UI frame, after a frame.
+fn bar_harness() -> egui_kittest::Harness<'static, Explorer> {
     let session = Session::new(&bar(), &[], Some(1)).expect("builds");
     let driver = Driver::Inline { session: Box::new(session), budget: Budget::Steps(1) };
     let explorer = Explorer::new(driver, bar(), None).expect("explorer");
     let mut harness =
         harness_builder().with_size([900.0, 600.0]).build_ui_state(|ui, a: &mut Explorer| a.ui(ui), explorer);
     harness.step();
+    harness
+}
+
+#[test]
+fn a_scenario_the_solver_refuses_leaves_the_panel_on_the_run_that_goes_on() {
+    let mut harness = bar_harness();
     let before = harness.state().params.clone();
     // Valid TOML and parameters, but a boundary condition on a node set the mesh lacks.
     let text = solver::scenario::builtin_text("notched_plate").expect("built-in").replace("\"bottom\"", "\"nowhere\"");
@@ -318,12 +324,7 @@ fn a_scenario_the_solver_refuses_leaves_the_panel_on_the_run_that_goes_on() {
 
 #[test]
 fn a_too_large_or_broken_file_is_refused_as_a_notice_and_the_run_goes_on() {
-    let session = Session::new(&bar(), &[], Some(1)).expect("builds");
-    let driver = Driver::Inline { session: Box::new(session), budget: Budget::Steps(1) };
-    let explorer = Explorer::new(driver, bar(), None).expect("explorer");
-    let mut harness =
-        harness_builder().with_size([900.0, 600.0]).build_ui_state(|ui, a: &mut Explorer| a.ui(ui), explorer);
-    harness.step();
+    let mut harness = bar_harness();
     let huge_text =
         solver::scenario::builtin_text("tension_bar").expect("built-in").replace("[20, 2, 2]", "[2000, 2000, 2000]");
     let huge = Source { text: huge_text, origin: "huge.toml".into(), base_dir: None, mesh_text: None };
