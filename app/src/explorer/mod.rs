@@ -543,7 +543,8 @@ impl Explorer {
                 };
                 let units = f.topology.units.table();
                 let ms = units.time.si * 1e3;
-                ui.label(format!("{state}  t = {:.3} / {:.1} ms", f.time * ms, s.end_time * ms));
+                // The end time with three significant digits: a 0.02 ms run is not "0.0 ms".
+                ui.label(format!("{state}  t = {:.3} / {} ms", f.time * ms, three_digits(s.end_time * ms)));
                 ui.separator();
                 ui.label(format!("dt = {:.3e} {}", f.dt, units.time.symbol));
                 ui.separator();
