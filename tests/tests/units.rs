@@ -211,3 +211,18 @@ fn a_run_echoes_its_unit_table_and_warns_of_a_material_in_other_units() {
     let si = solver::scenario::load("tension_bar", &[]).expect("built-in");
     assert!(si.scenario.warnings().is_empty());
 }
+
+#[test]
+fn defaults_from_material_constants_come_out_in_the_scenario_units() {
+    // The Rayleigh-speed crack limit and the stable step of the plate, in SI and
+    // in mm-t-s: the same physical values.
+    let si_text = solver::scenario::builtin_text("notched_plate").expect("built-in");
+    let si = solver::scenario::from_text(si_text, "si".into(), None, &[]).expect("SI");
+    let mm = solver::scenario::from_text(&twin(si_text, UnitSystem::MmTS), "mm".into(), None, &[]).expect("mm");
+    let v = UnitSystem::MmTS.table().velocity.si;
+    let (a, b) = (si.scenario.crack_speed_limit(), mm.scenario.crack_speed_limit());
+    assert!((a - 2829.6).abs() < 0.1, "steel's Rayleigh speed, {a} m/s");
+    assert!((b * v / a - 1.0).abs() < 1e-12, "{b} mm/s is {a} m/s");
+    let (sa, sb) = (Simulation::new(&si, Some(1)).expect("SI"), Simulation::new(&mm, Some(1)).expect("mm"));
+    assert!((sa.state.dt / sb.state.dt - 1.0).abs() < 1e-12, "stable steps {} and {} s", sa.state.dt, sb.state.dt);
+}
