@@ -43,24 +43,53 @@ pub fn show(ui: &mut egui::Ui, history: &History, reactions: &[(String, String)]
     });
 }
 
+/// Grid steps in a 1-2-5 sequence, the labelled one at least 3 minimal grid
+/// spacings (24 points: egui_plot labels steps 20 points apart and more) apart. egui_plot's default steps go by powers of ten:
+/// the plate's reactions (up to 450 GN) over a plot 120 points tall had lines
+/// every 100 GN, 12 points apart, too close to label, and the next level,
+/// 1000 GN, left only 0 in view.
+fn one_two_five(input: egui_plot::GridInput) -> [f64; 3] {
+    let least = 3.0 * input.base_step_size.abs();
+    if !(least > 0.0 && least.is_finite()) {
+        return [1.0, 10.0, 100.0];
+    }
+    let mag = 10f64.powf(least.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0].into_iter().map(|m| m * mag).find(|s| *s >= least).unwrap_or(10.0 * mag);
+    [step / 5.0, step, step * 5.0]
+}
+
 /// One titled plot of named lines against time in ms, `size` points.
 fn plot(ui: &mut egui::Ui, id: &str, title: &str, size: [f32; 2], lines: Vec<(String, Vec<[f64; 2]>)>) {
     ui.vertical(|ui| {
         ui.set_width(size[0]);
         ui.label(title);
-        Plot::new(id).height(size[1]).legend(Legend::default()).x_axis_label("time (ms)").allow_scroll(false).show(
-            ui,
-            |p| {
+        Plot::new(id)
+            .height(size[1])
+            .legend(Legend::default())
+            .x_axis_label("time (ms)")
+            .y_axis_min_width(44.0)
+            .y_grid_spacer(egui_plot::uniform_grid_spacer(one_two_five))
+            .allow_scroll(false)
+            .show(ui, |p| {
                 for (name, points) in lines {
                     p.line(Line::new(name, points));
                 }
-            },
-        );
+            });
     });
 }
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn grid_steps_go_one_two_five_and_leave_room_for_labels() {
+        let steps =
+            |base: f64| super::one_two_five(egui_plot::GridInput { bounds: (-500.0, 500.0), base_step_size: base });
+        // About 1000 units over 130 points, 8-point minimal spacing: labels every 200.
+        assert_eq!(steps(60.0), [40.0, 200.0, 1000.0]);
+        assert_eq!(steps(0.3), [0.2, 1.0, 5.0]);
+        assert_eq!(steps(2.5), [2.0, 10.0, 50.0]);
+    }
+
     #[test]
     fn units_put_the_largest_value_between_one_and_a_thousand() {
         assert_eq!(super::unit_scale(0.5), (1e3, "m"));
