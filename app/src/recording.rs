@@ -28,8 +28,6 @@ pub struct Recorder {
     /// The visible-surface key (which elements are enriched) of the last logged indices.
     surface_key: Option<Vec<bool>>,
     reaction_components: Vec<(String, usize)>,
-    /// Seconds per time unit of the scenario (the `sim_time` timeline is in s).
-    time_si: f64,
 }
 
 fn tmp_name(path: &Path) -> PathBuf {
@@ -67,7 +65,7 @@ impl Recorder {
             let url = url.unwrap_or_else(|| "rerun+http://127.0.0.1:9876/proxy".to_string());
             builder.connect_grpc_opts(url.clone()).map_err(|e| anyhow::anyhow!("--rerun-connect {url}: {e}"))?
         };
-        let mut r = Recorder { rec, save, surface_key: None, reaction_components: Vec::new(), time_si: 1.0 };
+        let mut r = Recorder { rec, save, surface_key: None, reaction_components: Vec::new() };
         r.log_static(loaded, frame)?;
         Ok(Some(r))
     }
@@ -89,7 +87,6 @@ impl Recorder {
         rec.log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Y_UP())?;
         let header = &frame.topology.history_header;
         let units = frame.topology.units.table();
-        self.time_si = units.time.si;
         for (set, name) in &frame.topology.reaction_columns {
             if let Some(col) = header.iter().position(|h| h == name) {
                 let axis = name.rsplit('_').next().unwrap_or("");
@@ -115,7 +112,8 @@ impl Recorder {
     /// Logs one frame at its `sim_time` and `step`.
     pub fn log(&mut self, frame: &Frame) -> anyhow::Result<()> {
         let rec = &self.rec;
-        rec.set_duration_secs("sim_time", frame.time * self.time_si);
+        // The timeline is in seconds, whatever the scenario's time unit.
+        rec.set_duration_secs("sim_time", frame.time * frame.topology.units.table().time.si);
         rec.set_time_sequence("step", frame.step as i64);
         let topo = &frame.topology;
         let options = ViewOptions::default();

@@ -36,9 +36,8 @@ impl Simulation {
         if count > 0 {
             let particles = (base - self.model.mesh.nodes.len() + count * np) as u64;
             let needed = crate::memory::estimate(self.model.mesh.elements.len() as u64, particles);
-            if needed > self.max_memory {
-                let what = format!("{count} more SPG patches ({particles} particles in all)");
-                let reason = crate::memory::check(&what, needed, self.max_memory).err().unwrap_or_default();
+            let what = || format!("{count} more SPG patches ({particles} particles in all)");
+            if let Err(reason) = crate::memory::check(what, needed, self.max_memory) {
                 self.adapt_due = due;
                 return Err(SolverError::Memory { reason, time: self.state.time });
             }

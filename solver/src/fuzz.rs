@@ -60,13 +60,21 @@ pub fn nodes_csv(data: &[u8]) -> Result<String, String> {
     Ok(format!("{} nodes, partition of unity to {:.1e}", nodes.len(), (sum - 1.0).abs()))
 }
 
+/// The tension bar without boundary conditions: the material a fuzzed mesh
+/// gets, parsed once for all inputs.
+fn mesh_scenario() -> &'static scenario::Scenario {
+    static SCENARIO: std::sync::OnceLock<scenario::Scenario> = std::sync::OnceLock::new();
+    SCENARIO.get_or_init(|| {
+        let mut s = scenario::load("tension_bar", &[]).expect("the built-in tension bar loads").scenario;
+        s.boundary.clear();
+        s
+    })
+}
+
 fn mesh_file(data: &[u8], name: &str) -> Result<String, String> {
     let text = std::str::from_utf8(data).map_err(|e| format!("{name}: not UTF-8: {e}"))?;
     let mesh = crate::io::read_mesh_text(text, Path::new(name)).map_err(|e| e.to_string())?;
-    let loaded = scenario::load("tension_bar", &[]).map_err(|e| e.to_string())?;
-    let mut s = loaded.scenario;
-    s.boundary.clear();
-    let model = Model::from_mesh(mesh, &s).map_err(|e| e.to_string())?;
+    let model = Model::from_mesh(mesh, mesh_scenario()).map_err(|e| e.to_string())?;
     describe(&model)
 }
 

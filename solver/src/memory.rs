@@ -88,17 +88,24 @@ pub fn parse_size(text: &str) -> Result<u64, String> {
     Ok(if bytes >= u64::MAX as f64 { u64::MAX } else { bytes as u64 })
 }
 
-/// Refuses `needed` bytes above `limit`, saying what needs them and how to go on.
-pub fn check(what: &str, needed: u64, limit: u64) -> Result<(), String> {
+/// Refuses `needed` bytes above `limit`, saying what needs them (`what`, only
+/// formatted on refusal) and how to go on.
+pub fn check(what: impl FnOnce() -> String, needed: u64, limit: u64) -> Result<(), String> {
     if needed <= limit {
         return Ok(());
     }
     Err(format!(
-        "{what} needs about {}, more than --max-memory {} ({}); raise --max-memory, or coarsen the mesh",
+        "{} needs about {}, more than --max-memory {} ({}); raise --max-memory, or coarsen the mesh",
+        what(),
         format_bytes(needed),
         format_bytes(limit),
         if available().is_some_and(|a| a == limit) { "the memory available now" } else { "the limit given" }
     ))
+}
+
+/// [`check`] for a mesh of `elements` hexahedra before its model is built.
+pub fn check_mesh(what: &str, elements: u64, limit: u64) -> Result<(), String> {
+    check(|| format!("{what} of {elements} elements"), estimate(elements, 0), limit)
 }
 
 #[cfg(test)]
@@ -125,10 +132,10 @@ mod tests {
         assert!((e / 333e6 - 1.0).abs() < 0.1, "{e}");
         assert_eq!(estimate(u64::MAX, 1), u64::MAX, "saturates, never wraps");
         assert!(
-            check("the mesh", 2 << 30, 1 << 30)
+            check(|| "the mesh".into(), 2 << 30, 1 << 30)
                 .expect_err("refused")
                 .contains("2.00 GiB, more than --max-memory 1.00 GiB")
         );
-        assert!(check("the mesh", 1 << 30, 1 << 30).is_ok());
+        assert!(check(|| "the mesh".into(), 1 << 30, 1 << 30).is_ok());
     }
 }

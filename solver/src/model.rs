@@ -153,16 +153,8 @@ impl Model {
     pub fn new_within(loaded: &LoadedScenario, max_memory: u64) -> Result<Self, ScenarioError> {
         let fail = |message: String| ScenarioError { origin: loaded.origin.clone(), message };
         let s = &loaded.scenario;
-        let check = |elements: u64, what: &str| {
-            crate::memory::check(
-                &format!("{what} of {elements} elements"),
-                crate::memory::estimate(elements, 0),
-                max_memory,
-            )
-            .map_err(&fail)
-        };
         if let Some(n) = s.mesh.spec.element_count() {
-            check(n, "the generated mesh")?;
+            crate::memory::check_mesh("the generated mesh", n, max_memory).map_err(&fail)?;
         }
         let mesh = match &s.mesh.spec {
             MeshSpec::Block(p) => p.build(),
@@ -174,7 +166,8 @@ impl Model {
                     None => std::path::PathBuf::from(path),
                 };
                 let mesh = crate::io::read_mesh_file(&p).map_err(|e| fail(format!("mesh.path: {e}")))?;
-                check(mesh.elements.len() as u64, &format!("the mesh {}", p.display()))?;
+                let what = format!("the mesh {}", p.display());
+                crate::memory::check_mesh(&what, mesh.elements.len() as u64, max_memory).map_err(&fail)?;
                 mesh
             }
         };
@@ -186,13 +179,8 @@ impl Model {
     /// Refuses a mesh that would need more memory than is available now.
     pub fn from_mesh(mesh: Mesh, scenario: &crate::scenario::Scenario) -> Result<Self, ScenarioError> {
         let fail = |message: String| ScenarioError { origin: scenario.name.clone(), message };
-        let elements = mesh.elements.len() as u64;
-        crate::memory::check(
-            &format!("the mesh of {elements} elements"),
-            crate::memory::estimate(elements, 0),
-            crate::memory::default_limit(),
-        )
-        .map_err(fail)?;
+        crate::memory::check_mesh("the mesh", mesh.elements.len() as u64, crate::memory::default_limit())
+            .map_err(fail)?;
         Self::build(mesh, scenario, &fail)
     }
 

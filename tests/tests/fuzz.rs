@@ -172,6 +172,16 @@ struct Tally {
 
 static STARTED_MS: AtomicU64 = AtomicU64::new(0);
 
+/// The input being run, with its target's name: the watchdog saves it on a hang.
+static CURRENT: std::sync::Mutex<(String, Vec<u8>)> = std::sync::Mutex::new((String::new(), Vec::new()));
+
+/// Writes a failing input where the message says it is.
+fn save(name: &str, data: &[u8]) -> PathBuf {
+    let path = std::env::temp_dir().join(format!("spgcrack-fuzz-{name}.input"));
+    let _ = std::fs::write(&path, data);
+    path
+}
+
 /// A fuzz target: a model's description, or the refusal.
 type Target = fn(&[u8]) -> Result<String, String>;
 
@@ -182,7 +192,6 @@ fn run_target(name: &str, target: Target, origins: &[&str], seed: u64) -> Tally 
     let mut rng = Rng(seed);
     let mut tally = Tally::default();
     let clock = Instant::now();
-    let failed_input = std::env::temp_dir().join(format!("spgcrack-fuzz-{name}.input"));
     for i in 0..seeds.len() + INPUTS_PER_TARGET {
         let data = if i < seeds.len() {
             bodies[i].clone()
@@ -193,7 +202,12 @@ fn run_target(name: &str, target: Target, origins: &[&str], seed: u64) -> Tally 
             }
             d
         };
-        std::fs::write(&failed_input, &data).expect("keep the input for the watchdog");
+        if let Ok(mut c) = CURRENT.lock() {
+            c.0.clear();
+            c.0.push_str(name);
+            c.1.clear();
+            c.1.extend_from_slice(&data);
+        }
         let base = LIVE.load(Ordering::Relaxed);
         PEAK.store(base, Ordering::Relaxed);
         let t0 = Instant::now();
@@ -203,12 +217,13 @@ fn run_target(name: &str, target: Target, origins: &[&str], seed: u64) -> Tally 
         let dt = t0.elapsed().as_secs_f64();
         let bytes = PEAK.load(Ordering::Relaxed).saturating_sub(base);
         let shown = String::from_utf8_lossy(&data[..data.len().min(400)]).into_owned();
-        let result = result
-            .unwrap_or_else(|_| panic!("{name}: input {i} panicked (saved in {}):\n{shown}", failed_input.display()));
+        let result = result.unwrap_or_else(|_| {
+            panic!("{name}: input {i} panicked (saved in {}):\n{shown}", save(name, &data).display())
+        });
         assert!(
             bytes <= MAX_BYTES_PER_INPUT,
             "{name}: input {i} allocated {bytes} bytes (saved in {}):\n{shown}",
-            failed_input.display()
+            save(name, &data).display()
         );
         match &result {
             Ok(model) => {
@@ -235,7 +250,6 @@ fn run_target(name: &str, target: Target, origins: &[&str], seed: u64) -> Tally 
         tally.slowest = tally.slowest.max(dt);
     }
     tally.seconds = clock.elapsed().as_secs_f64();
-    let _ = std::fs::remove_file(&failed_input);
     eprintln!(
         "{name}: {} inputs in {:.2} s ({:.0}/s), {} valid ({} of {} seeds), slowest {:.1} ms, at most {:.1} MiB",
         tally.inputs,

@@ -12,6 +12,17 @@ fn read(name: &str) -> String {
     std::fs::read_to_string(root().join(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
+/// The workspace's `[workspace.package]` table.
+fn package() -> toml::Value {
+    let manifest: toml::Value = toml::from_str(&read("Cargo.toml")).expect("Cargo.toml");
+    manifest["workspace"]["package"].clone()
+}
+
+/// The crate version all packages share.
+fn version() -> String {
+    package()["version"].as_str().expect("version").to_owned()
+}
+
 #[test]
 fn licence_texts_are_the_standard_ones() {
     let mit = read("LICENSE-MIT");
@@ -23,9 +34,7 @@ fn licence_texts_are_the_standard_ones() {
     assert!(apache.contains("END OF TERMS AND CONDITIONS"));
     // The 201-line text as the Apache Software Foundation publishes it.
     assert_eq!(apache.lines().count(), 201);
-    let manifest: toml::Value = toml::from_str(&read("Cargo.toml")).expect("Cargo.toml");
-    let package = &manifest["workspace"]["package"];
-    assert_eq!(package["license"].as_str(), Some("MIT OR Apache-2.0"));
+    assert_eq!(package()["license"].as_str(), Some("MIT OR Apache-2.0"));
     // No placeholder metadata: no invented repository or homepage.
     let text = read("Cargo.toml");
     for placeholder in ["example.invalid", "example.com", "TODO"] {
@@ -49,9 +58,7 @@ fn citation_file_is_valid_cff_with_the_paper_as_reference() {
     for a in authors {
         assert!(a["name"].as_str().is_some() || a["family-names"].as_str().is_some(), "author {a:?} has a name");
     }
-    let manifest: toml::Value = toml::from_str(&read("Cargo.toml")).expect("Cargo.toml");
-    let version = manifest["workspace"]["package"]["version"].as_str().expect("version");
-    assert_eq!(cff["version"].as_str(), Some(version), "CITATION.cff's version is the crate's");
+    assert_eq!(cff["version"].as_str(), Some(version().as_str()), "CITATION.cff's version is the crate's");
     let date = cff["date-released"].as_str().expect("date-released");
     assert!(date.len() == 10 && date.as_bytes()[4] == b'-' && date.as_bytes()[7] == b'-', "date {date} is YYYY-MM-DD");
     let refs = cff["references"].as_vec().expect("references is a list");
@@ -71,8 +78,7 @@ fn citation_file_is_valid_cff_with_the_paper_as_reference() {
 #[test]
 fn changelog_has_this_version_and_marks_result_changes() {
     let log = read("CHANGELOG.md");
-    let manifest: toml::Value = toml::from_str(&read("Cargo.toml")).expect("Cargo.toml");
-    let version = manifest["workspace"]["package"]["version"].as_str().expect("version");
+    let version = version();
     assert!(log.contains("## [Unreleased]"));
     assert!(log.contains(&format!("## [{version}] - ")), "CHANGELOG.md has a section for {version}");
     assert!(log.contains("## [0.1.0] - "), "the first version is in the changelog");
@@ -86,8 +92,7 @@ fn version_names_the_crate_version_and_the_commit() {
     let err = spgcrack::cli::Cli::try_parse_from(["spgcrack", "--version"]).expect_err("--version prints and stops");
     assert_eq!(err.kind(), clap::error::ErrorKind::DisplayVersion);
     let text = err.to_string();
-    let manifest: toml::Value = toml::from_str(&read("Cargo.toml")).expect("Cargo.toml");
-    let version = manifest["workspace"]["package"]["version"].as_str().expect("version");
+    let version = version();
     assert!(text.starts_with(&format!("spgcrack {version} (")), "{text}");
     // The commit the binary was built from, when the source tree is a git checkout.
     let head = std::process::Command::new("git").args(["rev-parse", "--short=12", "HEAD"]).current_dir(root()).output();

@@ -104,37 +104,45 @@ fn peak(h: &(Vec<String>, Vec<Vec<f64>>), c: usize) -> f64 {
     p.max(f64::MIN_POSITIVE)
 }
 
-/// Compares two SI histories column by column, relative to [`peak`].
+/// Compares two SI histories column by column, relative to [`peak`]: reports
+/// the first row above 1e-12 (where the runs part) and fails above `tol`.
 fn assert_same_run(name: &str, a: &(Vec<String>, Vec<Vec<f64>>), b: &(Vec<String>, Vec<Vec<f64>>), tol: f64) {
     assert_eq!(a.0, b.0, "{name}: same columns");
     assert_eq!(a.1.len(), b.1.len(), "{name}: same number of steps");
-    let mut worst = (0.0f64, String::new());
-    for (c, col) in a.0.iter().enumerate() {
-        let peak = peak(a, c);
-        for (i, (ra, rb)) in a.1.iter().zip(&b.1).enumerate() {
-            let d = (ra[c] - rb[c]).abs() / peak;
-            if d > worst.0 {
-                worst = (d, format!("{col} at row {i} (t = {:.6e} s): {:e} vs {:e}", ra[0], ra[c], rb[c]));
-            }
-        }
+    let peaks: Vec<f64> = (0..a.0.len()).map(|c| peak(a, c)).collect();
+    // Per row: the largest relative difference and its column.
+    let rows: Vec<(f64, usize)> =
+        a.1.iter()
+            .zip(&b.1)
+            .map(|(ra, rb)| {
+                (0..a.0.len())
+                    .map(|c| ((ra[c] - rb[c]).abs() / peaks[c], c))
+                    .fold((0.0, 0), |m, x| if x.0 > m.0 { x } else { m })
+            })
+            .collect();
+    if let Some(i) = rows.iter().position(|r| r.0 > 1e-12) {
+        eprintln!(
+            "{name}: first difference above 1e-12 at row {i} (t = {:.6e} s): {:.2e} in {}",
+            a.1[i][0], rows[i].0, a.0[rows[i].1]
+        );
     }
-    // Where the runs part: the first row with a difference above 1e-12.
-    for (i, (ra, rb)) in a.1.iter().zip(&b.1).enumerate() {
-        let d =
-            a.0.iter()
-                .enumerate()
-                .map(|(c, col)| {
-                    let peak = peak(a, c);
-                    ((ra[c] - rb[c]).abs() / peak, col)
-                })
-                .fold((0.0, &a.0[0]), |m, x| if x.0 > m.0 { x } else { m });
-        if d.0 > 1e-12 {
-            eprintln!("{name}: first difference above 1e-12 at row {i} (t = {:.6e} s): {:.2e} in {}", ra[0], d.0, d.1);
-            break;
-        }
-    }
-    eprintln!("{name}: {} rows, largest difference {:.2e} of the column's peak: {}", a.1.len(), worst.0, worst.1);
-    assert!(worst.0 <= tol, "{name}: {}", worst.1);
+    let (i, &(d, c)) = rows.iter().enumerate().fold((0, &(0.0, 0)), |m, x| if x.1.0 > m.1.0 { x } else { m });
+    let what = format!("{} at row {i} (t = {:.6e} s): {:e} vs {:e}", a.0[c], a.1[i][0], a.1[i][c], b.1[i][c]);
+    eprintln!("{name}: {} rows, largest difference {d:.2e} of the column's peak: {what}", a.1.len());
+    assert!(d <= tol, "{name}: {what}");
+}
+
+/// A built-in scenario cut at `end` (replacing its `end_time = ...` line
+/// `from`), and its twin in `to`, run and compared every `every` steps; the SI
+/// run's last `column` must reach `at_least`.
+fn assert_twins_agree(name: &str, from: &str, end: &str, to: UnitSystem, every: u64, column: &str, at_least: f64) {
+    let text = solver::scenario::builtin_text(name).expect("built-in").replace(from, end);
+    assert!(text.contains(end), "{name}: the end time is where the test expects it");
+    let mm = twin(&text, to);
+    let (a, b) = (history_in_si(&text, every), history_in_si(&mm, every));
+    let col = a.0.iter().position(|h| h == column).expect("column");
+    assert!(a.1.last().expect("rows")[col] >= at_least, "{name}: {column} reaches {at_least}");
+    assert_same_run(&format!("{name} SI vs {}", to.name()), &a, &b, 1e-9);
 }
 
 /// The plate to 36 ms: through its first enrichment (28.0 ms), both cracks'
@@ -144,30 +152,23 @@ fn assert_same_run(name: &str, a: &(Vec<String>, Vec<Vec<f64>>), b: &(Vec<String
 /// in m, and the runs part: ARCHITECTURE.md, "Scale invariance".
 #[test]
 fn the_plate_in_mm_t_s_is_the_plate_in_si() {
-    let si = solver::scenario::builtin_text("notched_plate").expect("built-in");
-    let si = &si.replace("end_time = 0.07", "end_time = 0.036");
-    assert!(si.contains("end_time = 0.036"), "the plate's end time is where the test expects it");
-    let mm = twin(si, UnitSystem::MmTS);
+    let mm = twin(solver::scenario::builtin_text("notched_plate").expect("built-in"), UnitSystem::MmTS);
     assert!(mm.contains("youngs_modulus = 190000.0") && mm.contains("width = 135000.0"), "{mm}");
-    let a = history_in_si(si, 20);
-    let b = history_in_si(&mm, 20);
-    let crack_col = a.0.iter().position(|h| h == "crack_area").expect("crack_area");
-    assert!(a.1.last().expect("rows")[crack_col] > 200.0, "the plate cracks (m^2)");
-    assert_same_run("plate SI vs mm-t-s", &a, &b, 1e-9);
+    assert_twins_agree(
+        "notched_plate",
+        "end_time = 0.07",
+        "end_time = 0.036",
+        UnitSystem::MmTS,
+        20,
+        "crack_area",
+        200.0,
+    );
 }
 
+/// To 4 ms: both bars have cracked through (docs/VALIDATION.md).
 #[test]
 fn the_jointed_bars_in_mm_ms_kg_are_the_bars_in_si() {
-    let si = solver::scenario::builtin_text("jointed_bars").expect("built-in");
-    // To 4 ms: both bars have cracked through (docs/VALIDATION.md).
-    let si = &si.replace("end_time = 0.01", "end_time = 0.004");
-    assert!(si.contains("end_time = 0.004"), "the bars' end time is where the test expects it");
-    let mm = twin(si, UnitSystem::MmMsKg);
-    let a = history_in_si(si, 50);
-    let b = history_in_si(&mm, 50);
-    let cracks = a.0.iter().position(|h| h == "cracks").expect("cracks");
-    assert!(a.1.last().expect("rows")[cracks] >= 2.0, "both bars crack");
-    assert_same_run("bars SI vs mm-ms-kg", &a, &b, 1e-9);
+    assert_twins_agree("jointed_bars", "end_time = 0.01", "end_time = 0.004", UnitSystem::MmMsKg, 50, "cracks", 2.0);
 }
 
 #[test]
