@@ -221,7 +221,8 @@ impl Session {
             Some((name, text)) => {
                 let mesh = solver::io::read_mesh_text(text, std::path::Path::new(name)).map_err(|e| e.to_string())?;
                 let model = solver::Model::from_mesh(mesh, &loaded.scenario).map_err(|e| e.to_string())?;
-                Simulation::from_model(model, threads).map_err(|e| format!("{name}: {e}"))?
+                let params = solver::RunParams::new(&loaded.scenario);
+                Simulation::from_model(model, params, threads).map_err(|e| format!("{name}: {e}"))?
             }
         };
         sim.check_steps(solver::DEFAULT_MAX_STEPS).map_err(|e| format!("{}: {e}", loaded.origin))?;
@@ -294,9 +295,9 @@ impl Session {
                 sc.crack.max_kink_deg = kink_deg;
                 match sc.validate() {
                     Ok(()) => {
-                        self.sim.model.enrichment.adapt_threshold = adapt;
-                        self.sim.model.crack.threshold = crack;
-                        self.sim.model.crack.max_kink_deg = kink_deg;
+                        self.sim.params.enrichment.adapt_threshold = adapt;
+                        self.sim.params.crack.threshold = crack;
+                        self.sim.params.crack.max_kink_deg = kink_deg;
                         self.loaded.scenario = sc;
                     }
                     Err(m) => self.error = Some(m),
@@ -391,7 +392,7 @@ impl Session {
                 error: self.error.clone(),
                 message: self.message.clone(),
                 steps_per_second: self.rate,
-                thresholds: (self.sim.model.enrichment.adapt_threshold, self.sim.model.crack.threshold),
+                thresholds: (self.sim.params.enrichment.adapt_threshold, self.sim.params.crack.threshold),
                 failed_restarts: self.failed_restarts,
             },
         }

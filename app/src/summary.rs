@@ -80,7 +80,7 @@ pub(crate) fn write(
                 .map(|e| e + 1)
                 .collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
-        "crack_speed_limit": finite_or_null(sim.model.crack_speed_limit),
+        "crack_speed_limit": finite_or_null(sim.params.crack_speed_limit),
         "cracks_merged": sim.state.cracks.iter().any(|c| !c.merged_with.is_empty()),
     });
     let text = serde_json::to_string_pretty(&v)?;

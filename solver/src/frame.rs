@@ -162,12 +162,12 @@ impl FrameBuilder {
         let ne = sim.model.mesh.elements.len();
         let mut particles = FrameParticles::default();
         for p in &st.patches {
-            let n = sim.model.enrichment.particles_per_axis.max(1) as f64;
+            let n = sim.model.particles_per_axis.max(1) as f64;
             let radius = (0.35 * sim.model.element_volume(p.element as usize).cbrt() / n) as f32;
-            for i in 0..p.particles() {
-                particles.reference.push(f32x3(p.x0[8 + i]));
-                particles.displacement.push(f32x3(st.u[p.nodes[8 + i] as usize]));
-                particles.plastic_strain.push(p.gauss[i / 8].eps_p[i % 8] as f32);
+            for i in 0..p.particle_count() {
+                particles.reference.push(f32x3(p.particle_x0(i)));
+                particles.displacement.push(f32x3(st.u[p.particle_node(i) as usize]));
+                particles.plastic_strain.push(p.particle_plastic_strain(i) as f32);
                 particles.element.push(p.element);
                 particles.radius.push(radius);
             }

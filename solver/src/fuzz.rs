@@ -85,11 +85,11 @@ fn describe(model: &Model) -> Result<String, String> {
     let mut used = vec![false; model.mesh.nodes.len()];
     model.mesh.elements.iter().flatten().for_each(|&n| used[n as usize] = true);
     let bad_mass = (0..used.len()).find(|&n| {
-        let m = model.mass[n];
+        let m = model.base_mass[n];
         !m.is_finite() || m < 0.0 || (used[n] && m == 0.0)
     });
     if let Some(n) = bad_mass {
-        return Err(format!("node {n} has mass {} in a model that was accepted", model.mass[n]));
+        return Err(format!("node {n} has mass {} in a model that was accepted", model.base_mass[n]));
     }
     let total = model.total_mass();
     if !(total.is_finite() && total > 0.0) {

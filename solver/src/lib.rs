@@ -9,7 +9,6 @@
 //! [`Simulation::step`] or [`Simulation::advance_to`]. The steps they take depend
 //! on the scenario alone: where and how often a caller stops never changes them.
 
-mod adapt;
 pub mod crack;
 pub mod element;
 mod frame;
@@ -32,7 +31,7 @@ pub mod units;
 pub use frame::{Frame, FrameBuilder, FrameCrack, FrameParticles, FrameTopology};
 pub use model::Model;
 pub use output::{history_header, history_values, next_frame_time};
-pub use simulation::{DEFAULT_MAX_STEPS, Energies, EnrichmentRecord, Simulation, SolverError, State};
+pub use simulation::{DEFAULT_MAX_STEPS, Energies, EnrichmentRecord, RunParams, Simulation, SolverError, State};
 
 /// A number as a message shows it: plain for ordinary magnitudes, in exponent
 /// form for tiny or huge ones (1e-308, not 308 zeros).

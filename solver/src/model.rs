@@ -1,5 +1,8 @@
-//! The model: everything about a run that does not change while it runs (mesh,
-//! material, precomputed element data, lumped masses, boundary conditions).
+//! The model: what does not change while a run runs (mesh, material, reference
+//! elements, step factors, face neighbours, boundary conditions, the lumped
+//! masses of the unenriched mesh). What a run is asked to do is
+//! [`crate::RunParams`]; what enrichment rebuilds (masses, the assembly table) is
+//! in [`crate::State`].
 
 use crate::element::kernel::RefElement;
 use crate::element::{GAUSS_POINTS, Volumetric, shape_functions};
@@ -25,39 +28,26 @@ pub struct Model {
     pub material: J2,
     /// Volumetric treatment of the hexahedra.
     pub volumetric: Volumetric,
-    /// Courant number of the stable step.
-    pub cfl: f64,
-    /// Simulated end time (s): the one time a step is shortened to land on
-    /// (METHOD.md section 6).
-    pub end_time: f64,
-    /// h-adaptivity and SPG parameters.
-    pub enrichment: crate::scenario::EnrichmentParams,
+    /// SPG particles per element axis: fixed for a run, since every patch has
+    /// `8 + n^3` force slots.
+    pub particles_per_axis: usize,
     /// Boundary conditions as the scenario states them.
     pub boundaries: Vec<BoundarySpec>,
     /// Node sets whose reaction force is reported: every set with a boundary
     /// condition, once, in scenario order.
     pub reaction_sets: Vec<String>,
-    /// Lumped (row-sum) nodal masses (kg).
-    pub mass: Vec<f64>,
-    pub(crate) inv_mass: Vec<f64>,
+    /// Lumped (row-sum) nodal masses of the mesh before enrichment (kg); the
+    /// current ones are `State::mass`.
+    pub base_mass: Vec<f64>,
     pub(crate) ref_elements: Vec<RefElement>,
     /// Per element, its critical step alone (`element::critical`) in units of
     /// `L_e / c` at the reference shape (`L_e = V / A_max`, `c` the P-wave speed):
     /// the step is `cfl * min_e factor_e L_e / c` with `L_e` from the current shape.
     pub(crate) step_factor: Vec<f64>,
     pub(crate) prescribed: Vec<Prescribed>,
-    /// For node `n`, `node_entries[node_offsets[n]..node_offsets[n + 1]]` lists
-    /// `8 * element + local corner` of every element corner at that node.
-    pub(crate) node_offsets: Vec<u32>,
-    pub(crate) node_entries: Vec<u32>,
     /// For each element and local face (`HEX_FACES` order), the element across it,
     /// or `u32::MAX` on the free surface (notch faces included).
     pub face_neighbors: Vec<[u32; 6]>,
-    /// Crack initiation and growth parameters.
-    pub crack: crate::scenario::CrackParams,
-    /// Largest crack-tip speed in effect (m/s): `crack.max_speed` or the Rayleigh
-    /// wave speed.
-    pub crack_speed_limit: f64,
     /// The unit system the scenario's numbers are in (for labels only: the
     /// solver is unit-free).
     pub units: crate::units::UnitSystem,
@@ -221,7 +211,6 @@ impl Model {
             }
             ref_elements.push(re);
         }
-        let inv_mass = mass.iter().map(|&m| if m > 0.0 { 1.0 / m } else { 0.0 }).collect();
         let step_factor = step_factors(&mesh, &ref_elements, &material, s.element.volumetric);
 
         let mut owner: Vec<[u16; 3]> = vec![[u16::MAX; 3]; mesh.nodes.len()];
@@ -274,50 +263,26 @@ impl Model {
         }
         prescribed.sort_by_key(|p| (p.node, p.axis));
 
-        let mut node_offsets = vec![0u32; mesh.nodes.len() + 1];
-        for conn in &mesh.elements {
-            for &n in conn {
-                node_offsets[n as usize + 1] += 1;
-            }
-        }
-        for n in 0..mesh.nodes.len() {
-            node_offsets[n + 1] += node_offsets[n];
-        }
-        let mut fill = node_offsets.clone();
-        let mut node_entries = vec![0u32; mesh.elements.len() * 8];
-        for (e, conn) in mesh.elements.iter().enumerate() {
-            for (a, &n) in conn.iter().enumerate() {
-                node_entries[fill[n as usize] as usize] = (8 * e + a) as u32;
-                fill[n as usize] += 1;
-            }
-        }
         let face_neighbors = face_neighbors(&mesh);
         Ok(Model {
             face_neighbors,
-            crack: s.crack.clone(),
             mesh,
             material,
             volumetric: s.element.volumetric,
-            cfl: s.time.cfl,
-            end_time: s.time.end_time,
-            crack_speed_limit: s.crack_speed_limit(),
+            particles_per_axis: s.enrichment.particles_per_axis,
             units: s.units,
-            enrichment: s.enrichment.clone(),
             boundaries: s.boundary.clone(),
             reaction_sets,
-            mass,
-            inv_mass,
+            base_mass: mass,
             ref_elements,
             step_factor,
             prescribed,
-            node_offsets,
-            node_entries,
         })
     }
 
     /// Force slots of one patch: 8 corners and `n^3` particles.
     pub(crate) fn patch_slots(&self) -> usize {
-        8 + self.enrichment.particles_per_axis.pow(3)
+        8 + self.particles_per_axis.pow(3)
     }
 
     /// Row-sum mass that element `e`'s Gauss points give each of its corners (kg).
@@ -330,8 +295,8 @@ impl Model {
         self.ref_elements[e].dv0.iter().sum()
     }
 
-    /// Total mass (kg).
+    /// Total mass (kg): enrichment conserves it exactly (`sum Psi = 1`).
     pub fn total_mass(&self) -> f64 {
-        self.mass.iter().sum()
+        self.base_mass.iter().sum()
     }
 }

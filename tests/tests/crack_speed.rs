@@ -57,8 +57,8 @@ fn plate_crack_tips_stay_below_the_rayleigh_speed_and_did_not_before_the_limit()
     let (sim, reach) = reach_histories(&[], 0.07);
     // The default limit is the Rayleigh speed (the solver's exact root; the
     // approximation above is within 0.14 % of it at nu = 0.3).
-    assert!((sim.model.crack_speed_limit / c_r - 1.0).abs() < 2e-3, "{} vs {c_r}", sim.model.crack_speed_limit);
-    let c_r = sim.model.crack_speed_limit;
+    assert!((sim.params.crack_speed_limit / c_r - 1.0).abs() < 2e-3, "{} vs {c_r}", sim.params.crack_speed_limit);
+    let c_r = sim.params.crack_speed_limit;
     assert_eq!(reach.len(), 2, "a crack at each notch");
     for (i, h) in reach.iter().enumerate() {
         let c = &sim.state.cracks[i];
@@ -81,7 +81,7 @@ fn plate_crack_tips_stay_below_the_rayleigh_speed_and_did_not_before_the_limit()
     // it, and the reported speed says so. (The reach measure above does not see
     // those jumps: they are shorter than its slack of two element diagonals.)
     let (free, reach) = reach_histories(&["crack.max_speed=inf"], 0.07);
-    assert!(free.model.crack_speed_limit.is_infinite());
+    assert!(free.params.crack_speed_limit.is_infinite());
     let fastest = reach.iter().map(|h| fastest_growth(h, slack)).fold(0.0, f64::max);
     let reported = free.state.cracks.iter().map(|c| c.max_tip_speed).fold(0.0, f64::max);
     eprintln!(

@@ -112,17 +112,17 @@ fn inline_commands_run_pause_step_and_change_thresholds() {
     assert_eq!(s.simulation().state.step, 12);
     s.apply(Command::Pause);
     s.apply(Command::SetThresholds { adapt: 0.002, crack: 0.01, kink_deg: 10.0 });
-    assert_eq!(s.simulation().model.enrichment.adapt_threshold, 0.002);
-    assert_eq!(s.simulation().model.crack.threshold, 0.01);
-    assert_eq!(s.simulation().model.crack.max_kink_deg, 10.0);
+    assert_eq!(s.simulation().params.enrichment.adapt_threshold, 0.002);
+    assert_eq!(s.simulation().params.crack.threshold, 0.01);
+    assert_eq!(s.simulation().params.crack.max_kink_deg, 10.0);
     assert_eq!(s.update().status.thresholds, (0.002, 0.01));
     // Not allowed: crack below adaptivity. Refused with a message naming the parameter.
     s.apply(Command::SetThresholds { adapt: 0.02, crack: 0.01, kink_deg: 10.0 });
-    assert_eq!(s.simulation().model.enrichment.adapt_threshold, 0.002);
+    assert_eq!(s.simulation().params.enrichment.adapt_threshold, 0.002);
     let err = s.update().status.error.expect("an error");
     assert!(err.contains("adapt_threshold"), "{err}");
     s.apply(Command::SetThresholds { adapt: 0.002, crack: 0.01, kink_deg: 120.0 });
-    assert_eq!(s.simulation().model.crack.max_kink_deg, 10.0);
+    assert_eq!(s.simulation().params.crack.max_kink_deg, 10.0);
     let err = s.update().status.error.expect("an error");
     assert!(err.contains("max_kink_deg") && err.contains("[0, 90]"), "{err}");
 }
@@ -157,7 +157,7 @@ fn a_restart_with_new_parameters_takes_effect_and_a_bad_one_keeps_the_run() {
     let overrides = vec!["material.yield_stress=3e8".to_string(), "enrichment.particles_per_axis=3".to_string()];
     s.apply(Command::Restart { source: bar(), overrides, run: false });
     assert_eq!(s.simulation().state.step, 0);
-    assert_eq!(s.simulation().model.enrichment.particles_per_axis, 3);
+    assert_eq!(s.simulation().params.enrichment.particles_per_axis, 3);
     let u: Update = s.update();
     assert!(u.restarted);
     let text = solver::scenario::from_text(&u.status.text, "echo".into(), None, &[]).expect("echo parses");
@@ -382,7 +382,7 @@ fn turning_the_kink_limit_while_running_changes_the_crack_path() {
         }
     };
     let thresholds =
-        |s: &Session| (s.simulation().model.enrichment.adapt_threshold, s.simulation().model.crack.threshold);
+        |s: &Session| (s.simulation().params.enrichment.adapt_threshold, s.simulation().params.crack.threshold);
     let mut a = Session::new(&plate(), &[], Some(2)).expect("builds");
     let mut b = Session::new(&plate(), &[], Some(2)).expect("builds");
     for s in [&mut a, &mut b] {

@@ -38,7 +38,7 @@ fn patch_test_linear_field_on_irregular_mesh_gives_constant_stress() {
         }
     }
     let model = Model::from_mesh(mesh, &loaded.scenario).expect("valid mesh");
-    let mut sim = Simulation::from_model(model, Some(1)).expect("simulation");
+    let mut sim = Simulation::from_model(model, solver::RunParams::new(&loaded.scenario), Some(1)).expect("simulation");
     let a = [[1.0e-4, 0.4e-4, -0.2e-4], [-0.3e-4, -0.5e-4, 0.6e-4], [0.25e-4, 0.1e-4, 0.8e-4]];
     let dt = 1e-6;
     let u: Vec<_> = sim.model.mesh.nodes.iter().map(|x| math::mul_vec(&a, *x)).collect();
@@ -178,7 +178,7 @@ fn the_step_stays_below_the_meshs_critical_step() {
             let loaded = block_scenario(size, cells, &material_toml(nu, 0.0), "", 1.0);
             let mut sim = simulation(&loaded, Some(1));
             let k = tests::stiffness(&mut sim, 1e-7);
-            let critical = 2.0 / tests::dominant_eigenvalue(&k, &sim.model.mass).sqrt();
+            let critical = 2.0 / tests::dominant_eigenvalue(&k, &sim.state.mass).sqrt();
             let ratio = sim.state.dt / critical;
             eprintln!("{cells:?} of {size:?}, nu {nu}: step {:.4e} s = {ratio:.3} of critical", sim.state.dt);
             assert!(ratio < 0.9 + 1e-9, "{cells:?}, nu {nu}: step {ratio} of critical");

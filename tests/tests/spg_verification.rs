@@ -59,7 +59,7 @@ fn a_free_patch_has_exactly_six_zero_energy_modes_and_a_stable_step() {
     for n in [2, 3, 4] {
         let mut sim = free_patch(n, stabilization);
         let k = tests::stiffness(&mut sim, 1e-7);
-        let m = sim.model.mass.clone();
+        let m = sim.state.mass.clone();
         let (zeros, _) = zero_modes(&k, &m);
         let dt_crit = 2.0 / tests::dominant_eigenvalue(&k, &m).sqrt();
         let spacing = 1.0 / n as f64;
@@ -307,7 +307,7 @@ fn free_bar_frequencies(cells: [usize; 3], particles: Option<usize>) -> Vec<f64>
         }
     }
     let k = tests::stiffness(&mut sim, 1e-7);
-    let m = &sim.model.mass;
+    let m = &sim.state.mass;
     let n = k.len();
     let a =
         (0..n).map(|i| (0..n).map(|j| 0.5 * (k[i][j] + k[j][i]) / (m[i / 3] * m[j / 3]).sqrt()).collect()).collect();

@@ -82,9 +82,9 @@ fn history_in_si(text: &str, every: u64) -> (Vec<String>, Vec<Vec<f64>>) {
         .collect();
     let si = |row: Vec<f64>| row.iter().zip(&factor).map(|(v, f)| v * f).collect::<Vec<f64>>();
     let mut rows = vec![si(solver::history_values(&sim))];
-    while sim.state.time < sim.model.end_time {
+    while sim.state.time < sim.params.end_time {
         sim.step().expect("steps");
-        if sim.state.step.is_multiple_of(every) || sim.state.time >= sim.model.end_time {
+        if sim.state.step.is_multiple_of(every) || sim.state.time >= sim.params.end_time {
             rows.push(si(solver::history_values(&sim)));
         }
     }

@@ -2,6 +2,8 @@
 //! edges of an element, ordered around a point of the plane inside the element, and
 //! the triangle fan through that point.
 
+use super::front::FrontSegment;
+use crate::element::HEX_FACES;
 use crate::math::{self, Vec3};
 
 /// The 12 edges of a hexahedron as local node pairs.
@@ -103,6 +105,62 @@ pub fn cut_hexahedron(x: &[Vec3; 8], centre: Vec3, normal: Vec3) -> Option<CutPo
     })
 }
 
+/// An element cut for a crack: its triangles and the front segments they leave.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct ElementCut {
+    /// The fan of the cut polygon (reference coordinates, m).
+    pub triangles: Vec<[Vec3; 3]>,
+    /// The polygon's edges on faces with an element across them, except face
+    /// `from`: where the crack can grow next.
+    pub front: Vec<FrontSegment>,
+}
+
+/// The faces (indices into `HEX_FACES`) a polygon point lies on: the two faces of
+/// its edge, or the three faces of its corner.
+fn faces_of(tag: usize) -> Vec<usize> {
+    let nodes: Vec<usize> = if tag < 12 { HEX_EDGES[tag].to_vec() } else { vec![tag - 8] };
+    (0..6).filter(|&f| nodes.iter().all(|n| HEX_FACES[f].contains(n))).collect()
+}
+
+/// Cuts element `element` (corners `x`, face neighbours `neighbours`, `u32::MAX`
+/// on the free surface) by the plane through `centre` normal to `normal`, the
+/// crack arriving through face `from` (`None` for an initiation). The front
+/// segments are dated `born` (s). `None` when the plane misses the element.
+pub(crate) fn cut_element(
+    element: u32,
+    x: &[Vec3; 8],
+    neighbours: &[u32; 6],
+    centre: Vec3,
+    normal: Vec3,
+    from: Option<usize>,
+    born: f64,
+) -> Option<ElementCut> {
+    let poly = cut_hexahedron(x, centre, normal)?;
+    let n = poly.points.len();
+    let mut front = Vec::new();
+    for i in 0..n {
+        let j = (i + 1) % n;
+        let (fa, fb) = (faces_of(poly.on[i]), faces_of(poly.on[j]));
+        let common: Vec<usize> = fa.into_iter().filter(|f| fb.contains(f)).collect();
+        if common.len() != 1 || Some(common[0]) == from {
+            continue;
+        }
+        let next = neighbours[common[0]];
+        if next == u32::MAX {
+            continue;
+        }
+        let (a, b) = (poly.points[i], poly.points[j]);
+        let mut t = math::cross(poly.normal, math::sub(b, a));
+        let m = math::scale(math::add(a, b), 0.5);
+        if math::dot(t, math::sub(m, centre)) < 0.0 {
+            t = math::scale(t, -1.0);
+        }
+        let outward = math::scale(t, 1.0 / math::norm(t));
+        front.push(FrontSegment { a, b, element, next, outward, active: true, born, speed: 0.0 });
+    }
+    Some(ElementCut { triangles: poly.triangles(), front })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -135,5 +193,23 @@ mod tests {
         assert_eq!(t.points.len(), 3);
         assert!(t.on.iter().all(|&k| k >= 8), "{:?}", t.on);
         assert!(cut_hexahedron(&cube(), [2.0, 0.0, 0.0], [1.0, 0.0, 0.0]).is_none());
+    }
+
+    #[test]
+    fn a_cut_leaves_front_segments_only_where_an_element_is_across() {
+        // Face order of HEX_FACES: z-, z+, y-, x+, y+, x- (see element::HEX_FACES).
+        let all = [7, 7, 7, 7, 7, 7];
+        let cut = cut_element(0, &cube(), &all, [0.5; 3], [0.0, 1.0, 0.0], None, 2.0).expect("cuts");
+        assert_eq!(cut.triangles.len(), 4);
+        // A y-normal plane crosses the four faces that are not y faces.
+        assert_eq!(cut.front.len(), 4);
+        for s in &cut.front {
+            assert_eq!((s.element, s.next, s.born, s.active), (0, 7, 2.0, true));
+            let mid = math::scale(math::add(s.a, s.b), 0.5);
+            assert!(math::dot(s.outward, math::sub(mid, [0.5; 3])) > 0.0, "outward points away from the centre");
+            assert!(s.outward[1].abs() < 1e-15, "in the plane");
+        }
+        let free = [u32::MAX; 6];
+        assert!(cut_element(0, &cube(), &free, [0.5; 3], [0.0, 1.0, 0.0], None, 0.0).expect("cuts").front.is_empty());
     }
 }

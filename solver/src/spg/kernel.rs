@@ -112,11 +112,11 @@ fn patch_step_body(
     // Force accumulators with the 8 lanes kept over all groups: one horizontal sum
     // per node and component at the end instead of one per group.
     let mut fll = [[[0.0; 8]; 3]; MAX_NODES];
-    let np = patch.particles();
+    let np = patch.particle_count();
     let mut out = PatchOut { min_jacobian: f64::INFINITY, ..Default::default() };
-    let (k_s, c_s) = (patch.stab_k, patch.stab_c);
+    let (k_s, c_s) = (patch.basis.stab_k, patch.basis.stab_c);
     let h_valid = patch.h_valid;
-    let groups = patch.gauss.len();
+    let groups = patch.state.len();
     // Pass 1, per group: H, Hdot and the point kinematics, kept for the later
     // passes; the patch's volume-averaged dilatation (mean dilatation over the
     // whole element, as the hexahedra do, so the patch carries one volumetric
@@ -124,7 +124,7 @@ fn patch_step_body(
     let mut kin = [Kinematics::default(); MAX_GROUPS];
     let (mut vol_m, mut dil) = (0.0, 0.0);
     for g in 0..groups {
-        let grad = &patch.grad[g * nn * 3..(g + 1) * nn * 3];
+        let grad = &patch.basis.grad[g * nn * 3..(g + 1) * nn * 3];
         // Gradients at the 8 particles of the group (lanes), as in the hexahedron;
         // for one direction j all three components accumulate in registers.
         // While the stored H is valid, H_{n+1} = H_n + dt Hdot (u^{n+1} = u^n + dt v)
@@ -179,7 +179,7 @@ fn patch_step_body(
     let (mut vol, mut pres) = (0.0, 0.0);
     for g in 0..groups {
         let k = &kin[g];
-        let (dv0, gs) = (&patch.dv0[g], &mut patch.gauss[g]);
+        let (dv0, gs) = (&patch.dv0[g], &mut patch.state[g]);
         out.work += update_stress(&k.de, &k.om, dv0, &k.jacobians.jm, gs, mat, dil_avg);
         let (v, p) = pressure_sums(gs, dv0, &k.jacobians.jac);
         vol += v;
@@ -189,9 +189,9 @@ fn patch_step_body(
     // Pass 3, per group: nominal stress, stabilization, forces.
     let (ul, vl) = (&ul[..nn], &vl[..nn]);
     for g in 0..groups {
-        let psi = &patch.psi[g * nn..(g + 1) * nn];
-        let grad = &patch.grad[g * nn * 3..(g + 1) * nn * 3];
-        nominal_stress(&mut scratch.pw, &kin[g].cof, &patch.dv0[g], &patch.gauss[g], p_avg);
+        let psi = &patch.basis.psi[g * nn..(g + 1) * nn];
+        let grad = &patch.basis.grad[g * nn * 3..(g + 1) * nn * 3];
+        nominal_stress(&mut scratch.pw, &kin[g].cof, &patch.dv0[g], &patch.state[g], p_avg);
         // Stabilization defects of the group's particles (lanes; padding lanes are
         // zero because their Psi and parameters are).
         let mut t = [[0.0; 8]; 3];
@@ -254,7 +254,7 @@ fn patch_step_body(
         }
     }
     patch.h_valid = true;
-    out.dt_critical = patch.dt_critical * out.min_jacobian.clamp(0.0, 1.0).cbrt();
+    out.dt_critical = patch.basis.dt_critical * out.min_jacobian.clamp(0.0, 1.0).cbrt();
 
     force[..nn].copy_from_slice(&fl[..nn]);
     out

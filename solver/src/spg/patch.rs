@@ -30,17 +30,9 @@ pub(crate) struct Patch {
     pub volume: f64,
     /// Reference particle spacing (m).
     pub spacing: f64,
-    /// Shape functions at the particles, dense, with the 8 particles of a group as
-    /// lanes (padding lanes 0): `psi[g * nodes + k][q] = Psi_k(X_{8g+q})` and
-    /// `grad[(g * nodes + k) * 3 + j][q]` its smoothed gradient (1/m). Dense lanes let
-    /// the kernel vectorise like the hexahedron's; every node of an element is in
-    /// every particle's stencil anyway (Gaussian prior). Shared (`Arc`) by the
-    /// uncut patches of elements of the same shape (`Basis`), so the kernel streams
-    /// one table through the cache instead of one per patch.
-    pub psi: Arc<Vec<Lanes>>,
-    pub grad: Arc<Vec<Lanes>>,
-    /// Particle state in groups of 8 lanes (the last group padded).
-    pub gauss: Vec<GaussState>,
+    /// Particle state (stress, plastic strain) in groups of 8 lanes (the last
+    /// group padded): particle `p` is lane `p % 8` of group `p / 8`.
+    pub state: Vec<GaussState>,
     /// Displacement gradient `H = F - I` at the particles after the last step, per
     /// group (lanes): the kernel advances it by `dt Hdot` instead of summing
     /// `u (x) grad Psi` again. Valid only while `h_valid`.
@@ -50,25 +42,14 @@ pub(crate) struct Patch {
     pub h_valid: bool,
     /// Particle volumes in the same groups, 0 in padding lanes.
     pub dv0: Vec<Lanes>,
-    /// Reference volume of each particle's cell (m^3).
-    pub cell_volume: Vec<f64>,
-    /// This patch's Eq. 22 mass on each local node (kg).
-    pub mass: Vec<f64>,
+    /// Shape functions, masses and stable step: shared with the uncut patches
+    /// of elements of the same shape, rebuilt when a crack cuts this one.
+    pub basis: Basis,
     /// Crack triangles cutting the element (reference coordinates).
     pub cracks: Vec<[Vec3; 3]>,
-    /// Particles whose shape functions fell back to Shepard functions.
-    pub shepard_points: usize,
-    /// Nodes dropped from the approximation for a negligible mass (next to cracks).
-    pub weak_nodes: usize,
     /// `State::structure_version` when the shape functions were last built: what
     /// depends on them (crack-face stencils) is current while it stays.
     pub revision: u64,
-    /// Critical time step of the patch alone in its reference state (s), from the
-    /// largest eigenvalue of `M^-1 K` (power iteration, `stable_step`).
-    pub dt_critical: f64,
-    /// Stabilization stiffness (N/m) and damping (N s/m) per particle.
-    pub stab_k: f64,
-    pub stab_c: f64,
 }
 
 /// One particle's part of [`Patch::build_shape_functions`].
@@ -86,17 +67,33 @@ struct ParticleCell {
 /// What a patch's shape functions give, fixed while its reference shape is and
 /// no crack cuts it: reused for every element of the same shape (a generated mesh
 /// has few shapes), which saves the GMF solves and lets patches share tables.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub(crate) struct Basis {
-    psi: Arc<Vec<Lanes>>,
-    grad: Arc<Vec<Lanes>>,
-    cell_volume: Vec<f64>,
-    mass: Vec<f64>,
-    shepard_points: usize,
-    weak_nodes: usize,
-    dt_critical: f64,
-    stab_k: f64,
-    stab_c: f64,
+    /// Shape functions at the particles, dense, with the 8 particles of a group as
+    /// lanes (padding lanes 0): `psi[g * nodes + k][q] = Psi_k(X_{8g+q})` and
+    /// `grad[(g * nodes + k) * 3 + j][q]` its smoothed gradient (1/m). Dense lanes let
+    /// the kernel vectorise like the hexahedron's; every node of an element is in
+    /// every particle's stencil anyway (Gaussian prior). Shared (`Arc`) by the
+    /// uncut patches of elements of the same shape, so the kernel streams one
+    /// table through the cache instead of one per patch.
+    pub psi: Arc<Vec<Lanes>>,
+    /// The smoothed gradients, laid out as `psi` with 3 rows per node (1/m).
+    pub grad: Arc<Vec<Lanes>>,
+    /// Reference volume of each particle's cell (m^3).
+    pub cell_volume: Vec<f64>,
+    /// The patch's Eq. 22 mass on each local node (kg).
+    pub mass: Vec<f64>,
+    /// Particles whose shape functions fell back to Shepard functions.
+    pub shepard_points: usize,
+    /// Nodes dropped from the approximation for a negligible mass (next to cracks).
+    pub weak_nodes: usize,
+    /// Critical time step of the patch alone in its reference state (s), from the
+    /// largest eigenvalue of `M^-1 K` (power iteration, `Patch::stable_step`).
+    pub dt_critical: f64,
+    /// Stabilization stiffness per particle (N/m).
+    pub stab_k: f64,
+    /// Stabilization damping per particle (N s/m).
+    pub stab_c: f64,
 }
 
 /// An element's shape and size for [`Basis`] reuse: the particle count per axis,
@@ -118,44 +115,65 @@ pub(crate) fn basis_key(x: &[Vec3; 8], volume: f64, n: usize) -> BasisKey {
 }
 
 impl Patch {
-    /// This patch's [`Basis`] (its shape functions must be built).
+    /// This patch's [`Basis`] (its shape functions must be built): the tables
+    /// are shared, not copied.
     pub fn basis(&self) -> Basis {
-        Basis {
-            psi: Arc::clone(&self.psi),
-            grad: Arc::clone(&self.grad),
-            cell_volume: self.cell_volume.clone(),
-            mass: self.mass.clone(),
-            shepard_points: self.shepard_points,
-            weak_nodes: self.weak_nodes,
-            dt_critical: self.dt_critical,
-            stab_k: self.stab_k,
-            stab_c: self.stab_c,
-        }
+        self.basis.clone()
     }
 
     /// Takes the shape functions, masses and step of `b`, built for an element of
     /// the same [`BasisKey`], instead of building them.
     pub fn use_basis(&mut self, b: &Basis) {
-        let groups = self.particles().div_ceil(8);
+        let groups = self.particle_count().div_ceil(8);
         self.h = vec![[[[0.0; 8]; 3]; 3]; groups];
         self.h_valid = false;
-        self.psi = Arc::clone(&b.psi);
-        self.grad = Arc::clone(&b.grad);
-        self.cell_volume.clone_from(&b.cell_volume);
+        self.basis = b.clone();
         for (p, &v) in b.cell_volume.iter().enumerate() {
             self.dv0[p / 8][p % 8] = v;
         }
-        self.mass.clone_from(&b.mass);
-        self.shepard_points = b.shepard_points;
-        self.weak_nodes = b.weak_nodes;
-        self.dt_critical = b.dt_critical;
-        self.stab_k = b.stab_k;
-        self.stab_c = b.stab_c;
     }
 
     /// Number of particles.
-    pub fn particles(&self) -> usize {
+    pub fn particle_count(&self) -> usize {
         self.nodes.len() - 8
+    }
+
+    /// Global node index of particle `p`.
+    pub fn particle_node(&self, p: usize) -> u32 {
+        self.nodes[8 + p]
+    }
+
+    /// Reference position of particle `p` (m).
+    pub fn particle_x0(&self, p: usize) -> Vec3 {
+        self.x0[8 + p]
+    }
+
+    /// Effective plastic strain of particle `p` (-).
+    pub fn particle_plastic_strain(&self, p: usize) -> f64 {
+        self.state[p / 8].eps_p[p % 8]
+    }
+
+    /// Cauchy stress of particle `p` (Voigt `[xx, yy, zz, xy, yz, zx]`).
+    pub fn particle_stress(&self, p: usize) -> [f64; 6] {
+        let g = &self.state[p / 8];
+        std::array::from_fn(|c| g.stress[c][p % 8])
+    }
+
+    /// Reference volume of particle `p`'s cell (m^3).
+    pub fn cell_volume(&self, p: usize) -> f64 {
+        self.basis.cell_volume[p]
+    }
+
+    /// Displacement gradient `H = F - I` at particle `p` after the last step
+    /// (`None` before the kernel has run on the current shape functions).
+    pub fn displacement_gradient(&self, p: usize) -> Option<math::Mat3> {
+        let h = self.h.get(p / 8)?;
+        Some(std::array::from_fn(|i| std::array::from_fn(|j| h[i][j][p % 8])))
+    }
+
+    /// Shape function `Psi_k` of local node `k` at particle `p`.
+    pub fn psi(&self, p: usize, k: usize) -> f64 {
+        self.basis.psi[(p / 8) * self.nodes.len() + k][p % 8]
     }
 
     /// A patch for an element with corner nodes `corners` at reference positions
@@ -201,21 +219,18 @@ impl Patch {
             xi,
             volume,
             spacing: volume.cbrt(),
-            psi: Arc::default(),
-            grad: Arc::default(),
-            gauss: vec![GaussState::default(); groups],
+            state: vec![GaussState::default(); groups],
             h: Vec::new(),
             h_valid: false,
             dv0,
-            cell_volume: Vec::with_capacity(np),
-            mass: vec![0.0; 8 + np],
+            basis: Basis {
+                cell_volume: Vec::with_capacity(np),
+                mass: vec![0.0; 8 + np],
+                dt_critical: f64::INFINITY,
+                ..Basis::default()
+            },
             cracks: Vec::new(),
-            shepard_points: 0,
-            weak_nodes: 0,
             revision: 0,
-            dt_critical: f64::INFINITY,
-            stab_k: 0.0,
-            stab_c: 0.0,
         }
     }
 
@@ -243,19 +258,19 @@ impl Patch {
     /// is the cell's volume by the same quadrature.
     pub fn build_shape_functions(&mut self, params: &EnrichmentParams, density: f64) -> Result<(), String> {
         let prior = self.prior(params);
-        let n = (self.particles() as f64).cbrt().round() as usize;
+        let n = (self.particle_count() as f64).cbrt().round() as usize;
         let nn = self.nodes.len();
-        let groups = self.particles().div_ceil(8);
+        let groups = self.particle_count().div_ceil(8);
         self.h = vec![[[[0.0; 8]; 3]; 3]; groups];
         self.h_valid = false;
         let mut psi = vec![[0.0; 8]; groups * nn];
         let mut grad = vec![[0.0; 8]; groups * nn * 3];
-        self.shepard_points = 0;
-        self.cell_volume.clear();
-        self.mass.iter_mut().for_each(|m| *m = 0.0);
+        self.basis.shepard_points = 0;
+        self.basis.cell_volume.clear();
+        self.basis.mass.iter_mut().for_each(|m| *m = 0.0);
         // Every particle on its own (in parallel: a cut patch is rebuilt inside the
         // step), then gathered in particle order, so the sums do not depend on it.
-        let particles: Vec<usize> = (0..self.particles()).collect();
+        let particles: Vec<usize> = (0..self.particle_count()).collect();
         let this = &*self;
         let cells: Vec<Result<ParticleCell, String>> = {
             use crate::par::*;
@@ -264,10 +279,10 @@ impl Patch {
         for (p, cell) in cells.into_iter().enumerate() {
             let cell = cell?;
             if cell.shepard {
-                self.shepard_points += 1;
+                self.basis.shepard_points += 1;
             }
             let volume = cell.volume;
-            self.cell_volume.push(volume);
+            self.basis.cell_volume.push(volume);
             let (g, q) = (p / 8, p % 8);
             for k in 0..nn {
                 let gk = math::scale(cell.flux[k], 1.0 / volume);
@@ -275,15 +290,15 @@ impl Patch {
                 for j in 0..3 {
                     grad[(g * nn + k) * 3 + j][q] = gk[j];
                 }
-                self.mass[k] += density * cell.psi[k] * volume;
+                self.basis.mass[k] += density * cell.psi[k] * volume;
             }
         }
-        for p in 0..self.particles() {
-            self.dv0[p / 8][p % 8] = self.cell_volume[p];
+        for p in 0..self.particle_count() {
+            self.dv0[p / 8][p % 8] = self.basis.cell_volume[p];
         }
         self.prune_weak_nodes(density, &mut psi, &mut grad);
-        self.psi = Arc::new(psi);
-        self.grad = Arc::new(grad);
+        self.basis.psi = Arc::new(psi);
+        self.basis.grad = Arc::new(grad);
         Ok(())
     }
 
@@ -405,11 +420,11 @@ impl Patch {
         const WEAK_NODE: f64 = 0.01;
         let nn = self.nodes.len();
         let limit = WEAK_NODE * density * self.volume;
-        let weak: Vec<usize> = (0..nn).filter(|&k| self.mass[k] > 0.0 && self.mass[k] < limit).collect();
+        let weak: Vec<usize> = (0..nn).filter(|&k| self.basis.mass[k] > 0.0 && self.basis.mass[k] < limit).collect();
         if weak.is_empty() {
             return;
         }
-        for p in 0..self.particles() {
+        for p in 0..self.particle_count() {
             let (g, q) = (p / 8, p % 8);
             let own = 8 + p;
             for &k in &weak {
@@ -424,14 +439,14 @@ impl Patch {
                 }
             }
         }
-        self.mass.iter_mut().for_each(|m| *m = 0.0);
-        for p in 0..self.particles() {
+        self.basis.mass.iter_mut().for_each(|m| *m = 0.0);
+        for p in 0..self.particle_count() {
             let (g, q) = (p / 8, p % 8);
             for k in 0..nn {
-                self.mass[k] += density * psi[g * nn + k][q] * self.cell_volume[p];
+                self.basis.mass[k] += density * psi[g * nn + k][q] * self.basis.cell_volume[p];
             }
         }
-        self.weak_nodes += weak.len();
+        self.basis.weak_nodes += weak.len();
     }
 
     /// The critical step `2 / sqrt(max eig(M^-1 K))` of the patch on its own: its
@@ -442,7 +457,7 @@ impl Patch {
     /// Recomputed whenever the shape functions change (cracks move masses around).
     pub fn stable_step(&self, lambda: f64, mu: f64) -> f64 {
         let nn = self.nodes.len();
-        let np = self.particles();
+        let np = self.particle_count();
         let mut x: Vec<Vec3> =
             (0..nn).map(|k| [1.0 + (k % 7) as f64, 1.0 + (k % 5) as f64, 1.0 + (k % 3) as f64]).collect();
         let mut y = vec![[0.0; 3]; nn];
@@ -451,7 +466,7 @@ impl Patch {
             y.iter_mut().for_each(|v| *v = [0.0; 3]);
             for p in 0..np {
                 let (g, q) = (p / 8, p % 8);
-                let grad = |k: usize| [0, 1, 2].map(|j| self.grad[(g * nn + k) * 3 + j][q]);
+                let grad = |k: usize| [0, 1, 2].map(|j| self.basis.grad[(g * nn + k) * 3 + j][q]);
                 let mut h = [[0.0; 3]; 3];
                 for k in 0..nn {
                     let gk = grad(k);
@@ -468,7 +483,7 @@ impl Patch {
                         sig[i][j] = mu * (h[i][j] + h[j][i]) + if i == j { lambda * tr } else { 0.0 };
                     }
                 }
-                let v = self.cell_volume[p];
+                let v = self.basis.cell_volume[p];
                 for k in 0..nn {
                     let gk = grad(k);
                     for i in 0..3 {
@@ -477,18 +492,18 @@ impl Patch {
                 }
                 let mut d = x[8 + p];
                 for k in 0..nn {
-                    let psi = self.psi[g * nn + k][q];
+                    let psi = self.basis.psi[g * nn + k][q];
                     d = math::sub(d, math::scale(x[k], psi));
                 }
-                y[8 + p] = math::add(y[8 + p], math::scale(d, self.stab_k));
+                y[8 + p] = math::add(y[8 + p], math::scale(d, self.basis.stab_k));
                 for k in 0..nn {
-                    let psi = self.psi[g * nn + k][q];
-                    y[k] = math::sub(y[k], math::scale(d, self.stab_k * psi));
+                    let psi = self.basis.psi[g * nn + k][q];
+                    y[k] = math::sub(y[k], math::scale(d, self.basis.stab_k * psi));
                 }
             }
             let mut norm2 = 0.0;
             for k in 0..nn {
-                let inv = if self.mass[k] > 0.0 { 1.0 / self.mass[k] } else { 0.0 };
+                let inv = if self.basis.mass[k] > 0.0 { 1.0 / self.basis.mass[k] } else { 0.0 };
                 y[k] = math::scale(y[k], inv);
                 norm2 += math::dot(y[k], y[k]);
             }
@@ -509,9 +524,9 @@ impl Patch {
     /// the trilinear interpolation of the corners; stress and plastic strain first
     /// given to each corner from its closest Gauss point, then interpolated.
     pub fn transfer_state(&mut self, element_state: &GaussState) {
-        for p in 0..self.particles() {
+        for p in 0..self.particle_count() {
             let sf = shape_functions(self.xi[p]);
-            let g = &mut self.gauss[p / 8];
+            let g = &mut self.state[p / 8];
             let q = p % 8;
             // Corner a's closest Gauss point is point a (same ordering as NODE_XI).
             debug_assert_eq!(NODE_XI.len(), 8);
@@ -524,7 +539,7 @@ impl Patch {
 
     /// Mean effective plastic strain of the particles.
     pub fn mean_plastic_strain(&self) -> f64 {
-        (0..self.particles()).map(|p| self.gauss[p / 8].eps_p[p % 8]).sum::<f64>() / self.particles() as f64
+        (0..self.particle_count()).map(|p| self.state[p / 8].eps_p[p % 8]).sum::<f64>() / self.particle_count() as f64
     }
 }
 
@@ -568,15 +583,15 @@ mod tests {
         let worst = |x: &[Lanes], y: &[Lanes]| {
             x.iter().zip(y).flat_map(|(u, v)| u.iter().zip(v).map(|(p, q)| (p - q).abs())).fold(0.0, f64::max)
         };
-        let (dpsi, dgrad) = (worst(&pa.psi, &pb.psi), worst(&pa.grad, &pb.grad));
+        let (dpsi, dgrad) = (worst(&pa.basis.psi, &pb.basis.psi), worst(&pa.basis.grad, &pb.basis.grad));
         assert!(dpsi < 1e-10 && dgrad < 1e-8, "psi differs by {dpsi:e}, gradients by {dgrad:e} (1/m)");
-        let dm = pa.mass.iter().zip(&pb.mass).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+        let dm = pa.basis.mass.iter().zip(&pb.basis.mass).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
         assert!(dm < 1e-10 * 7800.0, "masses differ by {dm:e} kg");
         // Taking the basis gives the same tables without building them.
         let mut pc = Patch::new(1, &[0, 1, 2, 3, 4, 5, 6, 7], &b, 1.0, 3, 8);
         pc.use_basis(&pa.basis());
-        assert!(Arc::ptr_eq(&pc.psi, &pa.psi) && Arc::ptr_eq(&pc.grad, &pa.grad));
-        assert_eq!(pc.mass, pa.mass);
-        assert_eq!(pc.cell_volume, pa.cell_volume);
+        assert!(Arc::ptr_eq(&pc.basis.psi, &pa.basis.psi) && Arc::ptr_eq(&pc.basis.grad, &pa.basis.grad));
+        assert_eq!(pc.basis.mass, pa.basis.mass);
+        assert_eq!(pc.basis.cell_volume, pa.basis.cell_volume);
     }
 }

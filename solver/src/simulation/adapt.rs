@@ -7,13 +7,13 @@
 
 use crate::element::shape_functions;
 use crate::math::{self, Vec3};
-use crate::simulation::{NO_PATCH, Simulation, SolverError};
+use super::{NO_PATCH, Simulation, SolverError};
 use crate::spg::patch::{Basis, BasisKey, Patch, basis_key};
 
 impl Simulation {
     /// Enriches every element past the adaptivity threshold; returns how many.
     pub(crate) fn adapt(&mut self) -> Result<usize, SolverError> {
-        let p = &self.model.enrichment;
+        let p = &self.params.enrichment;
         if !p.enabled || !self.state.step.is_multiple_of(p.check_interval as u64) {
             return Ok(0);
         }
@@ -31,7 +31,7 @@ impl Simulation {
         // indices in element order, so the result does not depend on the thread
         // count. Installed one by one in that order.
         let count = due.len();
-        let np = self.model.enrichment.particles_per_axis.pow(3);
+        let np = self.model.particles_per_axis.pow(3);
         let base = self.state.u.len();
         if count > 0 {
             let particles = (base - self.model.mesh.nodes.len() + count * np) as u64;
@@ -75,7 +75,9 @@ impl Simulation {
         Ok(count)
     }
 
-    /// Replaces element `e` by a patch of particles.
+    /// Replaces element `e` by a patch of particles and rebuilds the assembly
+    /// table (forces and the stable step are the caller's: the step's pass after
+    /// adaptivity and crack growth, or [`Self::enrich_element`]).
     pub(crate) fn enrich(&mut self, e: usize) -> Result<(), SolverError> {
         let key = self.basis_key(e);
         if !self.bases.contains_key(&key) {
@@ -85,20 +87,21 @@ impl Simulation {
         let b = self.bases.get(&key);
         let patch = self.prepare_patch(e, self.state.u.len() as u32, b)?;
         self.install_patch(e, patch);
+        self.rebuild_assembly();
         Ok(())
     }
 
     /// The shape of element `e` for basis reuse.
     fn basis_key(&self, e: usize) -> BasisKey {
         let x = self.model.mesh.element_coords(e);
-        basis_key(&x, self.model.element_volume(e), self.model.enrichment.particles_per_axis)
+        basis_key(&x, self.model.element_volume(e), self.model.particles_per_axis)
     }
 
     /// Builds the patch that replaces element `e` (particles from global node index
     /// `first` on), with the element's state transferred, and its shape functions
     /// taken from `basis` (built for an element of the same shape) or built.
     fn prepare_patch(&self, e: usize, first: u32, basis: Option<&Basis>) -> Result<Patch, SolverError> {
-        let n = self.model.enrichment.particles_per_axis;
+        let n = self.model.particles_per_axis;
         let conn = self.model.mesh.elements[e];
         let corner_x0 = self.model.mesh.element_coords(e);
         let mut patch = Patch::new(e as u32, &conn, &corner_x0, self.model.element_volume(e), n, first);
@@ -109,14 +112,12 @@ impl Simulation {
         }
         let density = self.model.material.density;
         patch
-            .build_shape_functions(&self.model.enrichment, density)
+            .build_shape_functions(&self.params.enrichment, density)
             .map_err(|reason| SolverError::Approximation { reason, time: self.state.time })?;
-        let mat = &self.model.material;
-        patch.stab_k =
-            self.model.enrichment.stabilization * (mat.lambda + 2.0 * mat.mu) * patch.volume / patch.spacing.powi(2);
-        patch.stab_c =
-            2.0 * self.model.enrichment.stabilization_damping * (patch.stab_k * density * patch.volume).sqrt();
-        patch.dt_critical = patch.stable_step(mat.lambda, mat.mu);
+        let (mat, p) = (&self.model.material, &self.params.enrichment);
+        patch.basis.stab_k = p.stabilization * (mat.lambda + 2.0 * mat.mu) * patch.volume / patch.spacing.powi(2);
+        patch.basis.stab_c = 2.0 * p.stabilization_damping * (patch.basis.stab_k * density * patch.volume).sqrt();
+        patch.basis.dt_critical = patch.stable_step(mat.lambda, mat.mu);
         Ok(patch)
     }
 
@@ -128,7 +129,7 @@ impl Simulation {
         let conn = self.model.mesh.elements[e];
         debug_assert_eq!(patch.nodes[8] as usize, self.state.u.len());
         // Momentum before: the corners as they are.
-        let scale_before: f64 = self.model.mass.iter().zip(&self.state.v).map(|(m, v)| m * math::norm(*v)).sum();
+        let scale_before: f64 = self.state.mass.iter().zip(&self.state.v).map(|(m, v)| m * math::norm(*v)).sum();
         let body_before = self.momentum();
         let st = &mut self.state;
         let mut p_before = [0.0; 3];
@@ -136,7 +137,7 @@ impl Simulation {
         let fe_mass = self.model.element_corner_masses(e);
         for a in 0..8 {
             let v = st.v[conn[a] as usize];
-            p_before = math::add(p_before, math::scale(v, self.model.mass[conn[a] as usize]));
+            p_before = math::add(p_before, math::scale(v, st.mass[conn[a] as usize]));
             elem_scale += fe_mass[a] * math::norm(v);
         }
         // Particle kinematics by the trilinear map (Eq. 29).
@@ -152,13 +153,13 @@ impl Simulation {
             st.force.push([0.0; 3]);
         }
         // Masses: the element's Gauss-point share out, Eq. 22 in.
-        let mass = &mut self.model.mass;
+        let mass = &mut st.mass;
         for a in 0..8 {
             mass[conn[a] as usize] -= fe_mass[a];
         }
         mass.resize(st.u.len(), 0.0);
         for (k, &node) in patch.nodes.iter().enumerate() {
-            mass[node as usize] += patch.mass[k];
+            mass[node as usize] += patch.basis.mass[k];
         }
         let mut p_after = [0.0; 3];
         for &node in patch.nodes.iter() {
@@ -170,13 +171,13 @@ impl Simulation {
         for &node in &patch.nodes[8..] {
             st.v[node as usize] = math::add(st.v[node as usize], dv);
         }
-        self.model.inv_mass = mass.iter().map(|&m| if m > 0.0 { 1.0 / m } else { 0.0 }).collect();
+        st.inv_mass = mass.iter().map(|&m| if m > 0.0 { 1.0 / m } else { 0.0 }).collect();
         let rec = &mut st.enrichment;
         if elem_scale > 0.0 {
             rec.max_momentum_defect = rec.max_momentum_defect.max(math::norm(defect) / elem_scale);
         }
         rec.first_time.get_or_insert(st.time);
-        rec.shepard_points += patch.shepard_points;
+        rec.shepard_points += patch.basis.shepard_points;
         st.patch_of[e] = st.patches.len() as u32;
         st.patches.push(patch);
         let body_after = self.momentum();
@@ -187,51 +188,14 @@ impl Simulation {
         }
     }
 
-    /// Replaces the crack triangles (reference coordinates) cutting enriched element
-    /// `e` and rebuilds its shape functions and Eq. 22 masses over what each point
-    /// can now see (the visibility hook the crack growth uses).
-    pub fn set_patch_cracks(&mut self, e: usize, cracks: Vec<[Vec3; 3]>) -> Result<(), SolverError> {
-        self.state.structure_version += 1;
-        let i = self.state.patch_of[e];
-        if i == NO_PATCH {
-            return Err(SolverError::Approximation {
-                reason: format!("element {} is not enriched, so it holds no crack triangles", e + 1),
-                time: self.state.time,
-            });
-        }
-        let patch = &mut self.state.patches[i as usize];
-        patch.revision = self.state.structure_version;
-        let mass = &mut self.model.mass;
-        for (k, &node) in patch.nodes.iter().enumerate() {
-            mass[node as usize] -= patch.mass[k];
-        }
-        patch.cracks = cracks;
-        patch
-            .build_shape_functions(&self.model.enrichment, self.model.material.density)
-            .map_err(|reason| SolverError::Approximation { reason, time: self.state.time })?;
-        for (k, &node) in patch.nodes.iter().enumerate() {
-            mass[node as usize] += patch.mass[k];
-        }
-        let mat = &self.model.material;
-        patch.dt_critical = patch.stable_step(mat.lambda, mat.mu);
-        for &node in &patch.nodes {
-            let m = mass[node as usize];
-            self.model.inv_mass[node as usize] = if m > 0.0 { 1.0 / m } else { 0.0 };
-        }
-        self.state.enrichment.shepard_points += self.state.patches[i as usize].shepard_points;
-        self.in_pool(|s| s.elements(0.0))
-    }
-
     /// Shape functions of enriched element `e` at its particle `p`: `(global node,
     /// Psi)` for every node with a non-zero value.
     pub fn patch_shape_functions(&self, e: usize, p: usize) -> Option<Vec<(u32, f64)>> {
         let patch = &self.state.patches[*self.state.patch_of.get(e).filter(|&&i| i != NO_PATCH)? as usize];
-        if p >= patch.particles() {
+        if p >= patch.particle_count() {
             return None;
         }
-        let nn = patch.nodes.len();
-        let (g, q) = (p / 8, p % 8);
-        Some((0..nn).map(|k| (patch.nodes[k], patch.psi[g * nn + k][q])).filter(|(_, v)| *v != 0.0).collect())
+        Some((0..patch.nodes.len()).map(|k| (patch.nodes[k], patch.psi(p, k))).filter(|(_, v)| *v != 0.0).collect())
     }
 
     /// Rebuilds the node-to-force-slot table and the scratch after patches changed.
@@ -274,10 +238,10 @@ impl Simulation {
                 put(n, 8 * ne + i * slots + k);
             }
         }
-        self.model.node_offsets = count;
-        self.model.node_entries = entries;
+        self.state.node_offsets = count;
+        self.state.node_entries = entries;
         self.patch_force.resize(self.state.patches.len() * slots, [0.0; 3]);
         self.patch_out.resize(self.state.patches.len(), Default::default());
-        self.partial.resize(nn.div_ceil(crate::simulation::NODE_CHUNK), 0.0);
+        self.partial.resize(nn.div_ceil(super::NODE_CHUNK), 0.0);
     }
 }

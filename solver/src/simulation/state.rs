@@ -1,0 +1,84 @@
+//! What the solver advances: plain data, so a frame or a snapshot is a copy.
+
+use crate::element::kernel::GaussState;
+use crate::math::Vec3;
+use crate::spg::patch::Patch;
+
+/// Energies (J) of the whole body.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Energies {
+    /// Kinetic energy at the last half step.
+    pub kinetic: f64,
+    /// Stress work: elastic energy plus plastic dissipation.
+    pub internal: f64,
+    /// Work done by the prescribed boundaries (their reactions).
+    pub external: f64,
+}
+
+/// What the solver advances.
+#[derive(Clone, Debug)]
+pub struct State {
+    /// Simulated time (s).
+    pub time: f64,
+    /// Steps taken.
+    pub step: u64,
+    /// Nodal displacements at `time` (m).
+    pub u: Vec<Vec3>,
+    /// Nodal velocities at the last half step (m/s).
+    pub v: Vec<Vec3>,
+    /// Nodal internal forces at `time` (N).
+    pub force: Vec<Vec3>,
+    /// Energies.
+    pub energy: Energies,
+    /// The step the next call will take (s), before any clamping.
+    pub dt: f64,
+    /// The last step taken (s); 0 before the first.
+    pub dt_prev: f64,
+    pub(crate) gauss: Vec<GaussState>,
+    /// Stress work (with stabilization dissipation) since the start (J).
+    pub(crate) stress_work: f64,
+    /// Stored stabilization energy of the patches now (J).
+    pub(crate) stab_energy: f64,
+    /// The SPG patches, in the order elements were enriched.
+    pub(crate) patches: Vec<Patch>,
+    /// For each element, the index of its patch, or `NO_PATCH`.
+    pub(crate) patch_of: Vec<u32>,
+    /// Enrichment record.
+    pub enrichment: EnrichmentRecord,
+    /// The cracks, in order of initiation.
+    pub cracks: Vec<crate::crack::Crack>,
+    /// For each element, the crack that cuts it, or `u32::MAX`.
+    pub(crate) crack_of: Vec<u32>,
+    /// Lumped nodal masses now (kg): the mesh's, with each enriched element's
+    /// share replaced by its patch's Eq. 22 masses, particles included.
+    pub mass: Vec<f64>,
+    /// `1 / mass` (0 where the mass is 0).
+    pub(crate) inv_mass: Vec<f64>,
+    /// For node `n`, `node_entries[node_offsets[n]..node_offsets[n + 1]]` lists
+    /// its force slots: `8 * element + local corner` of every hexahedron corner
+    /// at it, then `8 * elements + patch * slots + local node` of every patch
+    /// node. Rebuilt when patches change (`Simulation::rebuild_assembly`).
+    pub(crate) node_offsets: Vec<u32>,
+    pub(crate) node_entries: Vec<u32>,
+    /// Counts changes of the approximation's structure (a patch installed or
+    /// rebuilt, a crack cut): what a viewer caches per structure is valid while it stays.
+    pub structure_version: u64,
+}
+
+/// `patch_of` value of an element that is not enriched.
+pub(crate) const NO_PATCH: u32 = u32::MAX;
+
+/// What the h-adaptivity has done so far.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EnrichmentRecord {
+    /// Simulated time of the first enrichment (s).
+    pub first_time: Option<f64>,
+    /// Largest momentum defect of a switch before its correction, relative to the
+    /// enriched element's momentum scale `sum m |v|` (dimensionless).
+    pub max_momentum_defect: f64,
+    /// Largest change of total momentum over a switch after the correction, relative
+    /// to the body's momentum scale (dimensionless).
+    pub max_momentum_change: f64,
+    /// Particles whose shape functions fell back to Shepard functions.
+    pub shepard_points: usize,
+}
