@@ -8,35 +8,15 @@
 pub const VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (", env!("SPGCRACK_GIT_COMMIT"), ")");
 
 pub mod explorer;
+pub mod outputs;
 pub mod render;
 pub mod session;
-mod vtk_frames;
 #[cfg(target_arch = "wasm32")]
 pub mod web;
 
 #[cfg(not(target_arch = "wasm32"))]
-pub mod bench;
-#[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
 #[cfg(not(target_arch = "wasm32"))]
-mod crack_output;
+pub mod commands;
 #[cfg(not(target_arch = "wasm32"))]
-mod interrupt;
-#[cfg(not(target_arch = "wasm32"))]
-mod progress;
-#[cfg(all(feature = "rerun", not(target_arch = "wasm32")))]
-pub mod recording;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod recording_args;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod run;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod shape_functions;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod shot;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod solver_thread;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod study;
-#[cfg(not(target_arch = "wasm32"))]
-mod summary;
+mod headless;

@@ -127,7 +127,7 @@ fn enrichment_past_the_memory_limit_stops_the_run_and_keeps_the_outputs() {
 #[test]
 fn bench_reports_element_cycles() {
     cli(&["bench", "--elements", "64", "--steps", "3", "--threads", "2", "--json"]).expect("bench");
-    let sim = spgcrack::bench::plastic_block(64, 1).expect("block");
+    let sim = spgcrack::commands::bench::plastic_block(64, 1).expect("block");
     assert_eq!(sim.model.mesh.elements.len(), 64);
 }
 
@@ -146,14 +146,14 @@ fn shape_functions_command_reproduces_the_reference_values() {
     };
     let args = parse(&["--nodes", nodes.to_str().expect("utf8"), "--at", "0.3,0.6,0", "--json"]);
     let v: serde_json::Value =
-        serde_json::from_str(&spgcrack::shape_functions::render(&args).expect("runs")).expect("json");
+        serde_json::from_str(&spgcrack::commands::shape_functions::render(&args).expect("runs")).expect("json");
     for (i, want) in [0.28, 0.12, 0.18, 0.42].iter().enumerate() {
         let got = v["nodes"][i]["psi"].as_f64().expect("psi");
         assert!((got - want).abs() < 1e-12, "node {i}: {got} vs {want}");
     }
     assert_eq!(v["shepard"], false);
     let bad = parse(&["--nodes", nodes.to_str().expect("utf8"), "--at", "0.3,x", "--prior", "gaussian"]);
-    assert!(spgcrack::shape_functions::render(&bad).is_err());
+    assert!(spgcrack::commands::shape_functions::render(&bad).is_err());
 }
 
 #[test]
@@ -230,8 +230,8 @@ fn shot_writes_a_png_of_the_asked_size_and_rejects_bad_arguments() {
     assert!(format!("{e:#}").contains("--at 5"), "{e:#}");
     let e = cli(&["shot", "tension_bar", "--at", "0", "--out", o, "--view", "diagonal"]).expect_err("bad view");
     assert!(format!("{e:#}").contains("iso, front, top, side"), "{e:#}");
-    assert!(spgcrack::shot::parse_size("10x10").expect_err("too small").contains("16..=8192"));
-    assert!(spgcrack::shot::parse_size("800").is_err());
+    assert!(spgcrack::commands::args::parse_size("10x10").expect_err("too small").contains("16..=8192"));
+    assert!(spgcrack::commands::args::parse_size("800").is_err());
 }
 
 #[test]

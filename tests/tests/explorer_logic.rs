@@ -5,8 +5,8 @@
 use egui_kittest::kittest::{NodeT, Queryable};
 use solver::{Frame, FrameBuilder, Simulation, history_values};
 use spgcrack::explorer::{Driver, Explorer, Params};
+use spgcrack::session::solver_thread::SolverThread;
 use spgcrack::session::{Budget, Command, Session, Source, Update};
-use spgcrack::solver_thread::SolverThread;
 use std::time::{Duration, Instant};
 
 fn plate() -> Source {

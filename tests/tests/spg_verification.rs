@@ -1,7 +1,7 @@
 //! Verification of the SPG enrichment (METHOD.md sections 3, 4, 7).
 
 use solver::math;
-use spgcrack::study::particles::relative_rms as rms;
+use spgcrack::commands::study::particles::relative_rms as rms;
 use tests::{bc, block_scenario, material_toml, simulation};
 
 #[test]
@@ -360,8 +360,8 @@ fn a_sharp_wave_through_an_enriched_bar_approaches_the_hexahedra_as_n_grows() {
     // history towards the same mesh of hexahedra (and a finer one), but (reported,
     // not asserted) even n = 4 stays further from the fine mesh than the coarse
     // hexahedra do.
-    use spgcrack::study::particles::{BAR, FINE, sharp_wave};
-    let rms = spgcrack::study::particles::rms;
+    use spgcrack::commands::study::particles::{BAR, FINE, sharp_wave};
+    let rms = spgcrack::commands::study::particles::rms;
     let fine = sharp_wave(FINE, None, None).expect("fine hexahedra");
     let coarse = sharp_wave(BAR, None, None).expect("hexahedra");
     eprintln!("sharp wave: hexahedra 10 x 1 x 1 against 80 x 8 x 8: rms {:.2} %", 100.0 * rms(&coarse, &fine));

@@ -149,7 +149,7 @@ fn assert_twins_agree(name: &str, from: &str, end: &str, to: UnitSystem, every: 
 /// initiation (28.35 ms) and 8 ms of growth. At 36.2 ms a particle that is a
 /// vertex of the hull of the 5 nodes it still sees (a crack hides the rest) is
 /// given Shepard functions in mm and converged max-ent ones (nearly Kronecker)
-/// in m, and the runs part: ARCHITECTURE.md, "Scale invariance".
+/// in m, and the runs part: docs/METHOD.md section 8.4.
 #[test]
 fn the_plate_in_mm_t_s_is_the_plate_in_si() {
     let mm = twin(solver::scenario::builtin_text("notched_plate").expect("built-in"), UnitSystem::MmTS);

@@ -4,163 +4,44 @@
 //! within a step or time budget in the browser and in the UI tests.
 
 mod dialogs;
+mod driver;
+mod format;
+mod fps;
 mod history;
+#[cfg(not(target_arch = "wasm32"))]
+mod native;
 mod panel;
 pub mod params;
 mod plots;
+mod screenshot;
 mod view3d;
 
+pub use driver::Driver;
+pub use format::three_digits;
 pub use history::History;
+#[cfg(not(target_arch = "wasm32"))]
+pub use native::{ExploreArgs, run_native};
 pub use params::{Params, Resolution, stress_display};
+pub use screenshot::AutoShot;
 
-use crate::session::{Budget, Command, Session, Source, Status, Update};
+use crate::session::{Budget, Command, Source, Status};
 use dialogs::{Pending, Picked, Purpose};
+use fps::Fps;
+use screenshot::{ShotOutcome, ShotTarget};
 use solver::Frame;
-use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
-use web_time::Instant;
 
-/// Where the solver runs.
-pub enum Driver {
-    /// On the native solver thread.
-    #[cfg(not(target_arch = "wasm32"))]
-    Thread(crate::solver_thread::SolverThread),
-    /// In the UI's frame loop, within this budget per frame (the browser, tests).
-    Inline {
-        /// The session.
-        session: Box<Session>,
-        /// Work per UI frame.
-        budget: Budget,
-    },
-}
-
-impl Driver {
-    fn send(&mut self, command: Command) {
-        match self {
-            #[cfg(not(target_arch = "wasm32"))]
-            Driver::Thread(t) => t.send(command),
-            Driver::Inline { session, .. } => session.apply(command),
-        }
-    }
-
-    fn poll(&mut self) -> Option<Update> {
-        match self {
-            #[cfg(not(target_arch = "wasm32"))]
-            Driver::Thread(t) => t.take(),
-            Driver::Inline { session, budget } => session.advance(*budget).then(|| session.update()),
-        }
-    }
-
-    fn is_inline_running(&self) -> bool {
-        match self {
-            #[cfg(not(target_arch = "wasm32"))]
-            Driver::Thread(_) => false,
-            Driver::Inline { session, .. } => session.is_running(),
-        }
-    }
-}
-
-/// A screenshot the command line asked for: taken once the simulated time passes `at`, then the window closes.
-#[derive(Clone, Debug)]
-pub struct AutoShot {
-    /// The PNG to write.
-    pub path: PathBuf,
-    /// Simulated time (s) to wait for.
-    pub at: f64,
-    /// Zoom to the particles first.
-    pub focus: bool,
-}
-
-/// `x` with about three significant digits, without an exponent in 0.001..1e6.
-pub fn three_digits(x: f64) -> String {
-    let a = x.abs();
-    if a == 0.0 {
-        "0".into()
-    } else if !(1e-3..1e6).contains(&a) {
-        format!("{x:.2e}")
-    } else {
-        let decimals = (2 - a.log10().floor() as i32).max(0) as usize;
-        format!("{x:.decimals$}")
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn three_digits_reads_well_at_every_size() {
-        assert_eq!(super::three_digits(0.0), "0");
-        assert_eq!(super::three_digits(0.01234), "0.0123");
-        assert_eq!(super::three_digits(0.1234), "0.123");
-        assert_eq!(super::three_digits(5.678), "5.68");
-        assert_eq!(super::three_digits(568.8), "569");
-        assert_eq!(super::three_digits(12345.0), "12345");
-        assert_eq!(super::three_digits(2.5e-5), "2.50e-5");
-    }
-}
-
-/// What the panel describes: the scenario as chosen, its parameters, the
-/// panel's values and those the run was built with.
-type PanelState = (Source, solver::scenario::Scenario, Params, Params);
-
-/// Where a screenshot goes.
-enum ShotTarget {
-    /// A PNG file (native).
-    #[cfg_attr(target_arch = "wasm32", allow(dead_code))]
-    File(PathBuf),
-    /// A browser download with this name.
-    #[cfg_attr(not(target_arch = "wasm32"), allow(dead_code))]
-    Download(&'static str),
-}
-
-impl ShotTarget {
-    /// Encodes RGBA rows as PNG and stores them; says what was written.
-    fn write(&self, size: [u32; 2], rgba: &[u8]) -> Result<String, String> {
-        let png = crate::render::png::encode(size, rgba).map_err(|e| format!("cannot encode the screenshot: {e}"))?;
-        match self {
-            ShotTarget::File(path) => solver::io::write_atomic(path, &png)
-                .map(|()| path.display().to_string())
-                .map_err(|e| format!("cannot write {}: {e}", path.display())),
-            #[cfg(target_arch = "wasm32")]
-            ShotTarget::Download(name) => crate::web::download(name, &png, "image/png").map(|()| name.to_string()),
-            #[cfg(not(target_arch = "wasm32"))]
-            ShotTarget::Download(name) => Err(format!("{name}: downloads are for the browser build")),
-        }
-    }
-}
-
-/// Where a screenshot callback leaves its outcome.
-type ShotOutcome = Arc<Mutex<Option<Result<(), String>>>>;
-
-/// Frame-rate meter of the UI.
-#[derive(Default)]
-struct Fps {
-    last: Option<Instant>,
-    /// Frames per second, smoothed.
-    rate: f64,
-    frames: u64,
-    first: Option<Instant>,
-}
-
-impl Fps {
-    fn tick(&mut self) {
-        let now = Instant::now();
-        if let Some(last) = self.last {
-            let dt = now.duration_since(last).as_secs_f64();
-            if dt > 0.0 {
-                self.rate = if self.rate > 0.0 { 0.9 * self.rate + 0.1 / dt } else { 1.0 / dt };
-            }
-        }
-        self.first.get_or_insert(now);
-        self.frames += 1;
-        self.last = Some(now);
-    }
-
-    fn average(&self) -> f64 {
-        match (self.first, self.last) {
-            (Some(a), Some(b)) if b > a => (self.frames - 1) as f64 / b.duration_since(a).as_secs_f64(),
-            _ => 0.0,
-        }
-    }
+/// What the panel describes, kept to go back to when an opened scenario is
+/// refused.
+struct PanelState {
+    /// The scenario as chosen (no panel overrides).
+    source: Source,
+    /// Its parameters.
+    base: solver::scenario::Scenario,
+    /// The panel's values.
+    params: Params,
+    /// The values the run was built with.
+    applied: Params,
 }
 
 /// The explorer's state.
@@ -275,7 +156,12 @@ impl Explorer {
                 let failed = self.status.as_ref().map_or(0, |s| s.failed_restarts);
                 let old_base = std::mem::replace(&mut self.base, l.scenario);
                 let old_source = std::mem::replace(&mut self.source, source);
-                let old = (old_source, old_base, self.params.clone(), self.applied.clone());
+                let old = PanelState {
+                    source: old_source,
+                    base: old_base,
+                    params: self.params.clone(),
+                    applied: self.applied.clone(),
+                };
                 self.pending_open = Some((Box::new(old), failed));
                 self.params = Params::of(&self.base);
                 self.base_overrides.clear();
@@ -310,7 +196,7 @@ impl Explorer {
         self.driver.send(Command::Restart { source: self.source.clone(), overrides, run });
     }
 
-    /// Opens a scenario (`.toml`) or mesh (`.inp`, `.k`) file.
+    /// Opens a scenario (`.toml`) or mesh (`.inp`, `.k`, `.key`, `.dyn`) file.
     pub fn open_path(&mut self, path: &std::path::Path) {
         match Source::from_file(path, &self.source) {
             Ok(s) => self.open(s),
@@ -330,7 +216,8 @@ impl Explorer {
             if let Some((old, failed)) = self.pending_open.take() {
                 if u.status.failed_restarts > failed && !u.restarted {
                     // Refused: the panel describes the run that goes on.
-                    (self.source, self.base, self.params, self.applied) = *old;
+                    let PanelState { source, base, params, applied } = *old;
+                    (self.source, self.base, self.params, self.applied) = (source, base, params, applied);
                 } else if !u.restarted {
                     self.pending_open = Some((old, failed));
                 }
@@ -370,65 +257,6 @@ impl Explorer {
             (Purpose::Vtk, Picked::Path(path)) => self.driver.send(Command::ExportVtk(path)),
             (_, Picked::File { .. }) => {}
         }
-    }
-
-    fn screenshot(&self, ctx: &egui::Context, target: ShotTarget, done: Option<ShotOutcome>) {
-        let notice = Arc::clone(&self.notice);
-        ctx.request_screenshot(move |image| {
-            let [w, h] = image.size;
-            let rgba: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
-            let r = target.write([w as u32, h as u32], &rgba);
-            if let Ok(mut n) = notice.lock() {
-                *n = Some(match &r {
-                    Ok(what) => format!("saved {what}"),
-                    Err(e) => e.clone(),
-                });
-            }
-            if let Some(done) = done
-                && let Ok(mut d) = done.lock()
-            {
-                *d = Some(r.map(|_| ()));
-            }
-        });
-    }
-
-    fn auto_shot(&mut self, ctx: &egui::Context) {
-        let Some(shot) = self.auto_shot.clone() else { return };
-        let result = self.auto_shot_state.lock().ok().and_then(|mut s| s.take());
-        if let Some(r) = result {
-            match r {
-                Ok(()) => eprintln!(
-                    "screenshot {} at t = {:.4e} s; UI average {:.1} frames/s",
-                    shot.path.display(),
-                    self.frame.as_ref().map_or(0.0, |f| f.time),
-                    self.average_fps()
-                ),
-                Err(e) => eprintln!("error: {e}"),
-            }
-            self.auto_shot = None;
-            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
-            return;
-        }
-        let reached = self.frame.as_ref().is_some_and(|f| f.time >= shot.at)
-            || self.status.as_ref().is_some_and(|s| s.finished || s.error.is_some());
-        if reached && !self.auto_shot_pending() {
-            if shot.focus
-                && let Some(f) = self.frame.clone()
-            {
-                self.view.focus_particles(&f);
-            }
-            self.screenshot(ctx, ShotTarget::File(shot.path.clone()), Some(Arc::clone(&self.auto_shot_state)));
-            if let Ok(mut s) = self.auto_shot_state.lock() {
-                *s = None;
-            }
-            if let Some(s) = self.auto_shot.as_mut() {
-                s.at = f64::INFINITY;
-            }
-        }
-    }
-
-    fn auto_shot_pending(&self) -> bool {
-        self.auto_shot.as_ref().is_some_and(|s| s.at.is_infinite())
     }
 
     /// Draws the whole UI (the window's and the tests' entry point).
@@ -577,47 +405,4 @@ impl eframe::App for Explorer {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         Explorer::ui(self, ui);
     }
-}
-
-/// Opens the explorer window (`spgcrack` with no arguments, `spgcrack explore`).
-#[cfg(not(target_arch = "wasm32"))]
-pub fn run_native(args: &crate::cli::ExploreArgs) -> anyhow::Result<()> {
-    let name = args.scenario.clone().unwrap_or_else(|| "notched_plate".into());
-    let source = match Source::builtin(name.trim_end_matches(".toml")) {
-        Some(s) if !std::path::Path::new(&name).is_file() => s,
-        _ => Source::from_file(std::path::Path::new(&name), &Source::builtin("notched_plate").expect("built-in"))
-            .map_err(anyhow::Error::msg)?,
-    };
-    let threads = args.threads.map(usize::from);
-    let mut session = Session::new(&source, &args.overrides, threads).map_err(anyhow::Error::msg)?;
-    if !args.paused {
-        session.apply(Command::Run);
-    }
-    let [w, h] = args.size;
-    let options = eframe::NativeOptions {
-        viewport: egui::ViewportBuilder::default().with_title("spgcrack").with_inner_size([w as f32, h as f32]),
-        renderer: eframe::Renderer::Wgpu,
-        ..Default::default()
-    };
-    let shot =
-        args.screenshot.clone().map(|path| AutoShot { path, at: args.screenshot_at, focus: args.screenshot_focus });
-    let overrides = args.overrides.clone();
-    eframe::run_native(
-        "spgcrack",
-        options,
-        Box::new(move |cc| {
-            let ctx = cc.egui_ctx.clone();
-            let thread = crate::solver_thread::SolverThread::spawn(session, move || ctx.request_repaint())?;
-            let app =
-                Explorer::new(Driver::Thread(thread), source, cc.wgpu_render_state.as_ref())?.with_overrides(overrides);
-            Ok(Box::new(app.with_auto_shot(shot)))
-        }),
-    )
-    .map_err(|e| {
-        anyhow::anyhow!(
-            "cannot open the explorer window: {e}\n\
-             (no display? `spgcrack run SCENARIO` and `spgcrack shot SCENARIO` work headless, \
-             or run the window under `xvfb-run -a`)"
-        )
-    })
 }

@@ -18,6 +18,10 @@ pub use vtk::{Cells, Field, PvdWriter, write_vtu};
 use crate::mesh::Mesh;
 use std::path::Path;
 
+/// The extensions of the mesh files [`read_mesh_file`] reads: Abaqus/CalculiX
+/// (`.inp`) and LS-DYNA (`.k`, `.key`, `.dyn`).
+pub const MESH_EXTENSIONS: [&str; 4] = ["inp", "k", "key", "dyn"];
+
 /// Reads a mesh file, choosing the format by extension (`.inp`, `.k`, `.key`, `.dyn`).
 pub fn read_mesh_file(path: &Path) -> Result<Mesh, MeshFileError> {
     let text =

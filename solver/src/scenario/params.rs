@@ -231,7 +231,7 @@ pub struct EnrichmentParams {
     /// per particle (dimensionless, >= 0). Default 10: it puts the particles' odd-even
     /// modes above the elastic modes the mesh carries (at 0.1 some sat below a free
     /// bar's first bending mode) and costs 1-2 % of the particle step. See
-    /// ARCHITECTURE.md.
+    /// docs/METHOD.md section 8.2.
     pub stabilization: f64,
     /// Damping of the stabilization as a fraction of critical (dimensionless, >= 0).
     /// Default 0.2.

@@ -5,9 +5,9 @@
 //! `sum Psi = 1`), and restores the momentum with a uniform velocity correction of
 //! the new particles.
 
+use super::{NO_PATCH, Simulation, SolverError};
 use crate::element::shape_functions;
 use crate::math::{self, Vec3};
-use super::{NO_PATCH, Simulation, SolverError};
 use crate::spg::patch::{Basis, BasisKey, Patch, basis_key};
 
 impl Simulation {

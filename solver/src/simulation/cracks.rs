@@ -230,7 +230,8 @@ impl Simulation {
         self.state.structure_version += 1;
         let corners = self.model.mesh.element_coords(e);
         let neighbours = &self.model.face_neighbors[e];
-        let Some(cut) = crate::crack::cut::cut_element(e as u32, &corners, neighbours, centre, normal, from, self.state.time)
+        let Some(cut) =
+            crate::crack::cut::cut_element(e as u32, &corners, neighbours, centre, normal, from, self.state.time)
         else {
             return Ok(false);
         };
@@ -385,7 +386,8 @@ impl Simulation {
     /// (or, in an element not yet enriched, the Gauss points) of its two elements.
     fn cone_damage(&self, s: &FrontSegment) -> f64 {
         let p = &self.params.crack;
-        let cone = Cone::of_segment(s, p.cone_angle_deg, p.cone_radius * self.model.element_volume(s.next as usize).cbrt());
+        let cone =
+            Cone::of_segment(s, p.cone_angle_deg, p.cone_radius * self.model.element_volume(s.next as usize).cbrt());
         let mut points = Vec::new();
         for e in [s.element as usize, s.next as usize] {
             match self.state.patch_of[e] {

@@ -11,7 +11,7 @@
 //! 6. h-adaptivity and crack growth ([`super::adapt`], [`super::cracks`]), and
 //!    forces again where they changed the structure.
 
-use super::{ELEM_CHUNK, ElemPartial, NODE_CHUNK, NO_PATCH, Simulation, SolverError};
+use super::{ELEM_CHUNK, ElemPartial, NO_PATCH, NODE_CHUNK, Simulation, SolverError};
 use crate::element::kernel::{GaussState, KernelOut, KernelScratch, hex8_step};
 use crate::math::Vec3;
 use crate::par::*;
@@ -271,5 +271,4 @@ impl Simulation {
         self.state.step += 1;
         self.in_pool(|s| s.compute_forces(dt))
     }
-
 }

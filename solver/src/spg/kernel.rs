@@ -3,7 +3,7 @@
 //! At every particle N (an integration point with volume V_N):
 //! `F_N = I + sum_J u_J (x) grad Psi_J(X_N)` over its stencil, the same stress-point
 //! update as the hexahedra (in lanes of 8 particles), and the internal force
-//! `f_J += V_N P_N grad Psi_J(X_N)` (Eqs. 24, 26). The stabilization (ARCHITECTURE.md)
+//! `f_J += V_N P_N grad Psi_J(X_N)` (Eqs. 24, 26). The stabilization (METHOD.md 8.2)
 //! penalises the defect `d_N = u_N - sum_J Psi_J(X_N) u_J` between a particle's
 //! parameter and the field at its position, which vanishes for every linear field:
 //! `f = (I - Phi)^T (k d + c d_dot)`, stored energy `k |d|^2 / 2`, dissipation

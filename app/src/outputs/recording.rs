@@ -10,7 +10,7 @@
 //! `plots/counts/{enriched,particles,crack_triangles}`. Timelines: `sim_time`
 //! (seconds) and `step`.
 
-pub use crate::recording_args::RerunArgs;
+pub use crate::outputs::recording_args::RerunArgs;
 use crate::render::scene::{CRACK_COLOUR, QUAD_TRIANGLES, crack_face_positions, particle_positions, visible_quads};
 use crate::render::{Colormap, ViewOptions};
 use solver::Frame;

@@ -7,8 +7,23 @@
 //! forces at both ends (CSV) and a plot of the held end's.
 
 use super::plot::{Curve, plot};
-use crate::cli::ParticleStudyArgs;
+use crate::commands::args::ThreadsArg;
 use anyhow::Context;
+use std::path::PathBuf;
+
+/// Arguments of `spgcrack study particles`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ParticleStudyArgs {
+    /// Output folder.
+    #[arg(long, default_value = "out/particles", value_name = "DIR")]
+    pub out: PathBuf,
+    /// Solver threads.
+    #[command(flatten)]
+    pub threads: ThreadsArg,
+    /// No progress lines.
+    #[arg(long)]
+    pub quiet: bool,
+}
 
 /// The bar's mesh, enriched or not.
 pub const BAR: [usize; 3] = [10, 1, 1];
@@ -107,7 +122,7 @@ pub fn rms(f: &WaveHistory, r: &WaveHistory) -> f64 {
 /// Runs the study and writes `particles.csv` and `particles.png` into the output folder.
 pub fn particles(args: &ParticleStudyArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
-    let threads = args.threads.map(usize::from);
+    let threads = args.threads.count();
     let cases: [(String, [usize; 3], Option<usize>); 5] = [
         ("hexahedra 80 x 8 x 8".into(), FINE, None),
         ("hexahedra 10 x 1 x 1".into(), BAR, None),

@@ -1,15 +1,74 @@
 //! The headless runner behind `spgcrack run`: steps a scenario to its end time and
 //! writes `history.csv` (a row per frame), `summary.json` and VTK frames.
 
-use crate::cli::RunArgs;
-use crate::progress::Progress;
+use crate::commands::args::{ScenarioArgs, ThreadsArg};
+use crate::headless::progress::Progress;
+use crate::outputs::recording_args::RerunArgs;
 use anyhow::Context;
 use solver::{Simulation, history_header, history_values};
 use std::path::PathBuf;
 use std::time::Instant;
 
 #[cfg(feature = "rerun")]
-use crate::recording::Recorder;
+use crate::outputs::recording::Recorder;
+
+/// Arguments of `spgcrack run`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RunArgs {
+    /// The scenario and its overrides.
+    #[command(flatten)]
+    pub input: ScenarioArgs,
+    /// Simulated end time (s), overriding time.end_time.
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = crate::commands::args::positive_seconds)]
+    pub end_time: Option<f64>,
+    /// Output folder [default: `out/SCENARIO-NAME`].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Write a VTK frame every N output frames (0: none).
+    #[arg(long, default_value_t = 10, value_name = "N")]
+    pub vtk_every: usize,
+    /// Solver threads.
+    #[command(flatten)]
+    pub threads: ThreadsArg,
+    /// No progress line.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Refuse a run estimated to take more steps than this (end time over the
+    /// initial stable step; enriched elements make the real count larger).
+    #[arg(long, default_value_t = solver::DEFAULT_MAX_STEPS, value_name = "N")]
+    pub max_steps: u64,
+    /// Refuse a mesh, and stop enrichment, whose estimated memory is above this
+    /// size (8GiB, 500MB, 2e9) [default: the memory available at the start].
+    #[arg(long, value_name = "SIZE", value_parser = solver::memory::parse_size)]
+    pub max_memory: Option<u64>,
+    /// Rerun output.
+    #[command(flatten)]
+    pub rerun: RerunArgs,
+}
+
+impl RunArgs {
+    /// The defaults of `spgcrack run SCENARIO`, for callers in code (the
+    /// studies, `spgcrack --rerun-save`).
+    pub fn new(scenario: &str) -> Self {
+        RunArgs {
+            input: ScenarioArgs { scenario: scenario.into(), overrides: Vec::new() },
+            end_time: None,
+            out: None,
+            vtk_every: 10,
+            threads: ThreadsArg::default(),
+            quiet: false,
+            max_steps: solver::DEFAULT_MAX_STEPS,
+            max_memory: None,
+            rerun: RerunArgs::default(),
+        }
+    }
+
+    /// These arguments with `--set` overrides added.
+    pub fn with_overrides(mut self, overrides: impl IntoIterator<Item = String>) -> Self {
+        self.input.overrides.extend(overrides);
+        self
+    }
+}
 
 /// Without the `rerun` feature: asking for a recording is an error.
 #[cfg(not(feature = "rerun"))]
@@ -18,7 +77,7 @@ struct Recorder;
 #[cfg(not(feature = "rerun"))]
 impl Recorder {
     fn start(
-        args: &crate::recording_args::RerunArgs,
+        args: &crate::outputs::recording_args::RerunArgs,
         _: &solver::scenario::LoadedScenario,
         _: &solver::Frame,
     ) -> anyhow::Result<Option<Recorder>> {
@@ -43,20 +102,26 @@ pub struct RunReport {
     pub frames: usize,
     /// Wall-clock time of the stepping (s).
     pub wall_secs: f64,
+    /// The columns of `history.csv`.
+    pub header: Vec<String>,
+    /// Its rows, one per frame, as written.
+    pub history: Vec<Vec<f64>>,
+    /// Simulated time of the first crack's initiation (s), if one started.
+    pub first_crack: Option<f64>,
 }
 
 /// Runs a scenario headless.
 pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
-    let mut overrides = args.overrides.clone();
+    let mut overrides = args.input.overrides.clone();
     if let Some(t) = args.end_time {
         overrides.push(format!("time.end_time={t:e}"));
     }
-    let loaded = solver::scenario::load(&args.scenario, &overrides)?;
+    let loaded = solver::scenario::load(&args.input.scenario, &overrides)?;
     let out = args.out.clone().unwrap_or_else(|| {
-        let stem = std::path::Path::new(&args.scenario).file_stem().map(|s| s.to_string_lossy().into_owned());
+        let stem = std::path::Path::new(&args.input.scenario).file_stem().map(|s| s.to_string_lossy().into_owned());
         PathBuf::from("out").join(stem.unwrap_or_else(|| "run".into()))
     });
-    let threads = args.threads.map(usize::from);
+    let threads = args.threads.count();
     let max_memory = args.max_memory.unwrap_or_else(solver::memory::default_limit);
     let mut sim = Simulation::new_within(&loaded, threads, max_memory)?;
     sim.check_steps(args.max_steps).map_err(|e| anyhow::anyhow!("{}: {e}", loaded.origin))?;
@@ -80,7 +145,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
         );
     }
 
-    crate::interrupt::install();
+    crate::headless::interrupt::install();
     let mut frames_out = solver::FrameBuilder::new(&sim);
     let mut recorder = Recorder::start(&args.rerun, &loaded, &frames_out.capture(&sim))?;
     let mut record = |sim: &Simulation, rec: &mut Option<Recorder>| -> anyhow::Result<()> {
@@ -93,8 +158,9 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
     let header = history_header(&sim);
     let mut history = solver::io::HistoryWriter::create(&out.join("history.csv"), &header, sc.units)
         .with_context(|| format!("cannot write {}", out.join("history.csv").display()))?;
-    let mut vtk = crate::vtk_frames::VtkFrames::new(&out, args.vtk_every);
-    history.row(&history_values(&sim))?;
+    let mut vtk = crate::outputs::vtk_frames::VtkFrames::new(&out, args.vtk_every);
+    let mut rows = vec![history_values(&sim)];
+    history.row(&rows[0])?;
     vtk.frame(&sim)?;
     let mut frames = 1;
     let mut progress = Progress::new(end, !args.quiet);
@@ -106,7 +172,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
     // times never shorten a step (METHOD.md section 6).
     let mut next_frame = interval;
     while sim.state.time < end {
-        if crate::interrupt::requested() {
+        if crate::headless::interrupt::requested() {
             interrupted = true;
             break;
         }
@@ -114,7 +180,8 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
             result = Err(e);
             break;
         }
-        history.row(&history_values(&sim))?;
+        rows.push(history_values(&sim));
+        history.row(&rows[rows.len() - 1])?;
         vtk.frame(&sim)?;
         record(&sim, &mut recorder)?;
         frames += 1;
@@ -124,13 +191,13 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
     let wall_secs = start.elapsed().as_secs_f64();
     history.finish()?;
     vtk.finish(&sim)?;
-    crate::crack_output::write(&out, &sim)?;
+    crate::outputs::crack_output::write(&out, &sim)?;
     let status = match &result {
         Ok(()) if interrupted => format!("interrupted at t = {:e} s", sim.state.time),
         Ok(()) => "completed".to_string(),
         Err(e) => format!("failed: {e}"),
     };
-    crate::summary::write(&out.join("summary.json"), &loaded, &sim, frames, wall_secs, threads, &status)?;
+    crate::outputs::summary::write(&out.join("summary.json"), &loaded, &sim, frames, wall_secs, threads, &status)?;
     if let Some(r) = recorder {
         r.finish()?;
         if !args.quiet
@@ -151,5 +218,6 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
             out.display()
         );
     }
-    Ok(RunReport { out, steps: sim.state.step, frames, wall_secs })
+    let first_crack = sim.state.cracks.iter().map(|c| c.initiation_time).reduce(f64::min);
+    Ok(RunReport { out, steps: sim.state.step, frames, wall_secs, header, history: rows, first_crack })
 }

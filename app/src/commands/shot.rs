@@ -1,11 +1,47 @@
 //! `spgcrack shot`: runs a scenario headless to a time and writes a picture of
 //! the 3D view, through the same renderer as the window, with no display.
 
-use crate::cli::ShotArgs;
-use crate::progress::Progress;
+use crate::commands::args::{ScenarioArgs, ThreadsArg};
+use crate::headless::progress::Progress;
 use crate::render::{Camera, Scene, ViewOptions, ViewPreset, offscreen};
 use anyhow::Context;
 use solver::{Frame, Simulation};
+use std::path::PathBuf;
+
+/// Arguments of `spgcrack shot`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ShotArgs {
+    /// The scenario and its overrides.
+    #[command(flatten)]
+    pub input: ScenarioArgs,
+    /// Simulated time (s) of the picture.
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = crate::commands::args::finite_seconds)]
+    pub at: f64,
+    /// The PNG to write.
+    #[arg(long, value_name = "FILE.png")]
+    pub out: PathBuf,
+    /// Picture size in pixels, WxH.
+    #[arg(long, default_value = "1280x800", value_parser = crate::commands::args::parse_size)]
+    pub size: [u32; 2],
+    /// View direction.
+    #[arg(long, value_enum, default_value_t = ViewArg::Iso)]
+    pub view: ViewArg,
+    /// Displacement magnification.
+    #[arg(long, default_value_t = 1.0)]
+    pub magnification: f64,
+    /// Draw element edges.
+    #[arg(long)]
+    pub edges: bool,
+    /// Solver threads.
+    #[command(flatten)]
+    pub threads: ThreadsArg,
+    /// No progress line.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Memory limit, as for `run` [default: the memory available at the start].
+    #[arg(long, value_name = "SIZE", value_parser = solver::memory::parse_size)]
+    pub max_memory: Option<u64>,
+}
 
 /// Parses `WxH` (each 16 to 8192 pixels).
 pub fn parse_size(s: &str) -> Result<[u32; 2], String> {
@@ -17,20 +53,44 @@ pub fn parse_size(s: &str) -> Result<[u32; 2], String> {
     Ok([p(w)?, p(h)?])
 }
 
-/// Runs `args.scenario` to `args.at` and writes the picture.
+/// The view directions `--view` offers (those of [`ViewPreset`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ViewArg {
+    /// From +x, +y, +z.
+    Iso,
+    /// Looking along -z.
+    Front,
+    /// Looking along -y from above.
+    Top,
+    /// Looking along -x.
+    Side,
+}
+
+impl ViewArg {
+    /// The renderer's preset.
+    pub fn preset(self) -> ViewPreset {
+        match self {
+            ViewArg::Iso => ViewPreset::Iso,
+            ViewArg::Front => ViewPreset::Front,
+            ViewArg::Top => ViewPreset::Top,
+            ViewArg::Side => ViewPreset::Side,
+        }
+    }
+}
+
+/// Runs `args.input.scenario` to `args.at` and writes the picture.
 pub fn shot(args: &ShotArgs) -> anyhow::Result<()> {
-    let loaded = solver::scenario::load(&args.scenario, &args.overrides)?;
+    let loaded = solver::scenario::load(&args.input.scenario, &args.input.overrides)?;
     let end = loaded.scenario.time.end_time;
     if !(args.at >= 0.0 && args.at <= end) {
         anyhow::bail!("--at {}: must be in [0, {end}] s (the scenario's time.end_time)", args.at);
     }
-    let view = ViewPreset::from_name(&args.view)
-        .with_context(|| format!("--view {}: allowed are iso, front, top, side", args.view))?;
+    let view = args.view.preset();
     if !(args.magnification >= 0.0 && args.magnification.is_finite()) {
         anyhow::bail!("--magnification {}: must be a finite number >= 0", args.magnification);
     }
     let max_memory = args.max_memory.unwrap_or_else(solver::memory::default_limit);
-    let mut sim = Simulation::new_within(&loaded, args.threads.map(usize::from), max_memory)?;
+    let mut sim = Simulation::new_within(&loaded, args.threads.count(), max_memory)?;
     sim.check_steps(solver::DEFAULT_MAX_STEPS).map_err(|e| anyhow::anyhow!("{}: {e}", loaded.origin))?;
     let mut progress = Progress::new(args.at, !args.quiet);
     sim.advance_to(args.at, |s| progress.update(s.state.time, s.state.step))

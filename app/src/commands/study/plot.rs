@@ -5,7 +5,7 @@ use plotters::prelude::*;
 use std::path::Path;
 
 /// The font the plots use (DejaVu Sans, assets/fonts, its licence beside it).
-const FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
+const FONT: &[u8] = include_bytes!("../../../../assets/fonts/DejaVuSans.ttf");
 
 /// One curve of a plot.
 pub struct Curve {

@@ -4,11 +4,32 @@
 //! plot of their crack areas, and a min / median / max table.
 
 use super::plot::{Curve, plot};
-use crate::cli::RobustnessArgs;
+use crate::commands::args::ThreadsArg;
 use anyhow::Context;
 use solver::Simulation;
 use solver::mesh::PlateParams;
 use solver::scenario::MeshSpec;
+use std::path::PathBuf;
+
+/// Arguments of `spgcrack study robustness`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RobustnessArgs {
+    /// The scenario (a notched-plate mesh).
+    #[arg(long, default_value = "notched_plate", value_name = "SCENARIO")]
+    pub scenario: String,
+    /// `key.path=value` overrides applied to every run before its perturbation.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+    /// Output folder.
+    #[arg(long, default_value = "out/robustness", value_name = "DIR")]
+    pub out: PathBuf,
+    /// Solver threads.
+    #[command(flatten)]
+    pub threads: ThreadsArg,
+    /// No progress lines (the table is still printed).
+    #[arg(long)]
+    pub quiet: bool,
+}
 
 /// One perturbed run: its label and the overrides that make it.
 struct Variant {
@@ -73,7 +94,7 @@ fn run_one(args: &RobustnessArgs, variant: &Variant) -> anyhow::Result<Outcome> 
         anyhow::bail!("{}: the robustness study needs a notched_plate mesh", loaded.origin);
     };
     let tips = notch_tips(plate);
-    let mut sim = Simulation::new(&loaded, args.threads.map(usize::from))?;
+    let mut sim = Simulation::new(&loaded, args.threads.count())?;
     let end = loaded.scenario.time.end_time;
     let interval = loaded.scenario.frame_interval();
     let mut area_history = vec![(0.0, 0.0)];

@@ -1,91 +1,19 @@
 //! A solver session: one simulation, the commands that steer it, and the updates
 //! it publishes. It owns no thread: the native explorer drives it from a solver
-//! thread ([`crate::solver_thread`]), the browser and the UI tests from the UI's
+//! thread ([`solver_thread`]), the browser and the UI tests from the UI's
 //! own frame loop, both through [`Session::apply`] and [`Session::advance`].
+
+#[cfg(not(target_arch = "wasm32"))]
+pub mod solver_thread;
+mod source;
+
+pub use source::{DEFAULT_BENCHMARK, Source};
 
 use solver::scenario::LoadedScenario;
 use solver::{Frame, FrameBuilder, Simulation};
 use std::path::PathBuf;
 use std::sync::Arc;
 use web_time::{Duration, Instant};
-
-/// Where a scenario comes from.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Source {
-    /// The scenario's TOML text.
-    pub text: String,
-    /// The file path, or `built-in NAME` (named in errors).
-    pub origin: String,
-    /// Folder that relative mesh paths are resolved against.
-    pub base_dir: Option<PathBuf>,
-    /// A mesh file's name and text, when it came without a file system (the
-    /// browser's Open...): used instead of the scenario's mesh.
-    pub mesh_text: Option<(String, String)>,
-}
-
-impl Source {
-    /// A built-in scenario by name.
-    pub fn builtin(name: &str) -> Option<Source> {
-        let text = solver::scenario::builtin_text(name)?;
-        Some(Source { text: text.to_string(), origin: format!("built-in {name}"), base_dir: None, mesh_text: None })
-    }
-
-    /// A scenario file (`.toml`), or a mesh file (`.inp`, `.k`) run with the
-    /// parameters of `template` (material, boundary conditions on its node sets, times).
-    pub fn from_file(path: &std::path::Path, template: &Source) -> Result<Source, String> {
-        match extension(path).as_str() {
-            "toml" => {
-                let text =
-                    std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-                Ok(Source {
-                    text,
-                    origin: path.display().to_string(),
-                    base_dir: path.parent().map(Into::into),
-                    mesh_text: None,
-                })
-            }
-            "inp" | "k" => Self::mesh_scenario(path, template),
-            _ => Err(format!("{}: unknown file type (allowed: .toml scenarios, .inp or .k meshes)", path.display())),
-        }
-    }
-
-    /// A file's contents without a path on disk (the browser's Open...): a
-    /// scenario (`.toml`) or a mesh (`.inp`, `.k`) run with `template`'s parameters.
-    pub fn from_bytes(name: &str, bytes: &[u8], template: &Source) -> Result<Source, String> {
-        let text = String::from_utf8(bytes.to_vec()).map_err(|_| format!("{name}: not a text file (UTF-8)"))?;
-        let path = std::path::Path::new(name);
-        match extension(path).as_str() {
-            "toml" => Ok(Source { text, origin: name.to_string(), base_dir: None, mesh_text: None }),
-            "inp" | "k" => {
-                let mut s = Self::mesh_scenario(path, template)?;
-                s.mesh_text = Some((name.to_string(), text));
-                Ok(s)
-            }
-            _ => Err(format!("{name}: unknown file type (allowed: .toml scenarios, .inp or .k meshes)")),
-        }
-    }
-
-    /// `template` with its mesh replaced by the file at `path`.
-    fn mesh_scenario(path: &std::path::Path, template: &Source) -> Result<Source, String> {
-        let mut table: toml::Table = toml::from_str(&template.text).map_err(|e| e.to_string())?;
-        let mut mesh = toml::Table::new();
-        mesh.insert("generator".into(), "file".into());
-        mesh.insert("path".into(), path.display().to_string().into());
-        table.insert("mesh".into(), mesh.into());
-        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        table.insert("name".into(), name.into());
-        Ok(Source {
-            text: toml::to_string(&table).map_err(|e| e.to_string())?,
-            origin: path.display().to_string(),
-            base_dir: None,
-            mesh_text: None,
-        })
-    }
-}
-
-fn extension(path: &std::path::Path) -> String {
-    path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase()
-}
 
 /// How much work one [`Session::advance`] call may do.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -307,7 +235,7 @@ impl Session {
                 self.speed = speed.filter(|s| *s > 0.0 && s.is_finite());
                 self.speed_anchor = None;
             }
-            Command::ExportVtk(path) => match crate::vtk_frames::write_single(&path, &self.sim) {
+            Command::ExportVtk(path) => match crate::outputs::vtk_frames::write_single(&path, &self.sim) {
                 Ok(()) => self.message = Some(format!("wrote {}", path.display())),
                 Err(e) => self.error = Some(format!("{}: {e}", path.display())),
             },

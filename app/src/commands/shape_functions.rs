@@ -1,10 +1,47 @@
 //! `spgcrack shape-functions`: GMF shape functions and gradients of a node set at a
 //! point, for researchers inspecting the approximation (CSV or JSON).
 
-use crate::cli::ShapeArgs;
 use anyhow::{Context, bail};
 use serde_json::json;
 use solver::meshfree::{Prior, gmf};
+use std::path::PathBuf;
+
+/// Arguments of `spgcrack shape-functions`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ShapeArgs {
+    /// CSV of node coordinates, one `x,y,z` per line (1D/2D: fewer columns).
+    #[arg(long, value_name = "FILE.csv")]
+    pub nodes: PathBuf,
+    /// The evaluation point `x,y,z`.
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    pub at: String,
+    /// Prior weight: uniform, gaussian (beta = gamma / h^2) or spline (support A).
+    #[arg(long, value_enum, default_value_t = PriorArg::Uniform)]
+    pub prior: PriorArg,
+    /// Gaussian locality gamma.
+    #[arg(long, default_value_t = 3.0)]
+    pub gamma: f64,
+    /// Gaussian length scale h (m).
+    #[arg(long, default_value_t = 1.0)]
+    pub h: f64,
+    /// Spline support radius (m).
+    #[arg(long, default_value_t = 1.0)]
+    pub support: f64,
+    /// JSON instead of CSV.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The GMF prior weights `--prior` offers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PriorArg {
+    /// Weight 1 (the maximum-entropy functions proper).
+    Uniform,
+    /// `exp(-beta r^2)`, `beta = gamma / h^2`.
+    Gaussian,
+    /// The cubic B-spline of radius `--support`.
+    Spline,
+}
 
 /// Reads `x,y,z` rows (a header line is allowed) into node positions.
 fn read_nodes(path: &std::path::Path) -> anyhow::Result<Vec<[f64; 3]>> {
@@ -28,21 +65,20 @@ pub fn render(args: &ShapeArgs) -> anyhow::Result<String> {
         bail!("--at takes x,y,z (1 to 3 finite numbers), got '{}'", args.at);
     }
     let x = [0, 1, 2].map(|k| at.get(k).copied().unwrap_or(0.0));
-    let prior = match args.prior.as_str() {
-        "uniform" => Prior::Uniform,
-        "gaussian" => {
+    let prior = match args.prior {
+        PriorArg::Uniform => Prior::Uniform,
+        PriorArg::Gaussian => {
             if !(args.gamma > 0.0 && args.h > 0.0) {
                 bail!("--gamma ({}) and --h ({}) must be > 0 for the Gaussian prior", args.gamma, args.h);
             }
             Prior::Gaussian { beta: args.gamma / (args.h * args.h) }
         }
-        "spline" => {
+        PriorArg::Spline => {
             if !(args.support > 0.0) {
                 bail!("--support must be > 0 for the spline prior, got {}", args.support);
             }
             Prior::Spline { support: args.support }
         }
-        other => bail!("--prior {other}: expected uniform, gaussian or spline"),
     };
     let s = gmf(&nodes, x, prior)?;
     if args.json {

@@ -3,10 +3,32 @@
 //! several, and prints element-cycles per second. Compare the two numbers of one
 //! run; absolute timings on a shared machine are noisy.
 
-use crate::cli::BenchArgs;
 use serde_json::json;
 use solver::Simulation;
 use std::time::Instant;
+
+/// Arguments of `spgcrack bench`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct BenchArgs {
+    /// Approximate number of elements (a cube of n^3) [default: 8000; 512 with --particles].
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=10_000_000))]
+    pub elements: Option<u64>,
+    /// Steps to time.
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub steps: u64,
+    /// Repetitions of each measurement; the fastest counts.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub repeat: u32,
+    /// Threads of the parallel measurement [default: all cores]; 1 thread is always measured too.
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1024))]
+    pub threads: Option<u16>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Time SPG particles instead: every element enriched with N^3 particles (2, 3 or 4).
+    #[arg(long, value_name = "N", num_args = 0..=1, default_missing_value = "4", value_parser = clap::value_parser!(u8).range(2..=4))]
+    pub particles: Option<u8>,
+}
 
 /// One measurement.
 #[derive(Debug, Clone, Copy)]

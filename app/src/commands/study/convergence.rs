@@ -2,12 +2,33 @@
 //! reaction-force histories in one CSV and one plot (paper Fig. 13).
 
 use super::plot::{Curve, plot};
-use crate::cli::{RunArgs, StudyArgs};
+use crate::commands::args::ThreadsArg;
+use crate::commands::run::{RunArgs, RunReport};
 use anyhow::{Context, anyhow, bail};
-use std::path::Path;
+use std::path::PathBuf;
+
+/// Arguments of `spgcrack study convergence`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ConvergenceArgs {
+    /// Mesh sizes (elements across each bar).
+    #[arg(long, value_delimiter = ',', default_values_t = vec![4, 5, 6], value_parser = clap::value_parser!(usize))]
+    pub ks: Vec<usize>,
+    /// Simulated end time (s) [default: the scenario's 10 ms].
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = crate::commands::args::positive_seconds)]
+    pub end_time: Option<f64>,
+    /// Output folder.
+    #[arg(long, default_value = "out/convergence", value_name = "DIR")]
+    pub out: PathBuf,
+    /// Solver threads.
+    #[command(flatten)]
+    pub threads: ThreadsArg,
+    /// No progress lines.
+    #[arg(long)]
+    pub quiet: bool,
+}
 
 /// Runs the study and writes `convergence.csv` and `convergence.png` into the output folder.
-pub fn convergence(args: &StudyArgs) -> anyhow::Result<()> {
+pub fn convergence(args: &ConvergenceArgs) -> anyhow::Result<()> {
     let ks = &args.ks;
     if ks.is_empty() {
         bail!("--ks needs at least one mesh size");
@@ -18,20 +39,17 @@ pub fn convergence(args: &StudyArgs) -> anyhow::Result<()> {
     for &k in ks {
         let dir = args.out.join(format!("k{k}"));
         let run = RunArgs {
-            scenario: "jointed_bars".into(),
-            overrides: vec![format!("mesh.k={k}")],
             end_time: args.end_time,
-            out: Some(dir.clone()),
+            out: Some(dir),
             vtk_every: 0,
             threads: args.threads,
             quiet: args.quiet,
-            max_steps: solver::DEFAULT_MAX_STEPS,
-            max_memory: None,
-            rerun: Default::default(),
-        };
-        crate::run::run(&run).with_context(|| format!("jointed bars, k = {k}"))?;
-        series.push((k, read_force(&dir.join("history.csv"))?));
-        initiations.push(first_initiation(&dir.join("summary.json"))?);
+            ..RunArgs::new("jointed_bars")
+        }
+        .with_overrides([format!("mesh.k={k}")]);
+        let report = crate::commands::run::run(&run).with_context(|| format!("jointed bars, k = {k}"))?;
+        series.push((k, force_history(&report)?));
+        initiations.push(report.first_crack);
     }
     // CSV: a time and a force column per mesh (each mesh's frames fall on its own
     // steps, the first at or after each output time); shorter columns end blank.
@@ -113,28 +131,12 @@ fn interpolate(s: &[(f64, f64)], t: f64) -> f64 {
     }
 }
 
-/// `(time, reaction_right_end_x)` of a history file.
-fn read_force(path: &Path) -> anyhow::Result<Vec<(f64, f64)>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let col = header
+/// `(time, reaction_right_end_x)` of a run's history.
+fn force_history(report: &RunReport) -> anyhow::Result<Vec<(f64, f64)>> {
+    let col = report
+        .header
         .iter()
-        .position(|h| *h == "reaction_right_end_x")
-        .ok_or_else(|| anyhow!("{}: no reaction_right_end_x column", path.display()))?;
-    lines
-        .map(|l| {
-            let v: Vec<&str> = l.split(',').collect();
-            let field = |i: usize| v.get(i).ok_or_else(|| anyhow!("{}: short line {l:?}", path.display()));
-            Ok((field(0)?.parse::<f64>()?, field(col)?.parse::<f64>()?))
-        })
-        .collect()
-}
-
-/// The earliest crack initiation time (s) a run's `summary.json` lists, if any.
-fn first_initiation(path: &Path) -> anyhow::Result<Option<f64>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let v: serde_json::Value = serde_json::from_str(&text).with_context(|| format!("{}", path.display()))?;
-    let times = v["cracks"].as_array().into_iter().flatten().filter_map(|c| c["initiation_time"].as_f64());
-    Ok(times.reduce(f64::min))
+        .position(|h| h == "reaction_right_end_x")
+        .ok_or_else(|| anyhow!("{}: no reaction_right_end_x column", report.out.display()))?;
+    Ok(report.history.iter().map(|row| (row[0], row[col])).collect())
 }

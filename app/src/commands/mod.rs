@@ -1,0 +1,10 @@
+//! The subcommands of `spgcrack`, each with its arguments and its `run`. What
+//! they share: [`args`].
+
+pub mod args;
+pub mod bench;
+pub mod run;
+pub mod scenarios;
+pub mod shape_functions;
+pub mod shot;
+pub mod study;
