@@ -5,11 +5,17 @@
 //! else from `git rev-parse` in the source tree; a build from a source tarball
 //! without git says "unknown commit".
 
-use std::path::Path;
 use std::process::Command;
 
+/// The package folder, read when the script runs: `env!` would bake in the
+/// folder the script was compiled in, and a build script compiled in one clone
+/// is reused by another that shares the target folder (CI's).
+fn manifest_dir() -> std::path::PathBuf {
+    std::env::var_os("CARGO_MANIFEST_DIR").map_or_else(|| ".".into(), Into::into)
+}
+
 fn git(args: &[&str]) -> Option<String> {
-    let out = match Command::new("git").args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output() {
+    let out = match Command::new("git").args(args).current_dir(manifest_dir()).output() {
         Ok(out) => out,
         Err(e) => {
             println!("cargo:warning=git {}: {e}", args.join(" "));
@@ -34,7 +40,7 @@ fn main() {
             if let Some(dir) = git(&["rev-parse", "--absolute-git-dir"]) {
                 println!("cargo:rerun-if-changed={dir}/HEAD");
                 let common = git(&["rev-parse", "--git-common-dir"]).unwrap_or_else(|| dir.clone());
-                let common = Path::new(env!("CARGO_MANIFEST_DIR")).join(common);
+                let common = manifest_dir().join(common);
                 println!("cargo:rerun-if-changed={}", common.join("packed-refs").display());
                 if let Some(branch) = git(&["symbolic-ref", "-q", "HEAD"]) {
                     println!("cargo:rerun-if-changed={}", common.join(branch).display());

@@ -8,6 +8,25 @@
 //! Entry points: [`scenario::load`] a scenario, build a [`Simulation`], call
 //! [`Simulation::step`] or [`Simulation::advance_to`]. The steps they take depend
 //! on the scenario alone: where and how often a caller stops never changes them.
+//! A [`FrameBuilder`] takes [`Frame`]s, what viewers draw.
+//!
+//! ```
+//! use solver::{FrameBuilder, Simulation, scenario};
+//!
+//! // The built-in tension bar to 0.5 ms (a `--set` override), on one thread.
+//! let loaded = scenario::load("tension_bar", &["time.end_time=5e-4".to_string()])?;
+//! let mut sim = Simulation::new(&loaded, Some(1))?;
+//! sim.advance_to(sim.params.end_time, |_| {})?;
+//! let frame = FrameBuilder::new(&sim).capture(&sim);
+//! assert_eq!(frame.time, 5e-4); // the end time is landed on exactly
+//! // Kinetic plus internal energy is the work the pulled end did.
+//! let e = sim.state.energy;
+//! assert!(((e.kinetic + e.internal) / e.external - 1.0).abs() < 1e-2);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! `solver/examples/quickstart.rs` is the same as a program
+//! (`cargo run --release -p solver --example quickstart`).
 
 pub mod crack;
 pub mod element;

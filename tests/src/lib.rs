@@ -73,100 +73,14 @@ pub fn temp_dir(name: &str) -> std::path::PathBuf {
     dir
 }
 
-/// Eigenvalues of a dense symmetric matrix, ascending: Householder reduction to
-/// tridiagonal form, then the implicit QL iteration with Wilkinson-type shifts
-/// (the `tred2` / `tqli` pair of Numerical Recipes, eigenvalues only). Only the
-/// lower triangle is read: the caller must pass a symmetric matrix.
-pub fn symmetric_eigenvalues(mut a: Vec<Vec<f64>>) -> Vec<f64> {
+/// Eigenvalues of a dense symmetric matrix, ascending, by nalgebra's
+/// `SymmetricEigen` (an eigen solver independent of the solver's own code). Only
+/// the lower triangle is read: the caller must pass a symmetric matrix.
+pub fn symmetric_eigenvalues(a: Vec<Vec<f64>>) -> Vec<f64> {
     let n = a.len();
-    if n == 0 {
-        return Vec::new();
-    }
     assert!(a.iter().flatten().all(|x| x.is_finite()), "symmetric_eigenvalues: the matrix has non-finite entries");
-    let mut d = vec![0.0; n];
-    let mut e = vec![0.0; n];
-    for i in (1..n).rev() {
-        let l = i - 1;
-        let mut h = 0.0;
-        let scale: f64 = (0..=l).map(|k| a[i][k].abs()).sum();
-        if l == 0 || scale == 0.0 {
-            e[i] = a[i][l];
-        } else {
-            for k in 0..=l {
-                a[i][k] /= scale;
-                h += a[i][k] * a[i][k];
-            }
-            let f = a[i][l];
-            let g = if f >= 0.0 { -h.sqrt() } else { h.sqrt() };
-            e[i] = scale * g;
-            h -= f * g;
-            a[i][l] = f - g;
-            let mut f = 0.0;
-            for j in 0..=l {
-                let g = (0..=j).map(|k| a[j][k] * a[i][k]).sum::<f64>()
-                    + (j + 1..=l).map(|k| a[k][j] * a[i][k]).sum::<f64>();
-                e[j] = g / h;
-                f += e[j] * a[i][j];
-            }
-            let hh = f / (h + h);
-            for j in 0..=l {
-                let f = a[i][j];
-                let g = e[j] - hh * f;
-                e[j] = g;
-                for k in 0..=j {
-                    a[j][k] -= f * e[k] + g * a[i][k];
-                }
-            }
-        }
-    }
-    for i in 0..n {
-        d[i] = a[i][i];
-    }
-    for i in 1..n {
-        e[i - 1] = e[i];
-    }
-    e[n - 1] = 0.0;
-    for l in 0..n {
-        let mut iterations = 0;
-        loop {
-            let m = (l..n - 1).find(|&m| e[m].abs() <= f64::EPSILON * (d[m].abs() + d[m + 1].abs())).unwrap_or(n - 1);
-            if m == l {
-                break;
-            }
-            iterations += 1;
-            assert!(iterations < 100, "QL iteration does not converge");
-            let mut g = (d[l + 1] - d[l]) / (2.0 * e[l]);
-            let mut r = g.hypot(1.0);
-            g = d[m] - d[l] + e[l] / (g + r.copysign(g));
-            let (mut s, mut c, mut p) = (1.0f64, 1.0f64, 0.0f64);
-            let mut deflated = false;
-            for i in (l..m).rev() {
-                let f = s * e[i];
-                let b = c * e[i];
-                r = f.hypot(g);
-                e[i + 1] = r;
-                if r == 0.0 {
-                    d[i + 1] -= p;
-                    e[m] = 0.0;
-                    deflated = true;
-                    break;
-                }
-                s = f / r;
-                c = g / r;
-                g = d[i + 1] - p;
-                r = (d[i] - g) * s + 2.0 * c * b;
-                p = s * r;
-                d[i + 1] = g + p;
-                g = c * r - b;
-            }
-            if deflated {
-                continue;
-            }
-            d[l] -= p;
-            e[l] = g;
-            e[m] = 0.0;
-        }
-    }
+    let m = nalgebra::DMatrix::from_fn(n, n, |i, j| if i >= j { a[i][j] } else { a[j][i] });
+    let mut d: Vec<f64> = m.symmetric_eigenvalues().iter().copied().collect();
     d.sort_by(|x, y| x.total_cmp(y));
     d
 }

@@ -289,7 +289,7 @@ impl Explorer {
         });
         #[cfg(target_arch = "wasm32")]
         if let (Some(f), Some(st)) = (&self.frame, &self.status) {
-            crate::web::set_status(&format!(
+            crate::web::page::set_status(&format!(
                 "{} t = {:.3} ms, {:.0} steps/s, {} enriched, {} particles, {} cracks",
                 st.name,
                 f.time * 1e3,
@@ -335,7 +335,7 @@ impl Explorer {
                         self.screenshot(ui.ctx(), ShotTarget::Download("spgcrack.png"), None);
                     }
                     if ui.button("Export CSV").clicked() {
-                        let r = crate::web::download("history.csv", self.history.to_csv().as_bytes(), "text/csv");
+                        let r = crate::web::page::download("history.csv", self.history.to_csv().as_bytes(), "text/csv");
                         self.set_notice(r.map_or_else(|e| e, |()| "downloaded history.csv".into()));
                     }
                 }

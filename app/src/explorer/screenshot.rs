@@ -36,7 +36,9 @@ impl ShotTarget {
                 .map(|()| path.display().to_string())
                 .map_err(|e| format!("cannot write {}: {e}", path.display())),
             #[cfg(target_arch = "wasm32")]
-            ShotTarget::Download(name) => crate::web::download(name, &png, "image/png").map(|()| name.to_string()),
+            ShotTarget::Download(name) => {
+                crate::web::page::download(name, &png, "image/png").map(|()| name.to_string())
+            }
             #[cfg(not(target_arch = "wasm32"))]
             ShotTarget::Download(name) => Err(format!("{name}: downloads are for the browser build")),
         }
