@@ -78,6 +78,9 @@ pub fn temp_dir(name: &str) -> std::path::PathBuf {
 /// the lower triangle is read: the caller must pass a symmetric matrix.
 pub fn symmetric_eigenvalues(a: Vec<Vec<f64>>) -> Vec<f64> {
     let n = a.len();
+    if n == 0 {
+        return Vec::new(); // nalgebra refuses an empty matrix
+    }
     assert!(a.iter().flatten().all(|x| x.is_finite()), "symmetric_eigenvalues: the matrix has non-finite entries");
     let m = nalgebra::DMatrix::from_fn(n, n, |i, j| if i >= j { a[i][j] } else { a[j][i] });
     let mut d: Vec<f64> = m.symmetric_eigenvalues().iter().copied().collect();

@@ -125,47 +125,7 @@ fn patch_step_body(
     let (mut vol_m, mut dil) = (0.0, 0.0);
     for g in 0..groups {
         let grad = &patch.basis.grad[g * nn * 3..(g + 1) * nn * 3];
-        // Gradients at the 8 particles of the group (lanes), as in the hexahedron;
-        // for one direction j all three components accumulate in registers.
-        // While the stored H is valid, H_{n+1} = H_n + dt Hdot (u^{n+1} = u^n + dt v)
-        // halves the work; otherwise both are summed from the nodes.
-        let (ul, vl) = (&ul[..nn], &vl[..nn]);
-        if h_valid {
-            for j in 0..3 {
-                let mut sd = [[0.0; 8]; 3];
-                for (gk, vk) in grad.chunks_exact(3).zip(vl) {
-                    let gr = &gk[j];
-                    for i in 0..3 {
-                        for q in 0..8 {
-                            sd[i][q] = fmadd(vk[i], gr[q], sd[i][q]);
-                        }
-                    }
-                }
-                for i in 0..3 {
-                    let hn = &patch.h[g][i][j];
-                    scratch.h[i][j] = std::array::from_fn(|q| fmadd(dt, sd[i][q], hn[q]));
-                    scratch.hd[i][j] = sd[i];
-                }
-            }
-        } else {
-            for j in 0..3 {
-                let mut sh = [[0.0; 8]; 3];
-                let mut sd = [[0.0; 8]; 3];
-                for ((gk, uk), vk) in grad.chunks_exact(3).zip(ul).zip(vl) {
-                    let gr = &gk[j];
-                    for i in 0..3 {
-                        for q in 0..8 {
-                            sh[i][q] = fmadd(uk[i], gr[q], sh[i][q]);
-                            sd[i][q] = fmadd(vk[i], gr[q], sd[i][q]);
-                        }
-                    }
-                }
-                for i in 0..3 {
-                    scratch.h[i][j] = sh[i];
-                    scratch.hd[i][j] = sd[i];
-                }
-            }
-        }
+        group_gradients(grad, &ul[..nn], &vl[..nn], h_valid.then_some(&patch.h[g]), dt, scratch);
         patch.h[g] = scratch.h;
         let jacobians = kinematics(scratch, dt);
         let (vm, di) = dilatation_sums(&scratch.de, &patch.dv0[g], &jacobians.jm);
@@ -192,30 +152,9 @@ fn patch_step_body(
         let psi = &patch.basis.psi[g * nn..(g + 1) * nn];
         let grad = &patch.basis.grad[g * nn * 3..(g + 1) * nn * 3];
         nominal_stress(&mut scratch.pw, &kin[g].cof, &patch.dv0[g], &patch.state[g], p_avg);
-        // Stabilization defects of the group's particles (lanes; padding lanes are
-        // zero because their Psi and parameters are).
         let mut t = [[0.0; 8]; 3];
         if k_s > 0.0 || c_s > 0.0 {
-            let mut d = [[0.0; 8]; 3];
-            let mut dd = [[0.0; 8]; 3];
-            for q in 0..8 {
-                let p = 8 * g + q;
-                if p < np {
-                    for i in 0..3 {
-                        d[i][q] = ul[8 + p][i];
-                        dd[i][q] = vl[8 + p][i];
-                    }
-                }
-            }
-            // Accumulators in registers across the nodes, as for the gradients.
-            for ((pk, uk), vk) in psi.iter().zip(ul).zip(vl) {
-                for i in 0..3 {
-                    for q in 0..8 {
-                        d[i][q] = fmadd(-pk[q], uk[i], d[i][q]);
-                        dd[i][q] = fmadd(-pk[q], vk[i], dd[i][q]);
-                    }
-                }
-            }
+            let (d, dd) = group_defects(psi, ul, vl, g, np);
             let mut energy = [0.0; 8];
             let mut dissipation = [0.0; 8];
             for q in 0..8 {
@@ -233,19 +172,7 @@ fn patch_step_body(
                 }
             }
         }
-        // Forces: f_k = sum_q (pw_q grad_k,q - Psi_k,q t_q).
-        let pw = &scratch.pw;
-        for ((gk, pk), fk) in grad.chunks_exact(3).zip(psi).zip(fll.iter_mut()) {
-            for i in 0..3 {
-                let acc = &mut fk[i];
-                for q in 0..8 {
-                    acc[q] = fmadd(pw[i][0][q], gk[0][q], acc[q]);
-                    acc[q] = fmadd(pw[i][1][q], gk[1][q], acc[q]);
-                    acc[q] = fmadd(pw[i][2][q], gk[2][q], acc[q]);
-                    acc[q] = fmadd(-pk[q], t[i][q], acc[q]);
-                }
-            }
-        }
+        accumulate_forces(grad, psi, &scratch.pw, &t, &mut fll);
     }
     for (fk, acc) in fl[..nn].iter_mut().zip(&fll) {
         for i in 0..3 {
@@ -258,6 +185,111 @@ fn patch_step_body(
 
     force[..nn].copy_from_slice(&fl[..nn]);
     out
+}
+
+/// The displacement gradient `H` and its rate `Hdot` at the 8 particles of a
+/// group (lanes) into `scratch.h` and `scratch.hd`, from the group's gradient
+/// rows `grad` and the patch's nodal displacements `ul` and velocities `vl`.
+/// For one direction j all three components accumulate in registers. With the
+/// group's `H` of the last step (`h_prev`), `H_{n+1} = H_n + dt Hdot` (as
+/// `u^{n+1} = u^n + dt v`) halves the work; otherwise both are summed from the
+/// nodes. Inlined into both builds of the kernel (portable and AVX-512).
+#[inline(always)]
+fn group_gradients(
+    grad: &[Lanes],
+    ul: &[Vec3],
+    vl: &[Vec3],
+    h_prev: Option<&[[Lanes; 3]; 3]>,
+    dt: f64,
+    scratch: &mut KernelScratch,
+) {
+    if let Some(h_prev) = h_prev {
+        for j in 0..3 {
+            let mut sd = [[0.0; 8]; 3];
+            for (gk, vk) in grad.chunks_exact(3).zip(vl) {
+                let gr = &gk[j];
+                for i in 0..3 {
+                    for q in 0..8 {
+                        sd[i][q] = fmadd(vk[i], gr[q], sd[i][q]);
+                    }
+                }
+            }
+            for i in 0..3 {
+                let hn = &h_prev[i][j];
+                scratch.h[i][j] = std::array::from_fn(|q| fmadd(dt, sd[i][q], hn[q]));
+                scratch.hd[i][j] = sd[i];
+            }
+        }
+    } else {
+        for j in 0..3 {
+            let mut sh = [[0.0; 8]; 3];
+            let mut sd = [[0.0; 8]; 3];
+            for ((gk, uk), vk) in grad.chunks_exact(3).zip(ul).zip(vl) {
+                let gr = &gk[j];
+                for i in 0..3 {
+                    for q in 0..8 {
+                        sh[i][q] = fmadd(uk[i], gr[q], sh[i][q]);
+                        sd[i][q] = fmadd(vk[i], gr[q], sd[i][q]);
+                    }
+                }
+            }
+            for i in 0..3 {
+                scratch.h[i][j] = sh[i];
+                scratch.hd[i][j] = sd[i];
+            }
+        }
+    }
+}
+
+/// The stabilization defects `d = u_N - sum_J Psi_J(X_N) u_J` and their rates
+/// of group `g`'s particles (lanes; padding lanes are zero because their Psi
+/// and parameters are), `np` particles in the patch. Accumulators stay in
+/// registers across the nodes, as for the gradients.
+#[inline(always)]
+fn group_defects(psi: &[Lanes], ul: &[Vec3], vl: &[Vec3], g: usize, np: usize) -> ([Lanes; 3], [Lanes; 3]) {
+    let mut d = [[0.0; 8]; 3];
+    let mut dd = [[0.0; 8]; 3];
+    for q in 0..8 {
+        let p = 8 * g + q;
+        if p < np {
+            for i in 0..3 {
+                d[i][q] = ul[8 + p][i];
+                dd[i][q] = vl[8 + p][i];
+            }
+        }
+    }
+    for ((pk, uk), vk) in psi.iter().zip(ul).zip(vl) {
+        for i in 0..3 {
+            for q in 0..8 {
+                d[i][q] = fmadd(-pk[q], uk[i], d[i][q]);
+                dd[i][q] = fmadd(-pk[q], vk[i], dd[i][q]);
+            }
+        }
+    }
+    (d, dd)
+}
+
+/// Adds one group's nodal forces `f_k = sum_q (pw_q grad_k,q - Psi_k,q t_q)` to
+/// the lane accumulators `fll` (nominal stress `pw`, stabilization traction `t`).
+#[inline(always)]
+fn accumulate_forces(
+    grad: &[Lanes],
+    psi: &[Lanes],
+    pw: &[[Lanes; 3]; 3],
+    t: &[Lanes; 3],
+    fll: &mut [[Lanes; 3]; MAX_NODES],
+) {
+    for ((gk, pk), fk) in grad.chunks_exact(3).zip(psi).zip(fll.iter_mut()) {
+        for i in 0..3 {
+            let acc = &mut fk[i];
+            for q in 0..8 {
+                acc[q] = fmadd(pw[i][0][q], gk[0][q], acc[q]);
+                acc[q] = fmadd(pw[i][1][q], gk[1][q], acc[q]);
+                acc[q] = fmadd(pw[i][2][q], gk[2][q], acc[q]);
+                acc[q] = fmadd(-pk[q], t[i][q], acc[q]);
+            }
+        }
+    }
 }
 
 /// Most particle groups of a patch.
