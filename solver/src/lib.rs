@@ -13,13 +13,14 @@
 //! ```
 //! use solver::{FrameBuilder, Simulation, scenario};
 //!
-//! // The built-in tension bar to 0.5 ms (a `--set` override), on one thread.
-//! let loaded = scenario::load("tension_bar", &["time.end_time=5e-4".to_string()])?;
+//! // The built-in tension bar to 2 ms (a `--set` override), on one thread.
+//! let loaded = scenario::load("tension_bar", &["time.end_time=2e-3".to_string()])?;
 //! let mut sim = Simulation::new(&loaded, Some(1))?;
 //! sim.advance_to(sim.params.end_time, |_| {})?;
 //! let frame = FrameBuilder::new(&sim).capture(&sim);
-//! assert_eq!(frame.time, 5e-4); // the end time is landed on exactly
-//! // Kinetic plus internal energy is the work the pulled end did.
+//! assert_eq!(frame.time, 2e-3); // the end time is landed on exactly
+//! // Kinetic plus internal energy is the work the pulled end did (0.26 % off
+//! // here: the kinetic energy is that of the last half step).
 //! let e = sim.state.energy;
 //! assert!(((e.kinetic + e.internal) / e.external - 1.0).abs() < 1e-2);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
