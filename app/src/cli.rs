@@ -6,6 +6,7 @@
 
 use crate::commands::args::positive_seconds;
 use crate::commands::bench::BenchArgs;
+use crate::commands::resume::ResumeArgs;
 use crate::commands::run::RunArgs;
 use crate::commands::shape_functions::ShapeArgs;
 use crate::commands::shot::ShotArgs;
@@ -45,6 +46,8 @@ pub enum Command {
     Shot(ShotArgs),
     /// Run a scenario without a window and write history.csv, summary.json and VTK files.
     Run(RunArgs),
+    /// Continue a run from a checkpoint (.ckpt), optionally with changed thresholds.
+    Resume(ResumeArgs),
     /// Time the hex8 elasto-plastic step on a generated block in plastic flow.
     Bench(BenchArgs),
     /// List the built-in scenarios.
@@ -97,6 +100,7 @@ pub fn run_cli(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Explore(args)) => crate::explorer::run_native(&args),
         Some(Command::Shot(args)) => crate::commands::shot::shot(&args),
         Some(Command::Run(args)) => crate::commands::run::run(&args).map(|_| ()),
+        Some(Command::Resume(args)) => crate::commands::resume::resume(&args).map(|_| ()),
         Some(Command::Bench(args)) => crate::commands::bench::bench(&args),
         Some(Command::Study(Study::Convergence(args))) => crate::commands::study::convergence(&args),
         Some(Command::Study(Study::Particles(args))) => crate::commands::study::particles(&args),

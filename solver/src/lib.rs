@@ -51,7 +51,9 @@ pub mod units;
 pub use frame::{Frame, FrameBuilder, FrameCrack, FrameParticles, FrameTopology};
 pub use model::Model;
 pub use output::{history_header, history_values, next_frame_time};
-pub use simulation::{DEFAULT_MAX_STEPS, Energies, EnrichmentRecord, RunParams, Simulation, SolverError, State};
+pub use simulation::{
+    DEFAULT_MAX_STEPS, Energies, EnrichmentRecord, RunParams, Simulation, Snapshot, SolverError, State,
+};
 
 /// A number as a message shows it: plain for ordinary magnitudes, in exponent
 /// form for tiny or huge ones (1e-308, not 308 zeros).

@@ -295,6 +295,25 @@ impl Model {
         self.ref_elements[e].dv0.iter().sum()
     }
 
+    /// A 64-bit FNV-1a digest of the mesh as built (node coordinates' bits,
+    /// connectivity): a checkpoint records it, so a resume on a changed mesh file
+    /// is refused.
+    pub fn mesh_digest(&self) -> u64 {
+        let mut h = 0xcbf2_9ce4_8422_2325u64;
+        let mut eat = |bytes: &[u8]| {
+            for &b in bytes {
+                h = (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+            }
+        };
+        for x in self.mesh.nodes.iter().flatten() {
+            eat(&x.to_bits().to_le_bytes());
+        }
+        for n in self.mesh.elements.iter().flatten() {
+            eat(&n.to_le_bytes());
+        }
+        h
+    }
+
     /// Total mass (kg): enrichment conserves it exactly (`sum Psi = 1`).
     pub fn total_mass(&self) -> f64 {
         self.base_mass.iter().sum()

@@ -3,6 +3,7 @@
 
 pub mod args;
 pub mod bench;
+pub mod resume;
 pub mod run;
 pub mod scenarios;
 pub mod shape_functions;

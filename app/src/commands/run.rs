@@ -5,6 +5,7 @@ use crate::commands::args::{ScenarioArgs, ThreadsArg};
 use crate::headless::progress::Progress;
 use crate::outputs::recording_args::RerunArgs;
 use anyhow::Context;
+use solver::scenario::LoadedScenario;
 use solver::{Simulation, history_header, history_values};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -41,9 +42,30 @@ pub struct RunArgs {
     /// size (8GiB, 500MB, 2e9) [default: the memory available at the start].
     #[arg(long, value_name = "SIZE", value_parser = solver::memory::parse_size)]
     pub max_memory: Option<u64>,
+    /// Checkpoints.
+    #[command(flatten)]
+    pub checkpoints: CheckpointArgs,
     /// Rerun output.
     #[command(flatten)]
     pub rerun: RerunArgs,
+}
+
+/// Checkpoint flags of `run` and `resume`.
+#[derive(Debug, Clone, Copy, clap::Args)]
+pub struct CheckpointArgs {
+    /// Write a checkpoint to OUT/checkpoints/ at the first frame at or past each
+    /// multiple of this simulated time (s); Ctrl-C writes one too [default: none].
+    #[arg(long, value_name = "SECONDS", value_parser = crate::commands::args::positive_seconds)]
+    pub checkpoint_every: Option<f64>,
+    /// Checkpoints to keep: older ones are deleted.
+    #[arg(long, default_value_t = 3, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub keep: u32,
+}
+
+impl Default for CheckpointArgs {
+    fn default() -> Self {
+        CheckpointArgs { checkpoint_every: None, keep: 3 }
+    }
 }
 
 impl RunArgs {
@@ -59,6 +81,7 @@ impl RunArgs {
             quiet: false,
             max_steps: solver::DEFAULT_MAX_STEPS,
             max_memory: None,
+            checkpoints: CheckpointArgs::default(),
             rerun: RerunArgs::default(),
         }
     }
@@ -125,13 +148,47 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
     let max_memory = args.max_memory.unwrap_or_else(solver::memory::default_limit);
     let mut sim = Simulation::new_within(&loaded, threads, max_memory)?;
     sim.check_steps(args.max_steps).map_err(|e| anyhow::anyhow!("{}: {e}", loaded.origin))?;
+    let leg = Leg {
+        out,
+        vtk_every: args.vtk_every,
+        quiet: args.quiet,
+        threads,
+        checkpoints: args.checkpoints,
+        rerun: &args.rerun,
+    };
+    drive(&mut sim, &loaded, &leg)
+}
+
+/// How a run (or a resumed one) writes its outputs.
+pub(crate) struct Leg<'a> {
+    /// The output folder.
+    pub out: PathBuf,
+    /// A VTK frame every this many frames (0: none).
+    pub vtk_every: usize,
+    /// No progress line.
+    pub quiet: bool,
+    /// Worker threads asked for (for `summary.json`).
+    pub threads: Option<usize>,
+    /// Checkpoints.
+    pub checkpoints: CheckpointArgs,
+    /// Rerun output.
+    pub rerun: &'a RerunArgs,
+}
+
+/// Steps `sim` from where it is to the scenario's end time, writing the
+/// outputs into `leg.out`: `history.csv` (a row now and at every frame),
+/// `summary.json`, VTK frames, crack surfaces, checkpoints and a recording.
+pub(crate) fn drive(sim: &mut Simulation, loaded: &LoadedScenario, leg: &Leg) -> anyhow::Result<RunReport> {
+    let (out, args) = (&leg.out, leg);
+    let threads = leg.threads;
+    let mut checkpoints = Checkpoints::new(out, leg.checkpoints, sim.state.time);
     // Only now that the inputs are good: no empty output folder for a bad scenario.
-    std::fs::create_dir_all(&out).with_context(|| format!("cannot create output folder {}", out.display()))?;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create output folder {}", out.display()))?;
     let sc = &loaded.scenario;
     for w in sc.warnings() {
         eprintln!("warning: {}: {w}", loaded.origin);
     }
-    let end = sc.time.end_time;
+    let end = sim.params.end_time;
     let interval = sc.frame_interval();
     if !args.quiet {
         eprintln!(
@@ -146,22 +203,22 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
     }
 
     crate::headless::interrupt::install();
-    let mut frames_out = solver::FrameBuilder::new(&sim);
-    let mut recorder = Recorder::start(&args.rerun, &loaded, &frames_out.capture(&sim))?;
+    let mut frames_out = solver::FrameBuilder::new(sim);
+    let mut recorder = Recorder::start(args.rerun, loaded, &frames_out.capture(sim))?;
     let mut record = |sim: &Simulation, rec: &mut Option<Recorder>| -> anyhow::Result<()> {
         match rec {
             Some(r) => r.log(&frames_out.capture(sim)),
             None => Ok(()),
         }
     };
-    record(&sim, &mut recorder)?;
-    let header = history_header(&sim);
+    record(sim, &mut recorder)?;
+    let header = history_header(sim);
     let mut history = solver::io::HistoryWriter::create(&out.join("history.csv"), &header, sc.units)
         .with_context(|| format!("cannot write {}", out.join("history.csv").display()))?;
-    let mut vtk = crate::outputs::vtk_frames::VtkFrames::new(&out, args.vtk_every);
-    let mut rows = vec![history_values(&sim)];
+    let mut vtk = crate::outputs::vtk_frames::VtkFrames::new(out, args.vtk_every);
+    let mut rows = vec![history_values(sim)];
     history.row(&rows[0])?;
-    vtk.frame(&sim)?;
+    vtk.frame(sim)?;
     let mut frames = 1;
     let mut progress = Progress::new(end, !args.quiet);
     let start = Instant::now();
@@ -170,34 +227,40 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
     // A frame at the first step that reaches or passes each multiple of the
     // interval (one frame when a step passes several), and at the end; the frame
     // times never shorten a step (METHOD.md section 6).
-    let mut next_frame = interval;
+    let mut next_frame = solver::next_frame_time(sim.state.time, interval);
     while sim.state.time < end {
         if crate::headless::interrupt::requested() {
             interrupted = true;
+            if let Some(c) = checkpoints.as_mut() {
+                c.write(sim, loaded, args.quiet)?;
+            }
             break;
         }
         if let Err(e) = sim.advance_to(next_frame.min(end), |s| progress.update(s.state.time, s.state.step)) {
             result = Err(e);
             break;
         }
-        rows.push(history_values(&sim));
+        rows.push(history_values(sim));
         history.row(&rows[rows.len() - 1])?;
-        vtk.frame(&sim)?;
-        record(&sim, &mut recorder)?;
+        vtk.frame(sim)?;
+        record(sim, &mut recorder)?;
         frames += 1;
         next_frame = solver::next_frame_time(sim.state.time, interval);
+        if let Some(c) = checkpoints.as_mut().filter(|c| sim.state.time >= c.next && sim.state.time < end) {
+            c.write(sim, loaded, args.quiet)?;
+        }
     }
     progress.finish();
     let wall_secs = start.elapsed().as_secs_f64();
     history.finish()?;
-    vtk.finish(&sim)?;
-    crate::outputs::crack_output::write(&out, &sim)?;
+    vtk.finish(sim)?;
+    crate::outputs::crack_output::write(out, sim)?;
     let status = match &result {
         Ok(()) if interrupted => format!("interrupted at t = {:e} s", sim.state.time),
         Ok(()) => "completed".to_string(),
         Err(e) => format!("failed: {e}"),
     };
-    crate::outputs::summary::write(&out.join("summary.json"), &loaded, &sim, frames, wall_secs, threads, &status)?;
+    crate::outputs::summary::write(&out.join("summary.json"), loaded, sim, frames, wall_secs, threads, &status)?;
     if let Some(r) = recorder {
         r.finish()?;
         if !args.quiet
@@ -219,5 +282,54 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
         );
     }
     let first_crack = sim.state.cracks.iter().map(|c| c.initiation_time).reduce(f64::min);
-    Ok(RunReport { out, steps: sim.state.step, frames, wall_secs, header, history: rows, first_crack })
+    Ok(RunReport { out: out.clone(), steps: sim.state.step, frames, wall_secs, header, history: rows, first_crack })
+}
+
+/// The checkpoints of a run: `OUT/checkpoints/t_<time>.ckpt` at the first frame
+/// at or past each multiple of the interval, the last `keep` kept.
+struct Checkpoints {
+    dir: PathBuf,
+    every: f64,
+    keep: usize,
+    /// The next time one is due (s).
+    next: f64,
+    written: std::collections::VecDeque<PathBuf>,
+}
+
+impl Checkpoints {
+    /// `None` without `--checkpoint-every`; `time` is where the run starts.
+    fn new(out: &std::path::Path, args: CheckpointArgs, time: f64) -> Option<Self> {
+        let every = args.checkpoint_every?;
+        let next = solver::next_frame_time(time, every);
+        let dir = out.join("checkpoints");
+        Some(Checkpoints { dir, every, keep: args.keep as usize, next, written: Default::default() })
+    }
+
+    /// Writes one of `sim` now and deletes the oldest beyond `keep`.
+    fn write(&mut self, sim: &Simulation, loaded: &LoadedScenario, quiet: bool) -> anyhow::Result<()> {
+        std::fs::create_dir_all(&self.dir).with_context(|| format!("cannot create {}", self.dir.display()))?;
+        let path = self.dir.join(format!("t_{:.9}.ckpt", sim.state.time));
+        let start = Instant::now();
+        let checkpoint = solver::io::checkpoint::Checkpoint {
+            program: crate::VERSION.to_string(),
+            scenario_text: loaded.text.clone(),
+            origin: loaded.origin.clone(),
+            base_dir: loaded.base_dir.clone(),
+            mesh_digest: sim.model.mesh_digest(),
+            snapshot: sim.snapshot(),
+        };
+        let bytes = solver::io::checkpoint::write(&path, &checkpoint)?;
+        if !quiet {
+            let ms = start.elapsed().as_secs_f64() * 1e3;
+            eprintln!("\ncheckpoint {} ({:.1} MB in {ms:.0} ms)", path.display(), bytes as f64 / 1e6);
+        }
+        self.written.push_back(path);
+        while self.written.len() > self.keep {
+            if let Some(old) = self.written.pop_front() {
+                let _ = std::fs::remove_file(old);
+            }
+        }
+        self.next = solver::next_frame_time(sim.state.time, self.every);
+        Ok(())
+    }
 }

@@ -5,7 +5,7 @@ use crate::math::Vec3;
 
 /// One front segment: an edge of a crack polygon on an element face interior to
 /// the body that the crack has not crossed yet.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FrontSegment {
     /// End points (reference coordinates, m).
     pub a: Vec3,
@@ -31,7 +31,7 @@ pub struct FrontSegment {
 }
 
 /// A crack: one connected surface of triangles.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Crack {
     /// Its number, from 0 in order of initiation.
     pub id: u32,

@@ -61,7 +61,7 @@ impl RefElement {
 
 /// Material state at an element's Gauss points: Cauchy stress (Voigt) and effective
 /// plastic strain.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct GaussState {
     pub stress: [Lanes; 6],
     pub eps_p: Lanes,

@@ -12,6 +12,8 @@ pub use history::{HistoryWriter, units_comment};
 pub use inp::read_inp;
 pub use kfile::read_kfile;
 pub use nodes_csv::{MAX_CSV_NODES, read_nodes_csv};
+pub mod checkpoint;
+
 pub use raw_mesh::MeshFileError;
 pub use vtk::{Cells, Field, PvdWriter, write_vtu};
 

@@ -240,8 +240,14 @@ impl Simulation {
         }
         self.state.node_offsets = count;
         self.state.node_entries = entries;
+        self.resize_scratch();
+    }
+
+    /// Sizes the scratch buffers for the current patches and nodes.
+    pub(crate) fn resize_scratch(&mut self) {
+        let slots = self.model.patch_slots();
         self.patch_force.resize(self.state.patches.len() * slots, [0.0; 3]);
         self.patch_out.resize(self.state.patches.len(), Default::default());
-        self.partial.resize(nn.div_ceil(super::NODE_CHUNK), 0.0);
+        self.partial.resize(self.state.u.len().div_ceil(super::NODE_CHUNK), 0.0);
     }
 }

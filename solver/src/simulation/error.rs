@@ -43,6 +43,12 @@ pub enum SolverError {
         /// Simulated time (s).
         time: f64,
     },
+    /// A snapshot does not fit the model it is restored into.
+    #[error("the snapshot does not fit the model: {reason}")]
+    Snapshot {
+        /// What does not fit.
+        reason: String,
+    },
     /// The thread pool could not be built.
     #[error("cannot start {threads} worker threads: {reason}")]
     Threads {

@@ -11,11 +11,13 @@ mod adapt;
 mod cracks;
 mod error;
 mod params;
+mod snapshot;
 mod state;
 mod step;
 
 pub use error::SolverError;
 pub use params::RunParams;
+pub use snapshot::Snapshot;
 pub(crate) use state::NO_PATCH;
 pub use state::{Energies, EnrichmentRecord, State};
 

@@ -6,7 +6,7 @@
 use crate::scenario::{CrackParams, EnrichmentParams, Scenario};
 
 /// The run parameters of a [`super::Simulation`].
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RunParams {
     /// Courant number of the stable step (-).
     pub cfl: f64,

@@ -5,7 +5,7 @@ use crate::math::Vec3;
 use crate::spg::patch::Patch;
 
 /// Energies (J) of the whole body.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Energies {
     /// Kinetic energy at the last half step.
     pub kinetic: f64,
@@ -16,7 +16,7 @@ pub struct Energies {
 }
 
 /// What the solver advances.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct State {
     /// Simulated time (s).
     pub time: f64,
@@ -69,7 +69,7 @@ pub struct State {
 pub(crate) const NO_PATCH: u32 = u32::MAX;
 
 /// What the h-adaptivity has done so far.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EnrichmentRecord {
     /// Simulated time of the first enrichment (s).
     pub first_time: Option<f64>,

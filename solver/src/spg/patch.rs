@@ -16,7 +16,7 @@ pub(crate) const MAX_PER_AXIS: usize = 4;
 pub(crate) const MAX_NODES: usize = 8 + MAX_PER_AXIS * MAX_PER_AXIS * MAX_PER_AXIS;
 
 /// One enriched element.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Patch {
     /// The element it replaces.
     pub element: u32,
@@ -67,7 +67,7 @@ struct ParticleCell {
 /// What a patch's shape functions give, fixed while its reference shape is and
 /// no crack cuts it: reused for every element of the same shape (a generated mesh
 /// has few shapes), which saves the GMF solves and lets patches share tables.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Basis {
     /// Shape functions at the particles, dense, with the 8 particles of a group as
     /// lanes (padding lanes 0): `psi[g * nodes + k][q] = Psi_k(X_{8g+q})` and

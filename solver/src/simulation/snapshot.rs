@@ -1,0 +1,110 @@
+//! Snapshots: everything a [`Simulation`] needs to continue exactly, apart from
+//! its model (which the scenario rebuilds): the run parameters, the state, and
+//! the shape-function bases the next enrichments will reuse. A restored
+//! simulation takes the same steps, bit for bit, as the one it was taken from
+//! (`tests/tests/checkpoint.rs`).
+
+use super::{RunParams, Simulation, SolverError, State};
+use crate::spg::patch::{Basis, BasisKey};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// A simulation's run parameters, state and bases, as plain data.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Snapshot {
+    /// The run parameters in effect (the explorer may have edited them). Stored
+    /// as TOML text: the scenario's parameter types skip absent options, which
+    /// only a self-describing format reads back.
+    #[serde(with = "as_toml")]
+    pub params: RunParams,
+    /// The state. Patches that share a basis's tables hold empty ones here.
+    pub state: State,
+    /// The bases built so far, by key, in key order.
+    bases: Vec<(BasisKey, Basis)>,
+    /// Per patch, the index into `bases` of the basis whose tables it shares.
+    shared: Vec<Option<u32>>,
+    /// Memory limit of the run (B).
+    max_memory: u64,
+}
+
+impl Snapshot {
+    /// Simulated time of the snapshot (s).
+    pub fn time(&self) -> f64 {
+        self.state.time
+    }
+}
+
+impl Simulation {
+    /// A snapshot of the run now: a copy, the simulation goes on unchanged.
+    /// The tables shared between patches of one shape are stored once.
+    pub fn snapshot(&self) -> Snapshot {
+        let mut bases: Vec<(BasisKey, Basis)> = self.bases.iter().map(|(k, b)| (*k, b.clone())).collect();
+        bases.sort_by_key(|b| b.0);
+        let mut state = self.state.clone();
+        let shared = state
+            .patches
+            .iter_mut()
+            .map(|p| {
+                let i = bases.iter().position(|(_, b)| Arc::ptr_eq(&b.psi, &p.basis.psi))?;
+                p.basis.psi = Arc::default();
+                p.basis.grad = Arc::default();
+                Some(i as u32)
+            })
+            .collect();
+        Snapshot { params: self.params.clone(), state, bases, shared, max_memory: self.max_memory }
+    }
+
+    /// Continues from `snap`, taken from a simulation of the same model (same
+    /// mesh, material and boundary conditions; the caller checks the mesh). Its
+    /// parameters replace the current ones. Refuses a snapshot whose sizes do not
+    /// fit the model.
+    pub fn restore(&mut self, snap: Snapshot) -> Result<(), SolverError> {
+        let Snapshot { params, mut state, bases, shared, max_memory } = snap;
+        let (ne, nn) = (self.model.mesh.elements.len(), self.model.mesh.nodes.len());
+        let np: usize = state.patches.iter().map(|p| p.particle_count()).sum();
+        let misfit = |what: String| SolverError::Snapshot { reason: what };
+        if state.gauss.len() != ne || state.patch_of.len() != ne || state.crack_of.len() != ne {
+            return Err(misfit(format!("it has {} elements, the model {ne}", state.gauss.len())));
+        }
+        let nodes = nn + np;
+        for (what, len) in
+            [("displacements", state.u.len()), ("velocities", state.v.len()), ("masses", state.mass.len())]
+        {
+            if len != nodes {
+                return Err(misfit(format!("{len} {what} for {nn} mesh nodes and {np} particles")));
+            }
+        }
+        if shared.len() != state.patches.len() {
+            return Err(misfit(format!("{} basis links for {} patches", shared.len(), state.patches.len())));
+        }
+        for (p, link) in state.patches.iter_mut().zip(&shared) {
+            if let Some(i) = *link {
+                let (_, b) = bases.get(i as usize).ok_or_else(|| misfit(format!("basis {i} of {}", bases.len())))?;
+                p.basis.psi = Arc::clone(&b.psi);
+                p.basis.grad = Arc::clone(&b.grad);
+            }
+        }
+        self.params = params;
+        self.state = state;
+        self.bases = bases.into_iter().collect();
+        self.max_memory = max_memory;
+        self.resize_scratch();
+        Ok(())
+    }
+}
+
+/// Serde of [`RunParams`] as a TOML string inside another format.
+mod as_toml {
+    use super::RunParams;
+    use serde::de::Error as _;
+    use serde::ser::Error as _;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(p: &RunParams, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&toml::to_string(p).map_err(S::Error::custom)?)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<RunParams, D::Error> {
+        toml::from_str(&String::deserialize(d)?).map_err(D::Error::custom)
+    }
+}
