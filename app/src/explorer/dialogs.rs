@@ -16,6 +16,8 @@ pub enum Purpose {
     History,
     /// Save the current state (VTK).
     Vtk,
+    /// Save a checkpoint of the current state (for `spgcrack resume`).
+    Checkpoint,
 }
 
 /// The user's choice.
@@ -62,6 +64,9 @@ impl Pending {
                     Purpose::Screenshot => d.add_filter("PNG", &["png"]).set_file_name("spgcrack.png").save_file(),
                     Purpose::History => d.add_filter("CSV", &["csv"]).set_file_name("history.csv").save_file(),
                     Purpose::Vtk => d.add_filter("VTK", &["vtu"]).set_file_name("frame.vtu").save_file(),
+                    Purpose::Checkpoint => {
+                        d.add_filter("Checkpoint", &["ckpt"]).set_file_name("spgcrack.ckpt").save_file()
+                    }
                 };
                 let _ = tx.send(path.map(Picked::Path));
             }

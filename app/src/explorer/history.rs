@@ -9,6 +9,8 @@ pub struct History {
     pub rows: Vec<Vec<f64>>,
     /// The unit system of the values.
     pub units: solver::units::UnitSystem,
+    /// The parent run's rows after the latest branch point (drawn faded).
+    pub parent: Vec<Vec<f64>>,
 }
 
 impl History {
@@ -17,6 +19,23 @@ impl History {
         self.header = header.to_vec();
         self.units = units;
         self.rows.clear();
+        self.parent.clear();
+    }
+
+    /// A branch starts at simulated time `t` (s): the rows after it become the
+    /// parent's, and the branch's rows follow from `t` on.
+    pub fn branch_at(&mut self, t: f64) {
+        let keep = self.rows.partition_point(|r| r[0] <= t);
+        self.parent = self.rows.split_off(keep);
+    }
+
+    /// `[time in ms, column * scale]` points of the parent's column `name`.
+    pub fn parent_series(&self, name: &str, scale: f64) -> Vec<[f64; 2]> {
+        let ms = self.units.table().time.si * 1e3;
+        match self.column(name) {
+            Some(c) => self.parent.iter().map(|r| [r[0] * ms, r[c] * scale]).collect(),
+            None => Vec::new(),
+        }
     }
 
     /// Appends rows, skipping any not later than the last (a re-sent row).

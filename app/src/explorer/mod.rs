@@ -70,6 +70,9 @@ pub struct Explorer {
     has_renderer: bool,
     /// The panel's path field (where no file dialog is available).
     path_input: String,
+    /// The snapshot the panel's "Branch from" points at (an index into the
+    /// status's; `None`: the newest).
+    branch_pick: Option<usize>,
     /// `--set` overrides from the command line for keys the panel does not show;
     /// kept for restarts of the same scenario (the panel's own values follow them).
     base_overrides: Vec<String>,
@@ -109,6 +112,7 @@ impl Explorer {
             auto_shot_state: Arc::new(Mutex::new(None)),
             has_renderer: render_state.is_some(),
             path_input: String::new(),
+            branch_pick: None,
             base_overrides: Vec::new(),
             pending_open: None,
         })
@@ -225,6 +229,9 @@ impl Explorer {
             if u.restarted {
                 self.history.reset(&u.frame.topology.history_header, u.frame.topology.units);
             }
+            if let Some(t) = u.branched {
+                self.history.branch_at(t);
+            }
             self.history.extend(u.rows);
             self.frame = Some(u.frame);
             self.status = Some(u.status);
@@ -255,6 +262,7 @@ impl Explorer {
                 });
             }
             (Purpose::Vtk, Picked::Path(path)) => self.driver.send(Command::ExportVtk(path)),
+            (Purpose::Checkpoint, Picked::Path(path)) => self.driver.send(Command::SaveCheckpoint(path)),
             (_, Picked::File { .. }) => {}
         }
     }
@@ -327,6 +335,9 @@ impl Explorer {
                     }
                     if ui.add_enabled(idle, egui::Button::new("Export VTK...")).clicked() {
                         self.dialog = Some(Pending::open(Purpose::Vtk));
+                    }
+                    if ui.add_enabled(idle, egui::Button::new("Save checkpoint...")).clicked() {
+                        self.dialog = Some(Pending::open(Purpose::Checkpoint));
                     }
                 }
                 #[cfg(target_arch = "wasm32")]

@@ -31,12 +31,20 @@ pub fn show(ui: &mut egui::Ui, history: &History, reactions: &[(String, String)]
     let energies = [("kinetic_energy", "kinetic"), ("internal_energy", "internal"), ("external_work", "external work")];
     let (es, ep) = unit_scale(max_abs(history, &energies.map(|e| e.0)) * units.energy.si);
     let es = es * units.energy.si;
-    let forces: Vec<(String, Vec<[f64; 2]>)> = reactions
+    // Each curve, then the parent's after a branch (faded).
+    let with_parent = |label: String, column: &str, scale: f64| {
+        let parent = history.parent_series(column, scale);
+        let mut lines = vec![(label.clone(), history.series(column, scale), false)];
+        if !parent.is_empty() {
+            lines.push((format!("{label} (parent)"), parent, true));
+        }
+        lines
+    };
+    let forces: Vec<PlotLine> = reactions
         .iter()
-        .map(|(set, c)| (format!("{set} {}", c.rsplit('_').next().unwrap_or("")), history.series(c, fs)))
+        .flat_map(|(set, c)| with_parent(format!("{set} {}", c.rsplit('_').next().unwrap_or("")), c, fs))
         .collect();
-    let energy: Vec<(String, Vec<[f64; 2]>)> =
-        energies.iter().map(|(n, label)| (label.to_string(), history.series(n, es))).collect();
+    let energy: Vec<PlotLine> = energies.iter().flat_map(|(n, label)| with_parent(label.to_string(), n, es)).collect();
     ui.horizontal(|ui| {
         plot(ui, "reaction", &format!("Reaction force ({fp}N)"), [width, height], forces);
         plot(ui, "energy", &format!("Energy ({ep}J)"), [width, height], energy);
@@ -58,8 +66,11 @@ fn one_two_five(input: egui_plot::GridInput) -> [f64; 3] {
     [step / 5.0, step, step * 5.0]
 }
 
+/// A named line of `[time in ms, value]` points; `true` for a parent's (faded).
+type PlotLine = (String, Vec<[f64; 2]>, bool);
+
 /// One titled plot of named lines against time in ms, `size` points.
-fn plot(ui: &mut egui::Ui, id: &str, title: &str, size: [f32; 2], lines: Vec<(String, Vec<[f64; 2]>)>) {
+fn plot(ui: &mut egui::Ui, id: &str, title: &str, size: [f32; 2], lines: Vec<PlotLine>) {
     ui.vertical(|ui| {
         ui.set_width(size[0]);
         ui.label(title);
@@ -71,8 +82,9 @@ fn plot(ui: &mut egui::Ui, id: &str, title: &str, size: [f32; 2], lines: Vec<(St
             .y_grid_spacer(egui_plot::uniform_grid_spacer(one_two_five))
             .allow_scroll(false)
             .show(ui, |p| {
-                for (name, points) in lines {
-                    p.line(Line::new(name, points));
+                for (name, points, faded) in lines {
+                    let line = Line::new(name, points);
+                    p.line(if faded { line.color(egui::Color32::from_gray(150)).width(1.0) } else { line });
                 }
             });
     });

@@ -6,6 +6,7 @@
 #[cfg(not(target_arch = "wasm32"))]
 pub mod solver_thread;
 mod source;
+pub mod timeline;
 
 pub use source::{DEFAULT_BENCHMARK, Source};
 
@@ -60,6 +61,13 @@ pub enum Command {
     SetSpeed(Option<f64>),
     /// Write the current state as a VTK file (`.vtu`).
     ExportVtk(PathBuf),
+    /// Write a checkpoint of the current state (`.ckpt`), for `spgcrack resume`.
+    SaveCheckpoint(PathBuf),
+    /// Go back to the newest snapshot at or before this simulated time (s) and
+    /// run on from there as a new branch, with the parameters then in effect
+    /// (a `SetThresholds` after it changes them). The history after it is
+    /// dropped; the update says where the branch starts.
+    Branch(f64),
 }
 
 /// What the session reports with each frame.
@@ -86,6 +94,8 @@ pub struct Status {
     /// Restarts refused so far (a scenario that did not load): lets the UI tell
     /// that its latest restart failed.
     pub failed_restarts: u64,
+    /// Simulated times of the snapshots a branch can start from (s).
+    pub snapshots: Vec<f64>,
 }
 
 /// What the session publishes: the latest frame, the history rows recorded since
@@ -98,6 +108,9 @@ pub struct Update {
     pub rows: Vec<Vec<f64>>,
     /// True when this update starts a new run (the UI clears its plots).
     pub restarted: bool,
+    /// When this update starts a branch: the simulated time it starts at (s).
+    /// Rows after it belong to the parent.
+    pub branched: Option<f64>,
     /// The status.
     pub status: Status,
 }
@@ -109,11 +122,18 @@ impl Update {
             *self = newer;
             return;
         }
+        if let Some(t) = newer.branched {
+            self.rows.retain(|r| r[0] <= t);
+            self.branched = Some(t);
+        }
         self.rows.extend(newer.rows);
         self.frame = newer.frame;
         self.status = newer.status;
     }
 }
+
+/// Snapshots the timeline takes over a run (one every end time / this).
+const SNAPSHOTS_PER_RUN: f64 = 25.0;
 
 /// History rows recorded per scenario output interval (for smooth plots).
 const ROWS_PER_FRAME_INTERVAL: f64 = 4.0;
@@ -136,6 +156,9 @@ pub struct Session {
     rate: f64,
     dirty: bool,
     failed_restarts: u64,
+    /// Snapshots to go back to.
+    timeline: timeline::Timeline,
+    branched: Option<f64>,
 }
 
 impl Session {
@@ -157,7 +180,8 @@ impl Session {
         let frames = FrameBuilder::new(&sim);
         let row_interval = loaded.scenario.frame_interval() / ROWS_PER_FRAME_INTERVAL;
         let rows = vec![solver::history_values(&sim)];
-        Ok(Session {
+        let loaded_end = sim.params.end_time;
+        let mut session = Session {
             loaded,
             sim,
             frames,
@@ -174,7 +198,11 @@ impl Session {
             rate: 0.0,
             dirty: true,
             failed_restarts: 0,
-        })
+            timeline: timeline::Timeline::new(loaded_end / SNAPSHOTS_PER_RUN, timeline::DEFAULT_BUDGET),
+            branched: None,
+        };
+        session.snapshot_if_due();
+        Ok(session)
     }
 
     /// The simulation (read only).
@@ -239,6 +267,66 @@ impl Session {
                 Ok(()) => self.message = Some(format!("wrote {}", path.display())),
                 Err(e) => self.error = Some(format!("{}: {e}", path.display())),
             },
+            Command::SaveCheckpoint(path) => match solver::io::checkpoint::write(&path, &self.checkpoint()) {
+                Ok(bytes) => self.message = Some(format!("wrote {} ({:.1} MB)", path.display(), bytes as f64 / 1e6)),
+                Err(e) => self.error = Some(e.to_string()),
+            },
+            Command::Branch(t) => self.branch(t),
+        }
+    }
+
+    /// A checkpoint of the current state.
+    pub fn checkpoint(&self) -> solver::io::checkpoint::Checkpoint {
+        solver::io::checkpoint::Checkpoint {
+            program: crate::VERSION.to_string(),
+            scenario_text: self.loaded.text.clone(),
+            origin: self.loaded.origin.clone(),
+            base_dir: self.loaded.base_dir.clone(),
+            mesh_digest: self.sim.model.mesh_digest(),
+            snapshot: self.sim.snapshot(),
+        }
+    }
+
+    /// The snapshots kept.
+    pub fn timeline(&self) -> &timeline::Timeline {
+        &self.timeline
+    }
+
+    /// Snapshots every `interval` of simulated time (s) within `budget` (B),
+    /// from the next step on.
+    pub fn set_timeline(&mut self, interval: f64, budget: u64) {
+        self.timeline.set(interval, budget);
+    }
+
+    /// [`Command::Branch`].
+    fn branch(&mut self, t: f64) {
+        let Some((at, checkpoint)) = self.timeline.at_or_before(t) else {
+            self.error = Some(format!("no snapshot at or before t = {t:.4e} s to branch from"));
+            return;
+        };
+        match checkpoint
+            .map_err(|e| e.to_string())
+            .and_then(|c| self.sim.restore(c.snapshot).map_err(|e| e.to_string()))
+        {
+            Ok(()) => {
+                self.timeline.truncate_after(at);
+                self.rows = vec![solver::history_values(&self.sim)];
+                self.next_row = solver::next_frame_time(at, self.row_interval);
+                self.branched = Some(at);
+                self.message = Some(format!("branched at t = {:.4} ms", at * 1e3));
+            }
+            Err(e) => self.error = Some(format!("cannot branch at t = {at:e} s: {e}")),
+        }
+    }
+
+    /// Takes a snapshot if one is due.
+    fn snapshot_if_due(&mut self) {
+        let t = self.sim.state.time;
+        if self.timeline.due(t) {
+            let c = self.checkpoint();
+            if let Err(e) = self.timeline.push(t, &c) {
+                self.error = Some(format!("snapshot at t = {t:e} s: {e}"));
+            }
         }
     }
 
@@ -257,6 +345,7 @@ impl Session {
             self.rows.push(solver::history_values(&self.sim));
             self.next_row = solver::next_frame_time(t, self.row_interval);
         }
+        self.snapshot_if_due();
         self.dirty = true;
         true
     }
@@ -311,6 +400,7 @@ impl Session {
             frame: Arc::new(self.frames.capture(&self.sim)),
             rows: std::mem::take(&mut self.rows),
             restarted: std::mem::take(&mut self.restarted),
+            branched: self.branched.take(),
             status: Status {
                 name: sc.name.clone(),
                 text: self.loaded.text.clone(),
@@ -322,6 +412,7 @@ impl Session {
                 steps_per_second: self.rate,
                 thresholds: (self.sim.params.enrichment.adapt_threshold, self.sim.params.crack.threshold),
                 failed_restarts: self.failed_restarts,
+                snapshots: self.timeline.times(),
             },
         }
     }

@@ -46,15 +46,21 @@ pub struct CheckpointError {
 /// Writes `c` to `path` (atomically); returns the file's size (B).
 pub fn write(path: &Path, c: &Checkpoint) -> Result<u64, CheckpointError> {
     let fail = |reason: String| CheckpointError { path: path.to_path_buf(), reason };
-    let payload = postcard::to_allocvec(c).map_err(|e| fail(format!("cannot encode: {e}")))?;
+    let bytes = encode(c).map_err(fail)?;
+    super::write_atomic(path, &bytes).map_err(|e| fail(format!("cannot write: {e}")))?;
+    Ok(bytes.len() as u64)
+}
+
+/// The bytes of a checkpoint file of `c` (what [`write`] writes, [`decode`] reads).
+pub fn encode(c: &Checkpoint) -> Result<Vec<u8>, String> {
+    let payload = postcard::to_allocvec(c).map_err(|e| format!("cannot encode: {e}"))?;
     let mut bytes = Vec::with_capacity(payload.len() + 24);
     bytes.extend_from_slice(MAGIC);
     bytes.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
     bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
     bytes.extend_from_slice(&payload);
     bytes.extend_from_slice(&crc32fast::hash(&payload).to_le_bytes());
-    super::write_atomic(path, &bytes).map_err(|e| fail(format!("cannot write: {e}")))?;
-    Ok(bytes.len() as u64)
+    Ok(bytes)
 }
 
 /// Reads a checkpoint file, refusing another format version, a truncated file
