@@ -87,3 +87,80 @@ fn the_timeline_stays_within_its_budget_and_spread_over_the_run() {
     let widest = times.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
     assert!(widest < 0.5 * end, "gaps up to {widest} s: {times:?}");
 }
+
+/// The explorer, driven through kittest as a user would: run the plate to
+/// 40 ms, pick the 30 ms snapshot, set the kink limit to 90 degrees, branch, run
+/// to the end. The branch's last history row equals `spgcrack resume` of the
+/// 30 ms snapshot with `--set crack.max_kink_deg=90`, and the parent's history
+/// is still there for the plots.
+#[test]
+fn the_explorer_branches_from_a_picked_snapshot_and_keeps_the_parent() {
+    use egui_kittest::kittest::Queryable;
+    use egui_kittest::wgpu::{WgpuTestRenderer, create_render_state, default_wgpu_setup};
+    use spgcrack::explorer::{Driver, Explorer};
+
+    let dir = temp_dir("explorer-branch");
+    let source = Source::builtin("notched_plate").expect("built-in");
+    let mut session = Session::new(&source, &[], Some(2)).expect("plate");
+    session.set_timeline(0.01, 512 << 20);
+    session.apply(Command::Run);
+    let render_state = create_render_state(default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
+    let driver = Driver::Inline { session: Box::new(session), budget: Budget::Steps(40) };
+    let explorer = Explorer::new(driver, source, Some(&render_state)).expect("explorer");
+    let mut harness = egui_kittest::Harness::<Explorer>::builder()
+        .with_accessibility_check(false)
+        .with_size([1280.0, 800.0])
+        .renderer(WgpuTestRenderer::from_render_state(render_state))
+        .build_ui_state(|ui, app: &mut Explorer| app.ui(ui), explorer);
+    let time = |h: &egui_kittest::Harness<Explorer>| h.state().frame().map_or(0.0, |f| f.time);
+    while time(&harness) < 0.040 {
+        harness.step();
+    }
+    harness.get_by_label("Pause").click();
+    harness.step();
+    let parent_rows = harness.state().history.rows.len();
+
+    // Scrub back: the snapshot list, then 30 ms.
+    let snapshots = harness.state().status().expect("status").snapshots.clone();
+    assert!(snapshots.iter().any(|t| (0.030..0.0302).contains(t)), "a 30 ms snapshot: {snapshots:?}");
+    harness.get_by_label("Branch from").click();
+    harness.step();
+    harness.step();
+    harness.get_by_label_contains("t = 30.").click();
+    harness.step();
+    harness.state_mut().params.max_kink_deg = 90.0;
+    harness.step();
+    harness.get_by_label("Branch").click();
+    harness.step();
+    harness.step();
+    let rows = &harness.state().history;
+    let at = rows.rows.last().expect("rows")[0];
+    assert!((0.030..0.0302).contains(&at), "the branch starts at the 30 ms snapshot: {at}");
+    assert!(rows.parent.len() > 10 && rows.rows.len() + rows.parent.len() >= parent_rows, "the parent's rows are kept");
+    let ckpt = dir.join("at30.ckpt");
+    harness.state_mut().send(Command::SaveCheckpoint(ckpt.clone()));
+    harness.step();
+    harness.get_by_label("Run").click();
+    while !harness.state().status().is_some_and(|s| s.finished) {
+        harness.step();
+    }
+    harness.step();
+    harness.snapshot_options(
+        "explorer_branched",
+        &egui_kittest::SnapshotOptions::new()
+            .output_path(concat!(env!("CARGO_MANIFEST_DIR"), "/snapshots"))
+            .threshold(0.6)
+            .max_failed_pixels(20),
+    );
+    let last = harness.state().frame().expect("frame").history.clone();
+    let out = dir.join("resumed");
+    let (c, o) = (ckpt.to_str().expect("utf8"), out.to_str().expect("utf8"));
+    cli(&["resume", c, "--set", "crack.max_kink_deg=90", "--quiet", "--vtk-every", "0", "--out", o]).expect("resumes");
+    let (_, resumed) = tests::read_csv(&out.join("history.csv"));
+    let end = resumed.last().expect("rows");
+    assert_eq!(end.len(), last.len());
+    for (i, (a, b)) in end.iter().zip(&last).enumerate() {
+        assert!(a == b || (a.is_nan() && b.is_nan()), "column {i}: resume {a:e}, explorer branch {b:e}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -79,6 +79,7 @@ fn plot(ui: &mut egui::Ui, id: &str, title: &str, size: [f32; 2], lines: Vec<Plo
             .legend(Legend::default())
             .x_axis_label("time (ms)")
             .y_axis_min_width(44.0)
+            .x_grid_spacer(egui_plot::uniform_grid_spacer(one_two_five))
             .y_grid_spacer(egui_plot::uniform_grid_spacer(one_two_five))
             .allow_scroll(false)
             .show(ui, |p| {
