@@ -95,15 +95,16 @@ impl Explorer {
         let ms = self.frame.as_ref().map_or(1e3, |f| f.topology.units.table().time.si * 1e3);
         let mut pick = self.branch_pick.unwrap_or(times.len() - 1).min(times.len() - 1);
         ui.horizontal(|ui| {
-            egui::ComboBox::from_label("Branch from")
-                .selected_text(format!("t = {:.2} ms", times[pick] * ms))
-                .show_ui(ui, |ui| {
+            egui::ComboBox::from_label("Branch from").selected_text(format!("t = {:.2} ms", times[pick] * ms)).show_ui(
+                ui,
+                |ui| {
                     for (i, t) in times.iter().enumerate() {
                         if ui.selectable_value(&mut pick, i, format!("t = {:.2} ms", t * ms)).clicked() {
                             self.branch_pick = Some(i);
                         }
                     }
-                });
+                },
+            );
             let enabled = times.len() > 1 || newest > 0.0;
             if ui.add_enabled(enabled, egui::Button::new("Branch")).clicked() {
                 let p = &self.params;
