@@ -99,7 +99,11 @@ fn the_explorer_branches_from_a_picked_snapshot_and_keeps_the_parent() {
     use egui_kittest::wgpu::{WgpuTestRenderer, create_render_state, default_wgpu_setup};
     use spgcrack::explorer::{Driver, Explorer};
 
-    let dir = temp_dir("explorer-branch");
+    // A fixed folder: the status line shows the checkpoint's path, and the
+    // snapshot below must not change with the process id.
+    let dir = std::env::temp_dir().join("spgcrack-test-explorer-branch");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("folder");
     let source = Source::builtin("notched_plate").expect("built-in");
     let mut session = Session::new(&source, &[], Some(2)).expect("plate");
     session.set_timeline(0.01, 512 << 20);

@@ -43,16 +43,6 @@ pub struct ShotArgs {
     pub max_memory: Option<u64>,
 }
 
-/// Parses `WxH` (each 16 to 8192 pixels).
-pub fn parse_size(s: &str) -> Result<[u32; 2], String> {
-    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("--size {s}: expected WIDTHxHEIGHT, e.g. 1280x800"))?;
-    let p = |v: &str| -> Result<u32, String> {
-        let n: u32 = v.trim().parse().map_err(|_| format!("--size {s}: `{v}` is not a whole number"))?;
-        if (16..=8192).contains(&n) { Ok(n) } else { Err(format!("--size {s}: {n} is outside 16..=8192 pixels")) }
-    };
-    Ok([p(w)?, p(h)?])
-}
-
 /// The view directions `--view` offers (those of [`ViewPreset`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum ViewArg {
