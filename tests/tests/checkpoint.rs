@@ -197,3 +197,30 @@ fn a_resume_may_change_thresholds_but_not_the_model() {
     assert_eq!(s["run"]["simulated_time"].as_f64(), Some(3e-3), "the new end time is landed on: {s}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The explorer's Open... takes a `.ckpt`: its session continues the run from
+/// the checkpoint, bit for bit.
+#[test]
+fn a_session_opened_on_a_checkpoint_continues_the_run() {
+    use spgcrack::session::{Budget, Command, Session, Source};
+    let dir = temp_dir("ckpt-session");
+    let whole = dir.join("whole");
+    let w = whole.to_str().expect("utf8");
+    cli(&["run", "notched_plate", "--vtk-every", "0", "--quiet", "--out", w, "--checkpoint-every", "0.05"])
+        .expect("runs");
+    let ckpt = only_checkpoint(&whole);
+    let source = Source::resolve(ckpt.to_str().expect("utf8")).expect("a checkpoint opens");
+    assert!(source.checkpoint.is_some() && source.origin.contains("notched_plate"), "{}", source.origin);
+    let mut s = Session::new(&source, &[], Some(2)).expect("session");
+    assert!(s.simulation().state.time >= 0.05, "starts at the checkpoint");
+    s.apply(Command::Run);
+    while s.is_running() {
+        s.advance(Budget::Steps(100));
+    }
+    let digest = format!("{:016x}", s.simulation().state_digest());
+    assert_eq!(summary(&whole)["run"]["state_digest"], digest.as_str());
+    // The model cannot change under a checkpoint.
+    let e = Session::new(&source, &["material.yield_stress=300e6".into()], Some(1)).err().expect("refused");
+    assert!(e.contains("cannot change on resume"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -171,6 +171,7 @@ fn a_restart_with_new_parameters_takes_effect_and_a_bad_one_keeps_the_run() {
         origin: "bad.toml".into(),
         base_dir: None,
         mesh_text: None,
+        checkpoint: None,
     };
     s.apply(Command::Restart { source: bad, overrides: Vec::new(), run: true });
     assert_eq!(s.simulation().state.step, 2, "the old run goes on");
@@ -311,7 +312,7 @@ fn a_scenario_the_solver_refuses_leaves_the_panel_on_the_run_that_goes_on() {
     let before = harness.state().params.clone();
     // Valid TOML and parameters, but a boundary condition on a node set the mesh lacks.
     let text = solver::scenario::builtin_text("notched_plate").expect("built-in").replace("\"bottom\"", "\"nowhere\"");
-    let refused = Source { text, origin: "refused.toml".into(), base_dir: None, mesh_text: None };
+    let refused = Source { text, origin: "refused.toml".into(), base_dir: None, mesh_text: None, checkpoint: None };
     harness.state_mut().open(refused);
     harness.step();
     harness.step();
@@ -327,7 +328,8 @@ fn a_too_large_or_broken_file_is_refused_as_a_notice_and_the_run_goes_on() {
     let mut harness = bar_harness();
     let huge_text =
         solver::scenario::builtin_text("tension_bar").expect("built-in").replace("[20, 2, 2]", "[2000, 2000, 2000]");
-    let huge = Source { text: huge_text, origin: "huge.toml".into(), base_dir: None, mesh_text: None };
+    let huge =
+        Source { text: huge_text, origin: "huge.toml".into(), base_dir: None, mesh_text: None, checkpoint: None };
     let generate = "*NODE\n1,0,0,0\n2,1,0,0\n3,1,1,0\n4,0,1,0\n5,0,0,1\n6,1,0,1\n7,1,1,1\n8,0,1,1\n\
                     *ELEMENT, TYPE=C3D8\n1, 1,2,3,4,5,6,7,8\n*NSET, NSET=BIG, GENERATE\n1, 10000000000\n";
     let bar_text = solver::scenario::builtin_text("tension_bar").expect("built-in").to_string();
@@ -336,6 +338,7 @@ fn a_too_large_or_broken_file_is_refused_as_a_notice_and_the_run_goes_on() {
         origin: "big.inp".into(),
         base_dir: None,
         mesh_text: Some(("big.inp".into(), generate.into())),
+        checkpoint: None,
     };
     for (source, culprit) in
         [(huge, "8000000000 elements, at most 5000000"), (broken, "big.inp:13: GENERATE 1, 10000000000")]
@@ -418,7 +421,8 @@ fn a_mm_t_s_scenario_is_shown_in_its_own_units() {
                 [[boundary]]\nset = \"xmin\"\nkind = \"fixed\"\ncomponents = [\"x\"]\n\
                 [[boundary]]\nset = \"xmax\"\ncomponents = [\"x\"]\nvelocity = 5000.0\n\
                 [time]\nend_time = 2e-6\n[enrichment]\nenabled = false\n";
-    let source = Source { text: text.into(), origin: "cube.toml".into(), base_dir: None, mesh_text: None };
+    let source =
+        Source { text: text.into(), origin: "cube.toml".into(), base_dir: None, mesh_text: None, checkpoint: None };
     let session = Session::new(&source, &[], Some(1)).expect("builds");
     let driver = Driver::Inline { session: Box::new(session), budget: Budget::Steps(20) };
     let explorer = Explorer::new(driver, source, None).expect("explorer");

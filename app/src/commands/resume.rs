@@ -41,21 +41,10 @@ pub struct ResumeArgs {
     pub rerun: RerunArgs,
 }
 
-/// The `--set` keys a resume may change, as prefixes: what decides the rest of
-/// the run, not what the model or the state were built with.
-pub const SAFE_KEYS: [&str; 4] = ["crack.", "enrichment.adapt_threshold", "time.end_time", "output."];
-
-/// Refuses an override of a key outside [`SAFE_KEYS`], naming it.
+/// Refuses an override of a key not safe mid-run
+/// ([`crate::session::RESUME_SAFE_KEYS`]), naming it.
 pub fn check_overrides(overrides: &[String]) -> anyhow::Result<()> {
-    for o in overrides {
-        let key = o.split_once('=').map_or(o.as_str(), |(k, _)| k).trim();
-        if !SAFE_KEYS.iter().any(|p| key == p.trim_end_matches('.') || key.starts_with(p)) {
-            bail!(
-                "--set {key}: cannot change on resume: the model or the state in the checkpoint was built with it (allowed: crack.*, enrichment.adapt_threshold, time.end_time, output.*)"
-            );
-        }
-    }
-    Ok(())
+    crate::session::check_resume_overrides(overrides).map_err(anyhow::Error::msg)
 }
 
 /// Continues the run of `args.checkpoint`.

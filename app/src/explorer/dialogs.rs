@@ -58,8 +58,8 @@ impl Pending {
                 let d = rfd::FileDialog::new();
                 let path = match purpose {
                     Purpose::Open => d
-                        .add_filter("Scenario or mesh", &["toml", "inp", "k"])
-                        .set_title("Open a scenario (.toml) or a mesh (.inp, .k)")
+                        .add_filter("Scenario, mesh or checkpoint", &["toml", "inp", "k", "key", "dyn", "ckpt"])
+                        .set_title("Open a scenario (.toml), a mesh (.inp, .k, .key, .dyn) or a checkpoint (.ckpt)")
                         .pick_file(),
                     Purpose::Screenshot => d.add_filter("PNG", &["png"]).set_file_name("spgcrack.png").save_file(),
                     Purpose::History => d.add_filter("CSV", &["csv"]).set_file_name("history.csv").save_file(),

@@ -132,6 +132,48 @@ impl Update {
     }
 }
 
+/// The `--set` keys a resume may change, as prefixes: what decides the rest of
+/// the run, not what the model or the state were built with.
+pub const RESUME_SAFE_KEYS: [&str; 4] = ["crack.", "enrichment.adapt_threshold", "time.end_time", "output."];
+
+/// Refuses an override of a key outside [`RESUME_SAFE_KEYS`], naming it.
+pub fn check_resume_overrides(overrides: &[String]) -> Result<(), String> {
+    for o in overrides {
+        let key = o.split_once('=').map_or(o.as_str(), |(k, _)| k).trim();
+        if !RESUME_SAFE_KEYS.iter().any(|p| key == p.trim_end_matches('.') || key.starts_with(p)) {
+            return Err(format!(
+                "--set {key}: cannot change on resume: the model or the state in the checkpoint was built with it (allowed: crack.*, enrichment.adapt_threshold, time.end_time, output.*)"
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Puts `sim` (built from the checkpoint's scenario with `overrides`) in the
+/// state of the checkpoint `bytes`: the mesh must be the one it was taken on,
+/// and the overrides safe mid-run; with overrides, the scenario's parameters
+/// replace the checkpoint's.
+fn resume_from(
+    sim: &mut Simulation,
+    bytes: &[u8],
+    loaded: &LoadedScenario,
+    overrides: &[String],
+) -> Result<(), String> {
+    check_resume_overrides(overrides)?;
+    let c = solver::io::checkpoint::decode(bytes).map_err(|e| format!("{}: {e}", loaded.origin))?;
+    if c.mesh_digest != sim.model.mesh_digest() {
+        return Err(format!(
+            "{}: the mesh is not the one the checkpoint was taken on (was the mesh file changed?)",
+            loaded.origin
+        ));
+    }
+    let mut snapshot = c.snapshot;
+    if !overrides.is_empty() {
+        snapshot.params = solver::RunParams::new(&loaded.scenario);
+    }
+    sim.restore(snapshot).map_err(|e| format!("{}: {e}", loaded.origin))
+}
+
 /// Snapshots the timeline takes over a run (one every end time / this).
 const SNAPSHOTS_PER_RUN: f64 = 25.0;
 
@@ -176,6 +218,10 @@ impl Session {
                 Simulation::from_model(model, params, threads).map_err(|e| format!("{name}: {e}"))?
             }
         };
+        let mut sim = sim;
+        if let Some(bytes) = &source.checkpoint {
+            resume_from(&mut sim, bytes, &loaded, overrides)?;
+        }
         sim.check_steps(solver::DEFAULT_MAX_STEPS).map_err(|e| format!("{}: {e}", loaded.origin))?;
         let frames = FrameBuilder::new(&sim);
         let row_interval = loaded.scenario.frame_interval() / ROWS_PER_FRAME_INTERVAL;

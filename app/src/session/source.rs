@@ -18,13 +18,22 @@ pub struct Source {
     /// A mesh file's name and text, when it came without a file system (the
     /// browser's Open...): used instead of the scenario's mesh.
     pub mesh_text: Option<(String, String)>,
+    /// A checkpoint file's bytes: the session continues from it (its scenario
+    /// is `text`).
+    pub checkpoint: Option<Vec<u8>>,
 }
 
 impl Source {
     /// A built-in scenario by name.
     pub fn builtin(name: &str) -> Option<Source> {
         let text = solver::scenario::builtin_text(name)?;
-        Some(Source { text: text.to_string(), origin: format!("built-in {name}"), base_dir: None, mesh_text: None })
+        Some(Source {
+            text: text.to_string(),
+            origin: format!("built-in {name}"),
+            base_dir: None,
+            mesh_text: None,
+            checkpoint: None,
+        })
     }
 
     /// What a command line names: a built-in scenario (`notched_plate`, also
@@ -45,8 +54,9 @@ impl Source {
         Source::builtin(DEFAULT_BENCHMARK).expect("the default benchmark is built in")
     }
 
-    /// A scenario file (`.toml`), or a mesh file (`.inp`, `.k`, `.key`, `.dyn`) run with the
-    /// parameters of `template` (material, boundary conditions on its node sets, times).
+    /// A scenario file (`.toml`), a mesh file (`.inp`, `.k`, `.key`, `.dyn`) run with the
+    /// parameters of `template` (material, boundary conditions on its node sets,
+    /// times), or a checkpoint (`.ckpt`) to continue.
     pub fn from_file(path: &std::path::Path, template: &Source) -> Result<Source, String> {
         match extension(path).as_str() {
             "toml" => {
@@ -57,9 +67,14 @@ impl Source {
                     origin: path.display().to_string(),
                     base_dir: path.parent().map(Into::into),
                     mesh_text: None,
+                    checkpoint: None,
                 })
             }
             ext if solver::io::MESH_EXTENSIONS.contains(&ext) => Self::mesh_scenario(path, template),
+            "ckpt" => {
+                let bytes = std::fs::read(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+                Self::from_checkpoint(&path.display().to_string(), bytes)
+            }
             _ => Err(format!("{}: unknown file type (allowed: {})", path.display(), allowed())),
         }
     }
@@ -67,10 +82,13 @@ impl Source {
     /// A file's contents without a path on disk (the browser's Open...): a
     /// scenario (`.toml`) or a mesh (`.inp`, `.k`, `.key`, `.dyn`) run with `template`'s parameters.
     pub fn from_bytes(name: &str, bytes: &[u8], template: &Source) -> Result<Source, String> {
+        if extension(std::path::Path::new(name)) == "ckpt" {
+            return Self::from_checkpoint(name, bytes.to_vec());
+        }
         let text = String::from_utf8(bytes.to_vec()).map_err(|_| format!("{name}: not a text file (UTF-8)"))?;
         let path = std::path::Path::new(name);
         match extension(path).as_str() {
-            "toml" => Ok(Source { text, origin: name.to_string(), base_dir: None, mesh_text: None }),
+            "toml" => Ok(Source { text, origin: name.to_string(), base_dir: None, mesh_text: None, checkpoint: None }),
             ext if solver::io::MESH_EXTENSIONS.contains(&ext) => {
                 let mut s = Self::mesh_scenario(path, template)?;
                 s.mesh_text = Some((name.to_string(), text));
@@ -78,6 +96,19 @@ impl Source {
             }
             _ => Err(format!("{name}: unknown file type (allowed: {})", allowed())),
         }
+    }
+
+    /// A checkpoint's bytes (named `name` in errors): its scenario, to continue
+    /// from its state.
+    fn from_checkpoint(name: &str, bytes: Vec<u8>) -> Result<Source, String> {
+        let c = solver::io::checkpoint::decode(&bytes).map_err(|e| format!("{name}: {e}"))?;
+        Ok(Source {
+            text: c.scenario_text,
+            origin: c.origin,
+            base_dir: c.base_dir,
+            mesh_text: None,
+            checkpoint: Some(bytes),
+        })
     }
 
     /// `template` with its mesh replaced by the file at `path`.
@@ -94,6 +125,7 @@ impl Source {
             origin: path.display().to_string(),
             base_dir: None,
             mesh_text: None,
+            checkpoint: None,
         })
     }
 }
@@ -105,5 +137,5 @@ fn extension(path: &std::path::Path) -> String {
 /// The file types [`Source::from_file`] accepts, for messages.
 fn allowed() -> String {
     let meshes: Vec<String> = solver::io::MESH_EXTENSIONS.iter().map(|e| format!(".{e}")).collect();
-    format!(".toml scenarios, {} meshes", meshes.join(" "))
+    format!(".toml scenarios, {} meshes, .ckpt checkpoints", meshes.join(" "))
 }
