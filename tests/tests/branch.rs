@@ -3,7 +3,7 @@
 //! parent bit for bit, and a branch with another kink limit equals
 //! `spgcrack resume` of the same snapshot with that `--set`.
 
-use spgcrack::session::{Budget, Command, Session, Source};
+use spgcrack::session::{Budget, Command, Session, Source, Thresholds};
 use tests::{cli, temp_dir};
 
 fn plate() -> Session {
@@ -28,17 +28,19 @@ fn a_branch_that_changes_nothing_is_its_parent_and_one_that_does_is_a_resume_of_
     let parent_digest = straight.simulation().state_digest();
 
     let mut s = plate();
-    s.set_timeline(0.01, 512 << 20);
+    s.set_timeline(Some(0.01), 512 << 20);
     run(&mut s, 0.040);
     assert!(s.simulation().state.time >= 0.040);
     let times = s.timeline().times();
     assert_eq!(times.len(), 5, "snapshots at 0, 10, 20, 30, 40 ms: {times:?}");
 
     // Back to 30 ms, nothing changed, on to the end: the parent's bits.
-    s.apply(Command::Branch(0.0305));
+    s.apply(Command::Branch { at: 0.0305, thresholds: None });
     let u = s.update();
-    let at = u.branched.expect("the update says where the branch starts");
+    let b = u.branched.expect("the update says where the branch starts");
+    let at = b.at;
     assert!((0.030..0.0302).contains(&at), "branch at {at}");
+    assert_eq!(b.name, "unchanged @ 30.0 ms");
     assert_eq!(u.rows.len(), 1, "one row: the branch point");
     assert_eq!(u.rows[0][0], at);
     let ckpt = dir.join("branch.ckpt");
@@ -48,9 +50,9 @@ fn a_branch_that_changes_nothing_is_its_parent_and_one_that_does_is_a_resume_of_
 
     // Again from 30 ms with the kink limit at 90 degrees: another crack path,
     // the same one `spgcrack resume --set crack.max_kink_deg=90` takes.
-    s.apply(Command::Branch(0.0305));
-    let p = s.simulation().params.clone();
-    s.apply(Command::SetThresholds { adapt: p.enrichment.adapt_threshold, crack: p.crack.threshold, kink_deg: 90.0 });
+    let kink90 = Thresholds { kink_deg: 90.0, ..Thresholds::of(&s.simulation().params) };
+    s.apply(Command::Branch { at: 0.0305, thresholds: Some(kink90) });
+    assert_eq!(s.update().branched.map(|b| b.name), Some("kink 90 @ 30.0 ms".into()));
     run(&mut s, f64::INFINITY);
     let kinked = s.simulation().state_digest();
     assert_ne!(kinked, parent_digest);
@@ -70,7 +72,7 @@ fn the_timeline_stays_within_its_budget_and_spread_over_the_run() {
     // A snapshot every 0.5 ms (140 over the run) within 60 MB: the plate's are
     // 0.4 to 12 MB, so most must go.
     let budget = 60 << 20;
-    s.set_timeline(5e-4, budget);
+    s.set_timeline(Some(5e-4), budget);
     s.apply(Command::Run);
     let mut most = 0;
     while s.is_running() {
@@ -86,15 +88,21 @@ fn the_timeline_stays_within_its_budget_and_spread_over_the_run() {
     // Spread: no gap wider than half the run.
     let widest = times.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
     assert!(widest < 0.5 * end, "gaps up to {widest} s: {times:?}");
+    // A restart keeps the interval and budget set (`explore --snapshot-every`).
+    let source = Source::builtin("notched_plate").expect("built-in");
+    s.apply(Command::Restart { source, overrides: Vec::new(), run: false });
+    assert_eq!((s.timeline().interval, s.timeline().budget), (5e-4, budget));
+    assert_eq!(s.timeline().times(), [0.0], "a new run, a new timeline");
 }
 
 /// The explorer, driven through kittest as a user would: run the plate to
-/// 40 ms, pick the 30 ms snapshot, set the kink limit to 90 degrees, branch, run
-/// to the end. The branch's last history row equals `spgcrack resume` of the
-/// 30 ms snapshot with `--set crack.max_kink_deg=90`, and the parent's history
-/// is still there for the plots.
+/// 40 ms, scrub the timeline back to 31 ms (the frames shown, at once), set
+/// the kink limit to 90 degrees, branch from the 30 ms snapshot, run to the
+/// end. The branch's last history row equals `spgcrack resume` of that
+/// snapshot with `--set crack.max_kink_deg=90`; the parent's history is still
+/// drawn, and the branch list switches the view back to it.
 #[test]
-fn the_explorer_branches_from_a_picked_snapshot_and_keeps_the_parent() {
+fn the_explorer_scrubs_back_branches_and_switches_between_branches() {
     use egui_kittest::kittest::Queryable;
     use egui_kittest::wgpu::{WgpuTestRenderer, create_render_state, default_wgpu_setup};
     use spgcrack::explorer::{Driver, Explorer};
@@ -106,7 +114,7 @@ fn the_explorer_branches_from_a_picked_snapshot_and_keeps_the_parent() {
     std::fs::create_dir_all(&dir).expect("folder");
     let source = Source::builtin("notched_plate").expect("built-in");
     let mut session = Session::new(&source, &[], Some(2)).expect("plate");
-    session.set_timeline(0.01, 512 << 20);
+    session.set_timeline(Some(0.01), 512 << 20);
     session.apply(Command::Run);
     let render_state = create_render_state(default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
     let driver = Driver::Inline { session: Box::new(session), budget: Budget::Steps(40) };
@@ -122,25 +130,39 @@ fn the_explorer_branches_from_a_picked_snapshot_and_keeps_the_parent() {
     }
     harness.get_by_label("Pause").click();
     harness.step();
-    let parent_rows = harness.state().history.rows.len();
+    let parent_rows = harness.state().history.rows().len();
+    let (live_step, paused_at) = harness.state().frame().map(|f| (f.step, f.time)).expect("frame");
 
-    // Scrub back: the snapshot list, then 30 ms.
-    let snapshots = harness.state().status().expect("status").snapshots.clone();
-    assert!(snapshots.iter().any(|t| (0.030..0.0302).contains(t)), "a 30 ms snapshot: {snapshots:?}");
-    harness.get_by_label("Branch from").click();
+    // Scrub back to 31 ms: an earlier frame is shown at once (the newest kept
+    // at or before it: one came every 40 steps, about 1.5 ms), the run stays.
+    let slider = egui_kittest::kittest::By::new().label("shown (ms)").role(egui::accesskit::Role::Slider);
+    harness.get(slider).set_value_accesskit(31.0);
     harness.step();
     harness.step();
-    harness.get_by_label_contains("t = 30.").click();
-    harness.step();
+    let app = harness.state();
+    let shown = app.shown_frame().expect("a frame").time;
+    assert!((0.029..=0.031).contains(&shown), "the frame at or before 31 ms: {shown}");
+    assert!(app.is_looking_back());
+    assert_eq!(app.frame().expect("frame").step, live_step, "scrubbing recomputes nothing");
+    harness.get_by_label_contains(&format!("viewing  t = {:.3} / 70.0 ms", shown * 1e3));
+
+    // Kink limit 90, branch from the newest snapshot before 31 ms: 30 ms.
     harness.state_mut().params.max_kink_deg = 90.0;
     harness.step();
-    harness.get_by_label("Branch").click();
+    harness.get_by_label_contains("Branch from 30.0").click();
     harness.step();
     harness.step();
-    let rows = &harness.state().history;
-    let at = rows.rows.last().expect("rows")[0];
+    let h = &harness.state().history;
+    let names: Vec<&str> = h.branches.iter().map(|b| b.name.as_str()).collect();
+    assert_eq!(names, ["main", "kink 90 @ 30.0 ms"]);
+    assert_eq!((h.live, h.viewed), (1, 1));
+    let at = h.rows().last().expect("rows")[0];
     assert!((0.030..0.0302).contains(&at), "the branch starts at the 30 ms snapshot: {at}");
-    assert!(rows.parent.len() > 10 && rows.rows.len() + rows.parent.len() >= parent_rows, "the parent's rows are kept");
+    assert!(
+        h.parent_rows().len() > 10 && h.rows().len() + h.parent_rows().len() >= parent_rows,
+        "the parent's rows are kept"
+    );
+    assert!(!harness.state().is_looking_back(), "the view follows the new branch");
     let ckpt = dir.join("at30.ckpt");
     harness.state_mut().send(Command::SaveCheckpoint(ckpt.clone()));
     harness.step();
@@ -157,6 +179,21 @@ fn the_explorer_branches_from_a_picked_snapshot_and_keeps_the_parent() {
             .max_failed_pixels(20),
     );
     let last = harness.state().frame().expect("frame").history.clone();
+
+    // The branch list shows main again: its rows, its newest frame (where it paused).
+    harness.get_by_label("Branch").click();
+    harness.step();
+    harness.step();
+    harness.get_by_label("main").click();
+    harness.step();
+    let app = harness.state();
+    assert_eq!(app.history.viewed, 0);
+    assert!(app.is_looking_back());
+    assert_eq!(app.history.rows().len(), parent_rows, "main's rows as they were");
+    let main_end = app.shown_frame().expect("frame").time;
+    assert_eq!(main_end, paused_at, "main's newest frame");
+    assert_eq!(app.frame().expect("frame").history, last, "the run is still the branch's");
+
     let out = dir.join("resumed");
     let (c, o) = (ckpt.to_str().expect("utf8"), out.to_str().expect("utf8"));
     cli(&["resume", c, "--set", "crack.max_kink_deg=90", "--quiet", "--vtk-every", "0", "--out", o]).expect("resumes");

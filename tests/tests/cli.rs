@@ -348,3 +348,24 @@ fn inputs_that_hung_aborted_or_filled_a_disk_are_refused_up_front() {
         assert!(start.elapsed().as_secs() < 30, "{args:?}: refused up front, not after running");
     }
 }
+
+#[test]
+fn explore_takes_the_snapshot_interval_and_memory_and_refuses_nonsense() {
+    let parse = |args: &[&str]| {
+        let mut all = vec!["spgcrack", "explore"];
+        all.extend_from_slice(args);
+        Cli::try_parse_from(all).map(|c| match c.command {
+            Some(spgcrack::cli::Command::Explore(a)) => (a.snapshot_every, a.snapshot_memory),
+            other => panic!("{other:?}"),
+        })
+    };
+    assert_eq!(parse(&[]).expect("defaults"), (None, 512 << 20));
+    assert_eq!(
+        parse(&["--snapshot-every", "0.002", "--snapshot-memory", "1GiB"]).expect("parses"),
+        (Some(0.002), 1 << 30)
+    );
+    let err = parse(&["--snapshot-every", "0"]).expect_err("zero").to_string();
+    assert!(err.contains("--snapshot-every") && err.contains("above 0"), "{err}");
+    let err = parse(&["--snapshot-memory", "lots"]).expect_err("no size").to_string();
+    assert!(err.contains("--snapshot-memory"), "{err}");
+}

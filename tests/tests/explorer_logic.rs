@@ -6,7 +6,7 @@ use egui_kittest::kittest::{NodeT, Queryable};
 use solver::{Frame, FrameBuilder, Simulation, history_values};
 use spgcrack::explorer::{Driver, Explorer, Params};
 use spgcrack::session::solver_thread::SolverThread;
-use spgcrack::session::{Budget, Command, Session, Source, Update};
+use spgcrack::session::{Budget, Command, Session, Source, Thresholds, Update};
 use std::time::{Duration, Instant};
 
 fn plate() -> Source {
@@ -111,17 +111,17 @@ fn inline_commands_run_pause_step_and_change_thresholds() {
     s.advance(Budget::WallOrSteps(Duration::from_secs(3600), 4));
     assert_eq!(s.simulation().state.step, 12);
     s.apply(Command::Pause);
-    s.apply(Command::SetThresholds { adapt: 0.002, crack: 0.01, kink_deg: 10.0 });
+    s.apply(Command::SetThresholds(Thresholds { adapt: 0.002, crack: 0.01, kink_deg: 10.0 }));
     assert_eq!(s.simulation().params.enrichment.adapt_threshold, 0.002);
     assert_eq!(s.simulation().params.crack.threshold, 0.01);
     assert_eq!(s.simulation().params.crack.max_kink_deg, 10.0);
     assert_eq!(s.update().status.thresholds, (0.002, 0.01));
     // Not allowed: crack below adaptivity. Refused with a message naming the parameter.
-    s.apply(Command::SetThresholds { adapt: 0.02, crack: 0.01, kink_deg: 10.0 });
+    s.apply(Command::SetThresholds(Thresholds { adapt: 0.02, crack: 0.01, kink_deg: 10.0 }));
     assert_eq!(s.simulation().params.enrichment.adapt_threshold, 0.002);
     let err = s.update().status.error.expect("an error");
     assert!(err.contains("adapt_threshold"), "{err}");
-    s.apply(Command::SetThresholds { adapt: 0.002, crack: 0.01, kink_deg: 120.0 });
+    s.apply(Command::SetThresholds(Thresholds { adapt: 0.002, crack: 0.01, kink_deg: 120.0 }));
     assert_eq!(s.simulation().params.crack.max_kink_deg, 10.0);
     let err = s.update().status.error.expect("an error");
     assert!(err.contains("max_kink_deg") && err.contains("[0, 90]"), "{err}");
@@ -245,7 +245,7 @@ fn the_explorer_takes_frames_and_restarts_with_the_panel_parameters() {
     }
     let step = harness.state().frame().expect("a frame").step;
     assert!(step >= 9, "three steps per UI frame: {step}");
-    let rows = &harness.state().history.rows;
+    let rows = harness.state().history.rows();
     assert!(rows.len() >= 2 && rows.windows(2).all(|w| w[1][0] > w[0][0]), "rows in time order");
 
     // The Pause button reaches the solver.
@@ -261,7 +261,7 @@ fn the_explorer_takes_frames_and_restarts_with_the_panel_parameters() {
     let before = Params::of(&solver::scenario::load("tension_bar", &[]).expect("built-in").scenario);
     harness.state_mut().params.yield_stress = 321e6;
     assert!(harness.state().params.needs_restart(&before));
-    let rows_before = harness.state().history.rows.len();
+    let rows_before = harness.state().history.rows().len();
     harness.state_mut().restart();
     harness.step();
     let app = harness.state();
@@ -269,7 +269,7 @@ fn the_explorer_takes_frames_and_restarts_with_the_panel_parameters() {
         .expect("echo parses");
     assert_eq!(echo.scenario.material.yield_stress, 321e6);
     let now = app.frame().expect("frame").time;
-    let rows = &app.history.rows;
+    let rows = app.history.rows();
     assert!(rows.len() < rows_before && rows.iter().all(|r| r[0] <= now), "plots start again: {} rows", rows.len());
 }
 
@@ -395,7 +395,7 @@ fn turning_the_kink_limit_while_running_changes_the_crack_path() {
     assert_eq!(a.simulation().state.cracks, b.simulation().state.cracks, "the same until the change");
     assert!(!a.simulation().state.cracks.is_empty(), "cracks started before 30 ms");
     let (adapt, crack) = thresholds(&b);
-    b.apply(Command::SetThresholds { adapt, crack, kink_deg: 90.0 });
+    b.apply(Command::SetThresholds(Thresholds { adapt, crack, kink_deg: 90.0 }));
     for s in [&mut a, &mut b] {
         run_to(s, 0.05);
     }
@@ -443,7 +443,7 @@ fn a_mm_t_s_scenario_is_shown_in_its_own_units() {
     assert!(sliders.contains(&250.0) && sliders.contains(&5000.0), "sliders: {sliders:?}");
     // The plots convert to SI and pick the prefix: millijoules here.
     harness.get_by_label("Energy (mJ)");
-    let e = harness.state().history.rows.last().expect("rows")
+    let e = harness.state().history.rows().last().expect("rows")
         [harness.state().history.column("kinetic_energy").expect("KE")];
     assert!((1.0..1000.0).contains(&e), "kinetic energy {e} mJ");
 }

@@ -83,8 +83,10 @@ impl Pending {
         let answer: Slot = Default::default();
         let slot = std::rc::Rc::clone(&answer);
         wasm_bindgen_futures::spawn_local(async move {
-            let file =
-                rfd::AsyncFileDialog::new().add_filter("Scenario or mesh", &["toml", "inp", "k"]).pick_file().await;
+            let file = rfd::AsyncFileDialog::new()
+                .add_filter("Scenario, mesh or checkpoint", &["toml", "inp", "k", "key", "dyn", "ckpt"])
+                .pick_file()
+                .await;
             let picked = match file {
                 Some(f) => Some(Picked::File { name: f.file_name(), bytes: f.read().await }),
                 None => None,

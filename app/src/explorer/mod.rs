@@ -14,11 +14,12 @@ mod panel;
 pub mod params;
 mod plots;
 mod screenshot;
+mod timeline_bar;
 mod view3d;
 
 pub use driver::Driver;
 pub use format::three_digits;
-pub use history::History;
+pub use history::{History, frame_bytes};
 #[cfg(not(target_arch = "wasm32"))]
 pub use native::{ExploreArgs, run_native};
 pub use params::{Params, Resolution, stress_display};
@@ -26,6 +27,7 @@ pub use screenshot::AutoShot;
 
 use crate::session::{Budget, Command, Source, Status};
 use dialogs::{Pending, Picked, Purpose};
+use egui::RichText;
 use fps::Fps;
 use screenshot::{ShotOutcome, ShotTarget};
 use solver::Frame;
@@ -70,9 +72,11 @@ pub struct Explorer {
     has_renderer: bool,
     /// The panel's path field (where no file dialog is available).
     path_input: String,
-    /// The snapshot the panel's "Branch from" points at (an index into the
-    /// status's; `None`: the newest).
-    branch_pick: Option<usize>,
+    /// The simulated time the timeline shows (s); `None`: the newest frame,
+    /// following the run.
+    view_time: Option<f64>,
+    /// The branch a branch just asked for starts from (the one shown then).
+    branch_parent: Option<usize>,
     /// `--set` overrides from the command line for keys the panel does not show;
     /// kept for restarts of the same scenario (the panel's own values follow them).
     base_overrides: Vec<String>,
@@ -112,7 +116,8 @@ impl Explorer {
             auto_shot_state: Arc::new(Mutex::new(None)),
             has_renderer: render_state.is_some(),
             path_input: String::new(),
-            branch_pick: None,
+            view_time: None,
+            branch_parent: None,
             base_overrides: Vec::new(),
             pending_open: None,
         })
@@ -127,6 +132,22 @@ impl Explorer {
     /// The latest frame received.
     pub fn frame(&self) -> Option<&Arc<Frame>> {
         self.frame.as_ref()
+    }
+
+    /// The frame on screen: the latest, or the one the timeline scrubbed to
+    /// in the branch shown.
+    pub fn shown_frame(&self) -> Option<&Arc<Frame>> {
+        let h = &self.history;
+        if h.viewed == h.live && self.view_time.is_none() {
+            return self.frame.as_ref();
+        }
+        h.frame_at(self.view_time.unwrap_or(f64::INFINITY)).or(self.frame.as_ref())
+    }
+
+    /// Whether the screen shows an earlier frame or another branch than the
+    /// solver's newest.
+    pub fn is_looking_back(&self) -> bool {
+        self.view_time.is_some() || self.history.viewed != self.history.live
     }
 
     /// The latest status received.
@@ -227,12 +248,17 @@ impl Explorer {
                 }
             }
             if u.restarted {
-                self.history.reset(&u.frame.topology.history_header, u.frame.topology.units);
+                let t = &u.frame.topology;
+                self.history.reset(&t.history_header, t.units, u.status.end_time, history::FRAME_BUDGET);
+                self.view_time = None;
             }
-            if let Some(t) = u.branched {
-                self.history.branch_at(t);
+            if let Some(b) = &u.branched {
+                let parent = self.branch_parent.take().unwrap_or(self.history.live);
+                self.history.branch_at(b.at, &b.name, parent);
+                self.view_time = None;
             }
             self.history.extend(u.rows);
+            self.history.push_frame(Arc::clone(&u.frame));
             self.frame = Some(u.frame);
             self.status = Some(u.status);
         }
@@ -281,13 +307,13 @@ impl Explorer {
         });
         egui::Panel::bottom("plots").resizable(false).show(ui, |ui| {
             let reactions = self.frame.as_ref().map_or(&[][..], |f| &f.topology.reaction_columns[..]);
-            plots::show(ui, &self.history, reactions, 160.0);
+            let cursor = self.is_looking_back().then(|| self.shown_frame().map(|f| f.time)).flatten();
+            plots::show(ui, &self.history, reactions, 160.0, cursor);
         });
-        egui::CentralPanel::no_frame().show(ui, |ui| match (&self.frame, self.has_renderer) {
-            (Some(frame), true) => {
-                let frame = Arc::clone(frame);
-                self.view.show(ui, &frame);
-            }
+        egui::Panel::bottom("timeline").resizable(false).show(ui, |ui| self.timeline_bar(ui));
+        let shown = self.shown_frame().cloned();
+        egui::CentralPanel::no_frame().show(ui, |ui| match (&shown, self.has_renderer) {
+            (Some(frame), true) => self.view.show(ui, frame),
             (_, false) => {
                 ui.centered_and_justified(|ui| ui.label("The 3D view needs the wgpu renderer."));
             }
@@ -349,6 +375,15 @@ impl Explorer {
                         let r = crate::web::page::download("history.csv", self.history.to_csv().as_bytes(), "text/csv");
                         self.set_notice(r.map_or_else(|e| e, |()| "downloaded history.csv".into()));
                     }
+                    if ui
+                        .button("Save checkpoint")
+                        .on_hover_text(
+                            "Download the current state (.ckpt): Open... continues it, here or in `spgcrack resume`",
+                        )
+                        .clicked()
+                    {
+                        self.driver.send(Command::SaveCheckpoint("spgcrack.ckpt".into()));
+                    }
                 }
                 let notice = self.notice.lock().ok().and_then(|n| n.clone());
                 if let Some(n) = notice {
@@ -367,11 +402,13 @@ impl Explorer {
     fn status_bar(&mut self, ui: &mut egui::Ui) {
         egui::Panel::bottom("status").show(ui, |ui| {
             ui.horizontal(|ui| {
-                let (Some(f), Some(s)) = (&self.frame, &self.status) else {
+                let (Some(f), Some(s)) = (self.shown_frame(), &self.status) else {
                     ui.label("starting...");
                     return;
                 };
-                let state = if s.error.is_some() {
+                let state = if self.is_looking_back() {
+                    "viewing"
+                } else if s.error.is_some() {
                     "stopped"
                 } else if s.finished {
                     "finished"
@@ -384,6 +421,12 @@ impl Explorer {
                 let ms = units.time.si * 1e3;
                 // The end time with three significant digits: a 0.02 ms run is not "0.0 ms".
                 ui.label(format!("{state}  t = {:.3} / {} ms", f.time * ms, three_digits(s.end_time * ms)));
+                if self.is_looking_back()
+                    && let Some(live) = &self.frame
+                {
+                    let run = if s.running { "running" } else { "paused" };
+                    ui.label(RichText::new(format!("(the run: {run} at {:.3} ms)", live.time * ms)).weak());
+                }
                 ui.separator();
                 ui.label(format!("dt = {:.3e} {}", f.dt, units.time.symbol));
                 ui.separator();

@@ -31,6 +31,21 @@ pub struct ExploreArgs {
     /// For --screenshot: zoom to the SPG particles first.
     #[arg(long)]
     pub screenshot_focus: bool,
+    /// Simulated time between the snapshots a branch can start from (s)
+    /// [default: the end time / 25].
+    #[arg(long, value_name = "SECONDS", value_parser = positive_seconds)]
+    pub snapshot_every: Option<f64>,
+    /// Memory the snapshots may hold (8GiB, 500MB); older ones are thinned.
+    #[arg(long, value_name = "SIZE", value_parser = solver::memory::parse_size, default_value = "512MiB")]
+    pub snapshot_memory: u64,
+}
+
+/// A simulated time above zero (s).
+fn positive_seconds(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
+        _ => Err(format!("{s:?}: expected a time above 0 in seconds, e.g. 0.002")),
+    }
 }
 
 impl Default for ExploreArgs {
@@ -44,6 +59,8 @@ impl Default for ExploreArgs {
             screenshot_at: 0.0,
             size: [1400, 900],
             screenshot_focus: false,
+            snapshot_every: None,
+            snapshot_memory: crate::session::timeline::DEFAULT_BUDGET,
         }
     }
 }
@@ -56,6 +73,7 @@ pub fn run_native(args: &ExploreArgs) -> anyhow::Result<()> {
     };
     let threads = args.threads.count();
     let mut session = Session::new(&source, &args.overrides, threads).map_err(anyhow::Error::msg)?;
+    session.set_timeline(args.snapshot_every, args.snapshot_memory);
     if !args.paused {
         session.apply(Command::Run);
     }

@@ -2,7 +2,7 @@
 
 use super::{Explorer, Resolution};
 use crate::render::{Colormap, ParticleColour, StrainRange, ViewPreset};
-use crate::session::{Command, Source};
+use crate::session::{Command, Source, Thresholds};
 use egui::{Color32, RichText, Slider, SliderClamping};
 
 impl Explorer {
@@ -72,7 +72,6 @@ impl Explorer {
                 self.restart();
             }
         });
-        self.branch_controls(ui);
         ui.horizontal(|ui| {
             let before = (self.speed_limited, self.speed_ms_per_s);
             ui.checkbox(&mut self.speed_limited, "Limit speed");
@@ -83,38 +82,6 @@ impl Explorer {
             if before != (self.speed_limited, self.speed_ms_per_s) {
                 let speed = self.speed_limited.then_some(self.speed_ms_per_s * 1e-3);
                 self.send(Command::SetSpeed(speed));
-            }
-        });
-    }
-
-    /// "Branch from" a snapshot: back to it, with the panel's thresholds, as a
-    /// new branch (the plots keep the parent's curves, faded).
-    fn branch_controls(&mut self, ui: &mut egui::Ui) {
-        let times = self.status.as_ref().map_or(Vec::new(), |s| s.snapshots.clone());
-        let Some(&newest) = times.last() else { return };
-        let ms = self.frame.as_ref().map_or(1e3, |f| f.topology.units.table().time.si * 1e3);
-        let mut pick = self.branch_pick.unwrap_or(times.len() - 1).min(times.len() - 1);
-        ui.horizontal(|ui| {
-            egui::ComboBox::from_label("Branch from").selected_text(format!("t = {:.2} ms", times[pick] * ms)).show_ui(
-                ui,
-                |ui| {
-                    for (i, t) in times.iter().enumerate() {
-                        if ui.selectable_value(&mut pick, i, format!("t = {:.2} ms", t * ms)).clicked() {
-                            self.branch_pick = Some(i);
-                        }
-                    }
-                },
-            );
-            let enabled = times.len() > 1 || newest > 0.0;
-            if ui.add_enabled(enabled, egui::Button::new("Branch")).clicked() {
-                let p = &self.params;
-                let (adapt, crack, kink_deg) = (p.adapt_threshold, p.crack_threshold, p.max_kink_deg);
-                self.send(Command::Branch(times[pick]));
-                self.branch_pick = None;
-                self.send(Command::SetThresholds { adapt, crack, kink_deg });
-                self.applied.adapt_threshold = adapt;
-                self.applied.crack_threshold = crack;
-                self.applied.max_kink_deg = kink_deg;
             }
         });
     }
@@ -147,7 +114,7 @@ impl Explorer {
             self.applied.adapt_threshold = adapt;
             self.applied.crack_threshold = crack;
             self.applied.max_kink_deg = kink_deg;
-            self.send(Command::SetThresholds { adapt, crack, kink_deg });
+            self.send(Command::SetThresholds(Thresholds { adapt, crack, kink_deg }));
         }
         let p = &mut self.params;
         ui.label("Particles per axis (restart)");

@@ -21,8 +21,10 @@ fn max_abs(history: &History, names: &[&str]) -> f64 {
 }
 
 /// Draws the reaction-force and energy plots side by side, `height` points tall.
-/// `reactions`: `(set, history column)` of each set's loaded direction.
-pub fn show(ui: &mut egui::Ui, history: &History, reactions: &[(String, String)], height: f32) {
+/// `reactions`: `(set, history column)` of each set's loaded direction;
+/// `cursor`: a simulated time to mark (s, the scenario's unit), the one the
+/// timeline shows.
+pub fn show(ui: &mut egui::Ui, history: &History, reactions: &[(String, String)], height: f32, cursor: Option<f64>) {
     let width = (ui.available_width() - 8.0) / 2.0;
     let columns: Vec<&str> = reactions.iter().map(|(_, c)| c.as_str()).collect();
     let units = history.units.table();
@@ -45,9 +47,10 @@ pub fn show(ui: &mut egui::Ui, history: &History, reactions: &[(String, String)]
         .flat_map(|(set, c)| with_parent(format!("{set} {}", c.rsplit('_').next().unwrap_or("")), c, fs))
         .collect();
     let energy: Vec<PlotLine> = energies.iter().flat_map(|(n, label)| with_parent(label.to_string(), n, es)).collect();
+    let cursor = cursor.map(|t| t * units.time.si * 1e3);
     ui.horizontal(|ui| {
-        plot(ui, "reaction", &format!("Reaction force ({fp}N)"), [width, height], forces);
-        plot(ui, "energy", &format!("Energy ({ep}J)"), [width, height], energy);
+        plot(ui, "reaction", &format!("Reaction force ({fp}N)"), [width, height], forces, cursor);
+        plot(ui, "energy", &format!("Energy ({ep}J)"), [width, height], energy, cursor);
     });
 }
 
@@ -69,8 +72,9 @@ fn one_two_five(input: egui_plot::GridInput) -> [f64; 3] {
 /// A named line of `[time in ms, value]` points; `true` for a parent's (faded).
 type PlotLine = (String, Vec<[f64; 2]>, bool);
 
-/// One titled plot of named lines against time in ms, `size` points.
-fn plot(ui: &mut egui::Ui, id: &str, title: &str, size: [f32; 2], lines: Vec<PlotLine>) {
+/// One titled plot of named lines against time in ms, `size` points, with a
+/// vertical cursor at `cursor` (ms).
+fn plot(ui: &mut egui::Ui, id: &str, title: &str, size: [f32; 2], lines: Vec<PlotLine>, cursor: Option<f64>) {
     ui.vertical(|ui| {
         ui.set_width(size[0]);
         ui.label(title);
@@ -86,6 +90,9 @@ fn plot(ui: &mut egui::Ui, id: &str, title: &str, size: [f32; 2], lines: Vec<Plo
                 for (name, points, faded) in lines {
                     let line = Line::new(name, points);
                     p.line(if faded { line.color(egui::Color32::from_gray(150)).width(1.0) } else { line });
+                }
+                if let Some(x) = cursor {
+                    p.vline(egui_plot::VLine::new("shown", x).color(egui::Color32::from_rgb(230, 160, 40)).width(1.5));
                 }
             });
     });

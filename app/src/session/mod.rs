@@ -49,25 +49,66 @@ pub enum Command {
         run: bool,
     },
     /// Change the crack-path controls while running: the thresholds and the kink limit.
-    SetThresholds {
-        /// Enrichment threshold on average plastic strain (-).
-        adapt: f64,
-        /// Crack threshold on cone damage (-).
-        crack: f64,
-        /// Largest angle between a grown cut and the principal stress (degrees).
-        kink_deg: f64,
-    },
+    SetThresholds(Thresholds),
     /// Limit the stepping to this much simulated time per wall second (s/s); `None`: as fast as possible.
     SetSpeed(Option<f64>),
     /// Write the current state as a VTK file (`.vtu`).
     ExportVtk(PathBuf),
     /// Write a checkpoint of the current state (`.ckpt`), for `spgcrack resume`.
     SaveCheckpoint(PathBuf),
-    /// Go back to the newest snapshot at or before this simulated time (s) and
-    /// run on from there as a new branch, with the parameters then in effect
-    /// (a `SetThresholds` after it changes them). The history after it is
-    /// dropped; the update says where the branch starts.
-    Branch(f64),
+    /// Go back to the newest snapshot at or before simulated time `at` (s) and
+    /// run on from there as a new branch, with `thresholds` (`None`: those in
+    /// effect at the snapshot). The history after it is dropped; the update
+    /// says where the branch starts and names it.
+    Branch {
+        /// Simulated time to go back to (s).
+        at: f64,
+        /// The branch's crack-path controls.
+        thresholds: Option<Thresholds>,
+    },
+}
+
+/// The crack-path controls the explorer changes while running.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Thresholds {
+    /// Enrichment threshold on average plastic strain (-).
+    pub adapt: f64,
+    /// Crack threshold on cone damage (-).
+    pub crack: f64,
+    /// Largest angle between a grown cut and the principal stress (degrees).
+    pub kink_deg: f64,
+}
+
+impl Thresholds {
+    /// Those of `params`.
+    pub fn of(params: &solver::RunParams) -> Self {
+        Thresholds {
+            adapt: params.enrichment.adapt_threshold,
+            crack: params.crack.threshold,
+            kink_deg: params.crack.max_kink_deg,
+        }
+    }
+
+    /// What `self` changes from `before`, short ("kink 90", "crack 0.02,
+    /// adapt 0.005"); "unchanged" when nothing.
+    pub fn describe_change(&self, before: &Thresholds) -> String {
+        let parts: Vec<String> = [("kink", self.kink_deg, before.kink_deg), ("crack", self.crack, before.crack)]
+            .into_iter()
+            .chain([("adapt", self.adapt, before.adapt)])
+            .filter(|(_, new, old)| new != old)
+            .map(|(name, new, _)| format!("{name} {new}"))
+            .collect();
+        if parts.is_empty() { "unchanged".into() } else { parts.join(", ") }
+    }
+}
+
+/// Where a branch starts and what it is called.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BranchStart {
+    /// The snapshot's simulated time (s).
+    pub at: f64,
+    /// A name saying what changed and where ("kink 90 @ 28.0 ms").
+    pub name: String,
 }
 
 /// What the session reports with each frame.
@@ -108,9 +149,9 @@ pub struct Update {
     pub rows: Vec<Vec<f64>>,
     /// True when this update starts a new run (the UI clears its plots).
     pub restarted: bool,
-    /// When this update starts a branch: the simulated time it starts at (s).
-    /// Rows after it belong to the parent.
-    pub branched: Option<f64>,
+    /// When this update starts a branch: where, and its name. Rows after its
+    /// time belong to the parent.
+    pub branched: Option<BranchStart>,
     /// The status.
     pub status: Status,
 }
@@ -122,9 +163,9 @@ impl Update {
             *self = newer;
             return;
         }
-        if let Some(t) = newer.branched {
-            self.rows.retain(|r| r[0] <= t);
-            self.branched = Some(t);
+        if let Some(b) = newer.branched {
+            self.rows.retain(|r| r[0] <= b.at);
+            self.branched = Some(b);
         }
         self.rows.extend(newer.rows);
         self.frame = newer.frame;
@@ -200,7 +241,10 @@ pub struct Session {
     failed_restarts: u64,
     /// Snapshots to go back to.
     timeline: timeline::Timeline,
-    branched: Option<f64>,
+    /// The snapshot interval set by [`Self::set_timeline`] (s), kept over
+    /// restarts (`None`: the scenario's end time / 25).
+    timeline_interval: Option<f64>,
+    branched: Option<BranchStart>,
 }
 
 impl Session {
@@ -209,7 +253,7 @@ impl Session {
         let loaded =
             solver::scenario::from_text(&source.text, source.origin.clone(), source.base_dir.clone(), overrides)
                 .map_err(|e| e.to_string())?;
-        let sim = match &source.mesh_text {
+        let mut sim = match &source.mesh_text {
             None => Simulation::new(&loaded, threads).map_err(|e| e.to_string())?,
             Some((name, text)) => {
                 let mesh = solver::io::read_mesh_text(text, std::path::Path::new(name)).map_err(|e| e.to_string())?;
@@ -218,7 +262,6 @@ impl Session {
                 Simulation::from_model(model, params, threads).map_err(|e| format!("{name}: {e}"))?
             }
         };
-        let mut sim = sim;
         if let Some(bytes) = &source.checkpoint {
             resume_from(&mut sim, bytes, &loaded, overrides)?;
         }
@@ -245,6 +288,7 @@ impl Session {
             dirty: true,
             failed_restarts: 0,
             timeline: timeline::Timeline::new(loaded_end / SNAPSHOTS_PER_RUN, timeline::DEFAULT_BUDGET),
+            timeline_interval: None,
             branched: None,
         };
         session.snapshot_if_due();
@@ -280,6 +324,7 @@ impl Session {
             }
             Command::Restart { source, overrides, run } => match Session::new(&source, &overrides, self.threads) {
                 Ok(mut s) => {
+                    s.set_timeline(self.timeline_interval, self.timeline.budget);
                     s.speed = self.speed;
                     s.running = run;
                     s.failed_restarts = self.failed_restarts;
@@ -290,19 +335,9 @@ impl Session {
                     self.failed_restarts += 1;
                 }
             },
-            Command::SetThresholds { adapt, crack, kink_deg } => {
-                let mut sc = self.loaded.scenario.clone();
-                sc.enrichment.adapt_threshold = adapt;
-                sc.crack.threshold = crack;
-                sc.crack.max_kink_deg = kink_deg;
-                match sc.validate() {
-                    Ok(()) => {
-                        self.sim.params.enrichment.adapt_threshold = adapt;
-                        self.sim.params.crack.threshold = crack;
-                        self.sim.params.crack.max_kink_deg = kink_deg;
-                        self.loaded.scenario = sc;
-                    }
-                    Err(m) => self.error = Some(m),
+            Command::SetThresholds(t) => {
+                if let Err(m) = self.set_thresholds(t) {
+                    self.error = Some(m);
                 }
             }
             Command::SetSpeed(speed) => {
@@ -313,11 +348,43 @@ impl Session {
                 Ok(()) => self.message = Some(format!("wrote {}", path.display())),
                 Err(e) => self.error = Some(format!("{}: {e}", path.display())),
             },
-            Command::SaveCheckpoint(path) => match solver::io::checkpoint::write(&path, &self.checkpoint()) {
-                Ok(bytes) => self.message = Some(format!("wrote {} ({:.1} MB)", path.display(), bytes as f64 / 1e6)),
-                Err(e) => self.error = Some(e.to_string()),
-            },
-            Command::Branch(t) => self.branch(t),
+            Command::SaveCheckpoint(path) => self.save_checkpoint(&path),
+            Command::Branch { at, thresholds } => self.branch(at, thresholds),
+        }
+    }
+
+    /// Applies `t` from the next step on, if the scenario stays valid with it.
+    fn set_thresholds(&mut self, t: Thresholds) -> Result<(), String> {
+        let mut sc = self.loaded.scenario.clone();
+        sc.enrichment.adapt_threshold = t.adapt;
+        sc.crack.threshold = t.crack;
+        sc.crack.max_kink_deg = t.kink_deg;
+        sc.validate()?;
+        self.sim.params.enrichment.adapt_threshold = t.adapt;
+        self.sim.params.crack.threshold = t.crack;
+        self.sim.params.crack.max_kink_deg = t.kink_deg;
+        self.loaded.scenario = sc;
+        Ok(())
+    }
+
+    /// [`Command::SaveCheckpoint`]: natively a file at `path`, in the browser a
+    /// download named as its file name.
+    fn save_checkpoint(&mut self, path: &std::path::Path) {
+        #[cfg(not(target_arch = "wasm32"))]
+        match solver::io::checkpoint::write(path, &self.checkpoint()) {
+            Ok(bytes) => self.message = Some(format!("wrote {} ({:.1} MB)", path.display(), bytes as f64 / 1e6)),
+            Err(e) => self.error = Some(e.to_string()),
+        }
+        #[cfg(target_arch = "wasm32")]
+        {
+            let name = path.file_name().map_or("spgcrack.ckpt".into(), |n| n.to_string_lossy().into_owned());
+            let saved = solver::io::checkpoint::encode(&self.checkpoint()).and_then(|bytes| {
+                crate::web::page::download(&name, &bytes, "application/octet-stream").map(|()| bytes.len())
+            });
+            match saved {
+                Ok(n) => self.message = Some(format!("downloaded {name} ({:.1} MB)", n as f64 / 1e6)),
+                Err(e) => self.error = Some(e),
+            }
         }
     }
 
@@ -338,31 +405,40 @@ impl Session {
         &self.timeline
     }
 
-    /// Snapshots every `interval` of simulated time (s) within `budget` (B),
-    /// from the next step on.
-    pub fn set_timeline(&mut self, interval: f64, budget: u64) {
-        self.timeline.set(interval, budget);
+    /// Snapshots every `interval` of simulated time (s; `None`: the end time
+    /// / 25, also after restarts) within `budget` (B), from the next step on.
+    pub fn set_timeline(&mut self, interval: Option<f64>, budget: u64) {
+        self.timeline_interval = interval;
+        let every = interval.unwrap_or(self.loaded.scenario.time.end_time / SNAPSHOTS_PER_RUN);
+        self.timeline.set(every, budget);
     }
 
     /// [`Command::Branch`].
-    fn branch(&mut self, t: f64) {
+    fn branch(&mut self, t: f64, thresholds: Option<Thresholds>) {
         let Some((at, checkpoint)) = self.timeline.at_or_before(t) else {
             self.error = Some(format!("no snapshot at or before t = {t:.4e} s to branch from"));
             return;
         };
-        match checkpoint
-            .map_err(|e| e.to_string())
-            .and_then(|c| self.sim.restore(c.snapshot).map_err(|e| e.to_string()))
-        {
-            Ok(()) => {
-                self.timeline.truncate_after(at);
-                self.rows = vec![solver::history_values(&self.sim)];
-                self.next_row = solver::next_frame_time(at, self.row_interval);
-                self.branched = Some(at);
-                self.message = Some(format!("branched at t = {:.4} ms", at * 1e3));
-            }
-            Err(e) => self.error = Some(format!("cannot branch at t = {at:e} s: {e}")),
+        let restored = checkpoint.and_then(|c| self.sim.restore(c.snapshot).map_err(|e| e.to_string()));
+        if let Err(e) = restored {
+            self.error = Some(format!("cannot branch at t = {at:e} s: {e}"));
+            return;
         }
+        self.error = None;
+        // The snapshot's parameters are those of the run then; the scenario's
+        // thresholds follow them, then the branch's own.
+        let before = Thresholds::of(&self.sim.params);
+        let thresholds = thresholds.unwrap_or(before);
+        if let Err(e) = self.set_thresholds(before).and_then(|()| self.set_thresholds(thresholds)) {
+            self.error = Some(format!("the branch's thresholds: {e}"));
+        }
+        self.timeline.truncate_after(at);
+        self.rows = vec![solver::history_values(&self.sim)];
+        self.next_row = solver::next_frame_time(at, self.row_interval);
+        let ms = at * self.sim.model.units.table().time.si * 1e3;
+        let name = format!("{} @ {ms:.1} ms", Thresholds::of(&self.sim.params).describe_change(&before));
+        self.message = Some(format!("branched: {name}"));
+        self.branched = Some(BranchStart { at, name });
     }
 
     /// Takes a snapshot if one is due.
