@@ -145,11 +145,8 @@ fn assert_twins_agree(name: &str, from: &str, end: &str, to: UnitSystem, every: 
     assert_same_run(&format!("{name} SI vs {}", to.name()), &a, &b, 1e-9);
 }
 
-/// The plate to 36 ms: through its first enrichment (28.0 ms), both cracks'
-/// initiation (28.35 ms) and 8 ms of growth. At 36.2 ms a particle that is a
-/// vertex of the hull of the 5 nodes it still sees (a crack hides the rest) is
-/// given Shepard functions in mm and converged max-ent ones (nearly Kronecker)
-/// in m, and the runs part: docs/METHOD.md section 8.4.
+/// The plate over its whole run: first enrichment (28.0 ms), both cracks'
+/// initiation (28.35 ms), their merge (46.8 ms) and on to 70 ms.
 #[test]
 fn the_plate_in_mm_t_s_is_the_plate_in_si() {
     let mm = twin(solver::scenario::builtin_text("notched_plate").expect("built-in"), UnitSystem::MmTS);
@@ -157,7 +154,7 @@ fn the_plate_in_mm_t_s_is_the_plate_in_si() {
     assert_twins_agree(
         "notched_plate",
         "end_time = 0.07",
-        "end_time = 0.036",
+        "end_time = 0.07",
         UnitSystem::MmTS,
         20,
         "crack_area",

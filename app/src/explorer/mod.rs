@@ -424,8 +424,14 @@ impl Explorer {
                 if self.is_looking_back()
                     && let Some(live) = &self.frame
                 {
-                    let run = if s.running { "running" } else { "paused" };
-                    ui.label(RichText::new(format!("(the run: {run} at {:.3} ms)", live.time * ms)).weak());
+                    let run = if s.finished {
+                        "finished"
+                    } else if s.running {
+                        "running"
+                    } else {
+                        "paused"
+                    };
+                    ui.label(RichText::new(format!("(the run: {run} at t = {:.3} ms)", live.time * ms)).weak());
                 }
                 ui.separator();
                 ui.label(format!("dt = {:.3e} {}", f.dt, units.time.symbol));

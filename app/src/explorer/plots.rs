@@ -33,12 +33,13 @@ pub fn show(ui: &mut egui::Ui, history: &History, reactions: &[(String, String)]
     let energies = [("kinetic_energy", "kinetic"), ("internal_energy", "internal"), ("external_work", "external work")];
     let (es, ep) = unit_scale(max_abs(history, &energies.map(|e| e.0)) * units.energy.si);
     let es = es * units.energy.si;
-    // Each curve, then the parent's after a branch (faded).
+    // Each curve, then the parent's after a branch (faded, all under one
+    // legend entry, so the legend stays small and leaves the curves visible).
     let with_parent = |label: String, column: &str, scale: f64| {
         let parent = history.parent_series(column, scale);
-        let mut lines = vec![(label.clone(), history.series(column, scale), false)];
+        let mut lines = vec![(label, history.series(column, scale), false)];
         if !parent.is_empty() {
-            lines.push((format!("{label} (parent)"), parent, true));
+            lines.push(("parent".to_string(), parent, true));
         }
         lines
     };

@@ -124,6 +124,16 @@ const HULL_TOUCH: f64 = 1e-6;
 /// m, where Newton converged instead). Outside the hull the residual stays above
 /// the distance to it, so outside points are still caught.
 const CERTIFICATE_RESIDUAL: f64 = 1e-8;
+/// Newton iterations beyond which a converged point is checked for lying on
+/// the hull's boundary (an edge or a face, to `HULL_TOUCH`) and, if it does,
+/// gets Shepard functions like the points the certificate catches. Interior
+/// points converge in under 60 (the notched plate: all but a handful of its
+/// 28,000 converged points in under 40); points on an edge of what they see
+/// creep toward the edge's functions for 100 to 200 iterations, and whether
+/// they converged or ran out was round-off's choice (the plate in m and mm
+/// parted at one at 40.6 ms).
+const SLOW_NEWTON: usize = 60;
+
 /// Longest Newton step in `|d lambda| * node-set size`; with `MAX_ITERATIONS`
 /// steps lambda can reach twice `HULL_LIMIT`.
 const TRUST: f64 = 20.0;
@@ -200,6 +210,11 @@ fn shepard(y: &[Vec3], wg: &[(f64, f64)], active: [bool; 3], iterations: usize) 
 }
 
 /// GMF shape functions and gradients of `nodes` at `x`.
+///
+/// A point on the boundary of the nodes' convex hull (next to a crack, which
+/// hides the far side) gets Shepard functions: at a vertex (decided before
+/// Newton), on a face (the certificate), on an edge or a face Newton is slow
+/// at (checked after it), or outside.
 pub fn gmf(nodes: &[Vec3], x: Vec3, prior: Prior) -> Result<Gmf, GmfError> {
     let n = nodes.len();
     let y: Vec<Vec3> = nodes.iter().map(|p| math::sub(*p, x)).collect();
@@ -214,6 +229,19 @@ pub fn gmf(nodes: &[Vec3], x: Vec3, prior: Prior) -> Result<Gmf, GmfError> {
     let logs = wg.iter().filter(|(w, _)| *w > 0.0).map(|(w, _)| w.ln());
     let spread = logs.clone().fold(f64::NEG_INFINITY, f64::max) - logs.fold(f64::INFINITY, f64::min);
     let limit = HULL_LIMIT + spread;
+    // A point at a node that is a vertex of the hull of the nodes with weight:
+    // on the boundary, decided geometrically before Newton (which would chase
+    // lambda to infinity and stop on whichever test round-off favours).
+    if let Some(own) = y.iter().position(|v| math::norm(*v) <= 1e-14 * scale) {
+        let weighted: Vec<usize> = (0..n).filter(|&i| wg[i].0 > 0.0).collect();
+        let at = weighted.iter().position(|&i| i == own);
+        let ys: Vec<Vec3> = weighted.iter().map(|&i| y[i]).collect();
+        if let Some(at) = at
+            && super::hull::is_vertex(&ys, at)
+        {
+            return Ok(shepard(&y, &wg, active, 0));
+        }
+    }
     let mut lambda = [0.0; 3];
     let mut psi = vec![0.0; n];
     let mut iterations = 0;
@@ -223,6 +251,12 @@ pub fn gmf(nodes: &[Vec3], x: Vec3, prior: Prior) -> Result<Gmf, GmfError> {
         let (r, h) = moments(&y, &psi, active);
         let res = math::norm(r);
         if res < 1e-12 * scale {
+            if iterations >= SLOW_NEWTON {
+                let weighted: Vec<Vec3> = (0..n).filter(|&i| wg[i].0 > 0.0).map(|i| y[i]).collect();
+                if super::hull::on_boundary(&weighted, HULL_TOUCH) {
+                    return Ok(shepard(&y, &wg, active, iterations));
+                }
+            }
             break h;
         }
         let inv = math::inverse(&h).map(|(m, _)| m);
