@@ -369,3 +369,47 @@ fn explore_takes_the_snapshot_interval_and_memory_and_refuses_nonsense() {
     let err = parse(&["--snapshot-memory", "lots"]).expect_err("no size").to_string();
     assert!(err.contains("--snapshot-memory"), "{err}");
 }
+
+#[test]
+fn shot_writes_an_animation_as_numbered_pngs_and_a_gif() {
+    let dir = tests::temp_dir("cli_shot_animation");
+    let (folder, gif) = (dir.join("frames"), dir.join("bar.gif"));
+    let (f, g) = (folder.to_str().expect("utf-8"), gif.to_str().expect("utf-8"));
+    // The bar pulled at 5 m/s for 0.4 ms, magnified 500 times: the body moves.
+    let args = ["--from", "0", "--to", "4e-4", "--every", "1e-4", "--size", "160x96", "--magnification", "500"];
+    let mut all = vec!["shot", "tension_bar", "--out", f, "--gif", g, "--quiet"];
+    all.extend(args);
+    cli(&all).expect("renders an animation");
+    // Five pictures: 0, 0.1, 0.2, 0.3 and 0.4 ms.
+    for i in 0..5 {
+        let png = folder.join(format!("frame_{i:04}.png"));
+        let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&png).expect("numbered png")));
+        let info = decoder.read_info().expect("a png").info().clone();
+        assert_eq!((info.width, info.height), (160, 96));
+    }
+    assert!(!folder.join("frame_0005.png").exists(), "no sixth picture");
+    // The GIF decodes, with the gif crate, to the same five pictures.
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::RGBA);
+    let mut decoder = options.read_info(std::fs::File::open(&gif).expect("gif written")).expect("a gif");
+    assert_eq!((decoder.width(), decoder.height()), (160, 96));
+    let mut frames = Vec::new();
+    while let Some(frame) = decoder.read_next_frame().expect("a frame") {
+        assert_eq!((frame.width, frame.height, frame.delay), (160, 96, 10));
+        frames.push(frame.buffer.to_vec());
+    }
+    assert_eq!(frames.len(), 5);
+    assert_ne!(frames[0], frames[4], "the bar has moved between the first and the last picture");
+    // Bad animations are refused, named.
+    let bad = |extra: &[&str]| {
+        let mut a = vec!["shot", "tension_bar", "--out", f, "--quiet"];
+        a.extend(extra);
+        format!("{:#}", cli(&a).expect_err("refused"))
+    };
+    assert!(bad(&["--from", "0", "--to", "1e-4", "--every", "0"]).contains("--every 0: must be above 0"));
+    assert!(bad(&["--from", "2e-4", "--to", "1e-4", "--every", "1e-5"]).contains("--to 0.0001: must not be before"));
+    assert!(bad(&["--from", "0", "--to", "1", "--every", "1e-4"]).contains("--to 1: must be in [0, 0.01]"));
+    assert!(bad(&["--from", "0", "--to", "1e-4"]).contains("--every"), "--every is required with --from");
+    assert!(bad(&["--at", "0", "--gif", g]).contains("--from"), "--gif needs an animation");
+    assert!(bad(&["--from", "0", "--to", "1e-4", "--every", "1e-4", "--gif", f]).contains("must end in .gif"));
+}

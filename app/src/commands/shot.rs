@@ -1,5 +1,7 @@
 //! `spgcrack shot`: runs a scenario headless to a time and writes a picture of
-//! the 3D view, through the same renderer as the window, with no display.
+//! the 3D view, through the same renderer as the window, with no display; or,
+//! with `--from --to --every`, a picture every interval (numbered PNGs, and an
+//! animated GIF with `--gif`).
 
 use crate::commands::args::{ScenarioArgs, ThreadsArg};
 use crate::headless::progress::Progress;
@@ -15,11 +17,24 @@ pub struct ShotArgs {
     #[command(flatten)]
     pub input: ScenarioArgs,
     /// Simulated time (s) of the picture.
-    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = crate::commands::args::finite_seconds)]
-    pub at: f64,
-    /// The PNG to write.
-    #[arg(long, value_name = "FILE.png")]
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = crate::commands::args::finite_seconds, required_unless_present = "from", conflicts_with = "from")]
+    pub at: Option<f64>,
+    /// An animation: the first picture's simulated time (s); with --to and --every.
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = crate::commands::args::finite_seconds, requires_all = ["to", "every"])]
+    pub from: Option<f64>,
+    /// An animation: the last picture's simulated time (s).
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = crate::commands::args::finite_seconds, requires = "from")]
+    pub to: Option<f64>,
+    /// An animation: simulated time between pictures (s), above 0.
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = crate::commands::args::finite_seconds, requires = "from")]
+    pub every: Option<f64>,
+    /// The PNG to write; for an animation, the folder of numbered PNGs
+    /// (`frame_0000.png`, ...).
+    #[arg(long, value_name = "FILE.png|DIR")]
     pub out: PathBuf,
+    /// For an animation: also write it as an animated GIF (10 pictures per second).
+    #[arg(long, value_name = "FILE.gif", requires = "from")]
+    pub gif: Option<PathBuf>,
     /// Picture size in pixels, WxH.
     #[arg(long, default_value = "1280x800", value_parser = crate::commands::args::parse_size)]
     pub size: [u32; 2],
@@ -68,45 +83,137 @@ impl ViewArg {
     }
 }
 
-/// Runs `args.input.scenario` to `args.at` and writes the picture.
+/// The simulated times of the pictures: `--at`, or `--from` to `--to` every
+/// `--every` (the last within a thousandth of an interval of `--to`), each
+/// checked against the scenario's end time `end` (s).
+pub fn picture_times(args: &ShotArgs, end: f64) -> anyhow::Result<Vec<f64>> {
+    let within = |name: &str, t: f64| {
+        if t >= 0.0 && t <= end {
+            Ok(t)
+        } else {
+            Err(anyhow::anyhow!("--{name} {t}: must be in [0, {end}] s (the scenario's time.end_time)"))
+        }
+    };
+    match (args.at, args.from, args.to, args.every) {
+        (Some(at), ..) => Ok(vec![within("at", at)?]),
+        (None, Some(from), Some(to), Some(every)) => {
+            let (from, to) = (within("from", from)?, within("to", to)?);
+            if to < from {
+                anyhow::bail!("--to {to}: must not be before --from {from}");
+            }
+            if !(every > 0.0) {
+                anyhow::bail!("--every {every}: must be above 0 s");
+            }
+            let count = ((to - from) / every + 1e-3).floor() as usize + 1;
+            if count > 10_000 {
+                anyhow::bail!("--every {every}: {count} pictures from {from} to {to} s; at most 10000");
+            }
+            Ok((0..count).map(|i| (from + i as f64 * every).min(to)).collect())
+        }
+        _ => anyhow::bail!("give --at, or --from, --to and --every"),
+    }
+}
+
+/// Runs `args.input.scenario` to each picture's time and writes the pictures.
 pub fn shot(args: &ShotArgs) -> anyhow::Result<()> {
     let loaded = solver::scenario::load(&args.input.scenario, &args.input.overrides)?;
-    let end = loaded.scenario.time.end_time;
-    if !(args.at >= 0.0 && args.at <= end) {
-        anyhow::bail!("--at {}: must be in [0, {end}] s (the scenario's time.end_time)", args.at);
-    }
+    let times = picture_times(args, loaded.scenario.time.end_time)?;
     let view = args.view.preset();
     if !(args.magnification >= 0.0 && args.magnification.is_finite()) {
         anyhow::bail!("--magnification {}: must be a finite number >= 0", args.magnification);
     }
+    if let Some(g) = &args.gif
+        && g.extension().is_none_or(|e| e != "gif")
+    {
+        anyhow::bail!("--gif {}: the file name must end in .gif", g.display());
+    }
+    let [w, h] = args.size;
+    if args.gif.is_some() && (w > u16::MAX as u32 || h > u16::MAX as u32) {
+        anyhow::bail!("--size {w}x{h}: a GIF is at most 65535 pixels on a side");
+    }
+    let animation = args.from.is_some();
+    if animation {
+        std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    }
     let max_memory = args.max_memory.unwrap_or_else(solver::memory::default_limit);
     let mut sim = Simulation::new_within(&loaded, args.threads.count(), max_memory)?;
     sim.check_steps(solver::DEFAULT_MAX_STEPS).map_err(|e| anyhow::anyhow!("{}: {e}", loaded.origin))?;
-    let mut progress = Progress::new(args.at, !args.quiet);
-    sim.advance_to(args.at, |s| progress.update(s.state.time, s.state.step))
-        .with_context(|| format!("{} stopped before t = {} s", loaded.origin, args.at))?;
-    progress.finish();
-    let frame = Frame::capture(&sim);
-    let options = ViewOptions { magnification: args.magnification as f32, edges: args.edges, ..ViewOptions::default() };
-    let scene = Scene::build(&frame, &options);
-    let (lo, hi) = frame.bounds();
-    let camera = Camera::fit(lo, hi, view, args.size[0] as f32 / args.size[1] as f32);
+    let last = times.last().copied().unwrap_or(0.0);
+    let mut progress = Progress::new(last, !args.quiet);
     let mut gpu = offscreen::Offscreen::new().map_err(anyhow::Error::msg)?;
-    let rgba = gpu.render(&scene, &camera, args.size).map_err(anyhow::Error::msg)?;
-    offscreen::write_png(&args.out, args.size, &rgba)
-        .with_context(|| format!("cannot write {}", args.out.display()))?;
-    if !args.quiet {
+    let options = ViewOptions { magnification: args.magnification as f32, edges: args.edges, ..ViewOptions::default() };
+    // One camera for every picture of an animation: the first one's, so the body moves in a still frame.
+    let mut camera = None;
+    let mut gif = args.gif.as_ref().map(|_| GifFrames::new(w as u16, h as u16));
+    let mut frame = None;
+    for (i, &t) in times.iter().enumerate() {
+        sim.advance_to(t, |s| progress.update(s.state.time, s.state.step))
+            .with_context(|| format!("{} stopped before t = {t} s", loaded.origin))?;
+        let f = Frame::capture(&sim);
+        let scene = Scene::build(&f, &options);
+        let camera = camera.get_or_insert_with(|| {
+            let (lo, hi) = f.bounds();
+            Camera::fit(lo, hi, view, w as f32 / h as f32)
+        });
+        let mut rgba = gpu.render(&scene, camera, args.size).map_err(anyhow::Error::msg)?;
+        let path = if animation { args.out.join(format!("frame_{i:04}.png")) } else { args.out.clone() };
+        offscreen::write_png(&path, args.size, &rgba).with_context(|| format!("cannot write {}", path.display()))?;
+        if let Some(g) = &mut gif {
+            g.push(&mut rgba).with_context(|| "cannot encode the GIF".to_string())?;
+        }
+        frame = Some(f);
+    }
+    progress.finish();
+    if let (Some(g), Some(path)) = (gif, &args.gif) {
+        let bytes = g.finish().with_context(|| "cannot encode the GIF".to_string())?;
+        solver::io::write_atomic(path, &bytes).with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if !args.quiet
+        && let Some(frame) = frame
+    {
+        let what = match (&args.gif, animation) {
+            (Some(g), _) => format!("{} pictures in {} and {}", times.len(), args.out.display(), g.display()),
+            (None, true) => format!("{} pictures in {}", times.len(), args.out.display()),
+            (None, false) => args.out.display().to_string(),
+        };
         eprintln!(
-            "{}: t = {:.4e} s, {} steps, {} enriched elements, {} particles, {} crack triangles -> {} ({})",
+            "{}: t = {:.4e} s, {} steps, {} enriched elements, {} particles, {} crack triangles -> {what} ({})",
             loaded.scenario.name,
             frame.time,
             frame.step,
             frame.enriched_elements(),
             frame.particles.reference.len(),
             frame.crack_triangles(),
-            args.out.display(),
             gpu.adapter
         );
     }
     Ok(())
+}
+
+/// An animated GIF being encoded in memory (the `gif` crate; colours
+/// quantised per picture), looping, 10 pictures per second.
+struct GifFrames {
+    encoder: gif::Encoder<Vec<u8>>,
+    size: (u16, u16),
+}
+
+impl GifFrames {
+    fn new(w: u16, h: u16) -> Self {
+        // A Vec never fails to take the header.
+        let mut encoder = gif::Encoder::new(Vec::new(), w, h, &[]).expect("GIF header into memory");
+        let _ = encoder.set_repeat(gif::Repeat::Infinite);
+        GifFrames { encoder, size: (w, h) }
+    }
+
+    /// Appends a picture of `rgba` (changed in place by the quantiser).
+    fn push(&mut self, rgba: &mut [u8]) -> Result<(), gif::EncodingError> {
+        let mut frame = gif::Frame::from_rgba_speed(self.size.0, self.size.1, rgba, 10);
+        frame.delay = 10;
+        self.encoder.write_frame(&frame)
+    }
+
+    /// The file's bytes.
+    fn finish(self) -> std::io::Result<Vec<u8>> {
+        self.encoder.into_inner()
+    }
 }
