@@ -162,10 +162,11 @@ fn the_plate_in_mm_t_s_is_the_plate_in_si() {
     );
 }
 
-/// To 4 ms: both bars have cracked through (docs/VALIDATION.md).
+/// The bars over their whole run, 10 ms: both cracked through by 4 ms
+/// (docs/VALIDATION.md), then 6 ms of the parts flying apart.
 #[test]
 fn the_jointed_bars_in_mm_ms_kg_are_the_bars_in_si() {
-    assert_twins_agree("jointed_bars", "end_time = 0.01", "end_time = 0.004", UnitSystem::MmMsKg, 50, "cracks", 2.0);
+    assert_twins_agree("jointed_bars", "end_time = 0.01", "end_time = 0.01", UnitSystem::MmMsKg, 50, "cracks", 2.0);
 }
 
 #[test]
