@@ -412,4 +412,21 @@ fn shot_writes_an_animation_as_numbered_pngs_and_a_gif() {
     assert!(bad(&["--from", "0", "--to", "1e-4"]).contains("--every"), "--every is required with --from");
     assert!(bad(&["--at", "0", "--gif", g]).contains("--from"), "--gif needs an animation");
     assert!(bad(&["--from", "0", "--to", "1e-4", "--every", "1e-4", "--gif", f]).contains("must end in .gif"));
+    assert!(bad(&["--at", "0", "--range", "0.05:0.01"]).contains("0 <= LO < HI"));
+
+    // A fixed strain range: the bar yielded by 10 ms; coloured over 0 to 1
+    // instead of 0 to its own largest strain (auto), the picture changes.
+    let pixels = |extra: &[&str]| {
+        let png = dir.join("range.png");
+        let mut a = vec!["shot", "tension_bar", "--at", "0.01", "--out", png.to_str().expect("utf-8"), "--quiet"];
+        a.extend(["--size", "160x96"]);
+        a.extend(extra);
+        cli(&a).expect("renders");
+        let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&png).expect("written")));
+        let mut reader = decoder.read_info().expect("a png");
+        let mut buf = vec![0; reader.output_buffer_size()];
+        reader.next_frame(&mut buf).expect("pixels");
+        buf
+    };
+    assert_ne!(pixels(&[]), pixels(&["--range", "0:1"]), "a fixed range colours the body otherwise");
 }

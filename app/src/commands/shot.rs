@@ -47,6 +47,11 @@ pub struct ShotArgs {
     /// Draw element edges.
     #[arg(long)]
     pub edges: bool,
+    /// Colour plastic strain over this fixed range, LO:HI (-) [default: 0 to
+    /// each picture's largest]; a movie's colours then mean the same
+    /// throughout.
+    #[arg(long, value_name = "LO:HI", value_parser = parse_range)]
+    pub range: Option<(f32, f32)>,
     /// Solver threads.
     #[command(flatten)]
     pub threads: ThreadsArg,
@@ -80,6 +85,16 @@ impl ViewArg {
             ViewArg::Top => ViewPreset::Top,
             ViewArg::Side => ViewPreset::Side,
         }
+    }
+}
+
+/// `LO:HI`, two finite numbers with `0 <= LO < HI`.
+fn parse_range(s: &str) -> Result<(f32, f32), String> {
+    let parsed =
+        s.split_once(':').and_then(|(a, b)| Some((a.trim().parse::<f32>().ok()?, b.trim().parse::<f32>().ok()?)));
+    match parsed {
+        Some((lo, hi)) if lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo < hi => Ok((lo, hi)),
+        _ => Err(format!("{s:?}: expected LO:HI with 0 <= LO < HI, e.g. 0:0.05")),
     }
 }
 
@@ -141,7 +156,10 @@ pub fn shot(args: &ShotArgs) -> anyhow::Result<()> {
     let last = times.last().copied().unwrap_or(0.0);
     let mut progress = Progress::new(last, !args.quiet);
     let mut gpu = offscreen::Offscreen::new().map_err(anyhow::Error::msg)?;
-    let options = ViewOptions { magnification: args.magnification as f32, edges: args.edges, ..ViewOptions::default() };
+    let range =
+        args.range.map_or(crate::render::StrainRange::Auto, |(lo, hi)| crate::render::StrainRange::Fixed(lo, hi));
+    let options =
+        ViewOptions { magnification: args.magnification as f32, edges: args.edges, range, ..ViewOptions::default() };
     // One camera for every picture of an animation: the first one's, so the body moves in a still frame.
     let mut camera = None;
     let mut gif = args.gif.as_ref().map(|_| GifFrames::new(w as u16, h as u16));
