@@ -88,8 +88,9 @@ pub fn run_cli(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         None if cli.rerun.any() => {
             let scenario = cli.scenario.unwrap_or_else(|| crate::session::DEFAULT_BENCHMARK.into());
-            let args = RunArgs { end_time: cli.end_time, vtk_every: 0, rerun: cli.rerun, ..RunArgs::new(&scenario) }
-                .with_overrides(cli.overrides);
+            let mut args = RunArgs { rerun: cli.rerun, ..RunArgs::new(&scenario) }.with_overrides(cli.overrides);
+            args.control.end_time = cli.end_time;
+            args.control.vtk_every = 0;
             crate::commands::run::run(&args).map(|_| ())
         }
         None => crate::explorer::run_native(&ExploreArgs {

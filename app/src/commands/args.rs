@@ -12,6 +12,33 @@ pub struct ScenarioArgs {
     pub overrides: Vec<String>,
 }
 
+/// The flags `run` and `resume` share: how far, where to, how often a VTK
+/// frame, how many threads, whether to show progress.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RunControlArgs {
+    /// Simulated end time (s), overriding time.end_time.
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = positive_seconds)]
+    pub end_time: Option<f64>,
+    /// Output folder [default: `out/SCENARIO-NAME` for `run`, `out/resumed` for `resume`].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<std::path::PathBuf>,
+    /// Write a VTK frame every N output frames (0: none).
+    #[arg(long, default_value_t = 10, value_name = "N")]
+    pub vtk_every: usize,
+    /// Solver threads.
+    #[command(flatten)]
+    pub threads: ThreadsArg,
+    /// No progress line.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+impl Default for RunControlArgs {
+    fn default() -> Self {
+        RunControlArgs { end_time: None, out: None, vtk_every: 10, threads: ThreadsArg::default(), quiet: false }
+    }
+}
+
 /// The solver's worker threads.
 #[derive(Debug, Clone, Copy, Default, clap::Args)]
 pub struct ThreadsArg {

@@ -1,7 +1,7 @@
 //! `spgcrack resume`: continues a run from a checkpoint, bit for bit as the run
 //! would have gone on, or with changed thresholds as a branch of it.
 
-use crate::commands::args::ThreadsArg;
+use crate::commands::args::RunControlArgs;
 use crate::commands::run::{CheckpointArgs, Leg, RunReport, drive};
 use crate::outputs::recording_args::RerunArgs;
 use anyhow::{Context, bail};
@@ -18,21 +18,9 @@ pub struct ResumeArgs {
     /// enrichment.adapt_threshold, time.end_time, output.*); repeatable.
     #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
     pub overrides: Vec<String>,
-    /// Simulated end time (s), overriding time.end_time.
-    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = crate::commands::args::positive_seconds)]
-    pub end_time: Option<f64>,
-    /// Output folder [default: `out/resumed`].
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
-    /// Write a VTK frame every N output frames (0: none).
-    #[arg(long, default_value_t = 10, value_name = "N")]
-    pub vtk_every: usize,
-    /// Solver threads.
+    /// End time, output folder, VTK frames, threads, progress.
     #[command(flatten)]
-    pub threads: ThreadsArg,
-    /// No progress line.
-    #[arg(long)]
-    pub quiet: bool,
+    pub control: RunControlArgs,
     /// Checkpoints of the resumed run.
     #[command(flatten)]
     pub checkpoints: CheckpointArgs,
@@ -41,18 +29,12 @@ pub struct ResumeArgs {
     pub rerun: RerunArgs,
 }
 
-/// Refuses an override of a key not safe mid-run
-/// ([`crate::session::RESUME_SAFE_KEYS`]), naming it.
-pub fn check_overrides(overrides: &[String]) -> anyhow::Result<()> {
-    crate::session::check_resume_overrides(overrides).map_err(anyhow::Error::msg)
-}
-
 /// Continues the run of `args.checkpoint`.
 pub fn resume(args: &ResumeArgs) -> anyhow::Result<RunReport> {
     let ck = solver::io::checkpoint::read(&args.checkpoint)?;
-    check_overrides(&args.overrides)?;
+    crate::session::check_resume_overrides(&args.overrides).map_err(anyhow::Error::msg)?;
     let mut overrides = args.overrides.clone();
-    if let Some(t) = args.end_time {
+    if let Some(t) = args.control.end_time {
         overrides.push(format!("time.end_time={t:e}"));
     }
     let loaded = solver::scenario::from_text(&ck.scenario_text, ck.origin.clone(), ck.base_dir.clone(), &overrides)?;
@@ -66,7 +48,7 @@ pub fn resume(args: &ResumeArgs) -> anyhow::Result<RunReport> {
             ck.mesh_digest
         );
     }
-    let threads = args.threads.count();
+    let threads = args.control.threads.count();
     let mut sim = Simulation::from_model(model, RunParams::new(&loaded.scenario), threads)?;
     let mut snapshot = ck.snapshot;
     if !overrides.is_empty() {
@@ -82,32 +64,16 @@ pub fn resume(args: &ResumeArgs) -> anyhow::Result<RunReport> {
             sim.params.end_time
         );
     }
-    if !args.quiet {
+    if !args.control.quiet {
         eprintln!("resuming {} at t = {time:e} s (step {})", args.checkpoint.display(), sim.state.step);
     }
     let leg = Leg {
-        out: args.out.clone().unwrap_or_else(|| PathBuf::from("out/resumed")),
-        vtk_every: args.vtk_every,
-        quiet: args.quiet,
+        out: args.control.out.clone().unwrap_or_else(|| PathBuf::from("out/resumed")),
+        vtk_every: args.control.vtk_every,
+        quiet: args.control.quiet,
         threads,
         checkpoints: args.checkpoints,
         rerun: &args.rerun,
     };
     drive(&mut sim, &loaded, &leg)
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn only_the_safe_keys_may_change() {
-        for ok in
-            ["crack.threshold=0.1", "crack.max_kink_deg=90", "enrichment.adapt_threshold=0.002", "time.end_time=1"]
-        {
-            assert!(super::check_overrides(&[ok.to_string()]).is_ok(), "{ok}");
-        }
-        for bad in ["material.yield_stress=1", "enrichment.particles_per_axis=2", "time.cfl=0.5", "mesh.k=5"] {
-            let e = super::check_overrides(&[bad.to_string()]).expect_err(bad).to_string();
-            assert!(e.contains(bad.split('=').next().unwrap_or_default()) && e.contains("allowed"), "{e}");
-        }
-    }
 }

@@ -1,7 +1,7 @@
 //! The headless runner behind `spgcrack run`: steps a scenario to its end time and
 //! writes `history.csv` (a row per frame), `summary.json` and VTK frames.
 
-use crate::commands::args::{ScenarioArgs, ThreadsArg};
+use crate::commands::args::{RunControlArgs, ScenarioArgs};
 use crate::headless::progress::Progress;
 use crate::outputs::recording_args::RerunArgs;
 use anyhow::Context;
@@ -19,21 +19,9 @@ pub struct RunArgs {
     /// The scenario and its overrides.
     #[command(flatten)]
     pub input: ScenarioArgs,
-    /// Simulated end time (s), overriding time.end_time.
-    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = crate::commands::args::positive_seconds)]
-    pub end_time: Option<f64>,
-    /// Output folder [default: `out/SCENARIO-NAME`].
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
-    /// Write a VTK frame every N output frames (0: none).
-    #[arg(long, default_value_t = 10, value_name = "N")]
-    pub vtk_every: usize,
-    /// Solver threads.
+    /// End time, output folder, VTK frames, threads, progress.
     #[command(flatten)]
-    pub threads: ThreadsArg,
-    /// No progress line.
-    #[arg(long)]
-    pub quiet: bool,
+    pub control: RunControlArgs,
     /// Refuse a run estimated to take more steps than this (end time over the
     /// initial stable step; enriched elements make the real count larger).
     #[arg(long, default_value_t = solver::DEFAULT_MAX_STEPS, value_name = "N")]
@@ -74,11 +62,7 @@ impl RunArgs {
     pub fn new(scenario: &str) -> Self {
         RunArgs {
             input: ScenarioArgs { scenario: scenario.into(), overrides: Vec::new() },
-            end_time: None,
-            out: None,
-            vtk_every: 10,
-            threads: ThreadsArg::default(),
-            quiet: false,
+            control: RunControlArgs::default(),
             max_steps: solver::DEFAULT_MAX_STEPS,
             max_memory: None,
             checkpoints: CheckpointArgs::default(),
@@ -136,22 +120,22 @@ pub struct RunReport {
 /// Runs a scenario headless.
 pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
     let mut overrides = args.input.overrides.clone();
-    if let Some(t) = args.end_time {
+    if let Some(t) = args.control.end_time {
         overrides.push(format!("time.end_time={t:e}"));
     }
     let loaded = solver::scenario::load(&args.input.scenario, &overrides)?;
-    let out = args.out.clone().unwrap_or_else(|| {
+    let out = args.control.out.clone().unwrap_or_else(|| {
         let stem = std::path::Path::new(&args.input.scenario).file_stem().map(|s| s.to_string_lossy().into_owned());
         PathBuf::from("out").join(stem.unwrap_or_else(|| "run".into()))
     });
-    let threads = args.threads.count();
+    let threads = args.control.threads.count();
     let max_memory = args.max_memory.unwrap_or_else(solver::memory::default_limit);
     let mut sim = Simulation::new_within(&loaded, threads, max_memory)?;
     sim.check_steps(args.max_steps).map_err(|e| anyhow::anyhow!("{}: {e}", loaded.origin))?;
     let leg = Leg {
         out,
-        vtk_every: args.vtk_every,
-        quiet: args.quiet,
+        vtk_every: args.control.vtk_every,
+        quiet: args.control.quiet,
         threads,
         checkpoints: args.checkpoints,
         rerun: &args.rerun,

@@ -92,9 +92,13 @@ impl Thresholds {
     /// What `self` changes from `before`, short ("kink 90", "crack 0.02,
     /// adapt 0.005"); "unchanged" when nothing.
     pub fn describe_change(&self, before: &Thresholds) -> String {
-        let parts: Vec<String> = [("kink", self.kink_deg, before.kink_deg), ("crack", self.crack, before.crack)]
+        let fields = [
+            ("kink", self.kink_deg, before.kink_deg),
+            ("crack", self.crack, before.crack),
+            ("adapt", self.adapt, before.adapt),
+        ];
+        let parts: Vec<String> = fields
             .into_iter()
-            .chain([("adapt", self.adapt, before.adapt)])
             .filter(|(_, new, old)| new != old)
             .map(|(name, new, _)| format!("{name} {new}"))
             .collect();
@@ -536,6 +540,22 @@ impl Session {
                 failed_restarts: self.failed_restarts,
                 snapshots: self.timeline.times(),
             },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn only_the_safe_keys_may_change() {
+        for ok in
+            ["crack.threshold=0.1", "crack.max_kink_deg=90", "enrichment.adapt_threshold=0.002", "time.end_time=1"]
+        {
+            assert!(super::check_resume_overrides(&[ok.to_string()]).is_ok(), "{ok}");
+        }
+        for bad in ["material.yield_stress=1", "enrichment.particles_per_axis=2", "time.cfl=0.5", "mesh.k=5"] {
+            let e = super::check_resume_overrides(&[bad.to_string()]).expect_err(bad);
+            assert!(e.contains(bad.split('=').next().unwrap_or_default()) && e.contains("allowed"), "{e}");
         }
     }
 }

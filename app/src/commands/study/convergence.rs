@@ -2,7 +2,7 @@
 //! reaction-force histories in one CSV and one plot (paper Fig. 13).
 
 use super::plot::{Curve, plot};
-use crate::commands::args::ThreadsArg;
+use crate::commands::args::{RunControlArgs, ThreadsArg};
 use crate::commands::run::{RunArgs, RunReport};
 use anyhow::{Context, anyhow, bail};
 use std::path::PathBuf;
@@ -38,15 +38,14 @@ pub fn convergence(args: &ConvergenceArgs) -> anyhow::Result<()> {
     let mut initiations = Vec::new();
     for &k in ks {
         let dir = args.out.join(format!("k{k}"));
-        let run = RunArgs {
+        let control = RunControlArgs {
             end_time: args.end_time,
             out: Some(dir),
             vtk_every: 0,
             threads: args.threads,
             quiet: args.quiet,
-            ..RunArgs::new("jointed_bars")
-        }
-        .with_overrides([format!("mesh.k={k}")]);
+        };
+        let run = RunArgs { control, ..RunArgs::new("jointed_bars") }.with_overrides([format!("mesh.k={k}")]);
         let report = crate::commands::run::run(&run).with_context(|| format!("jointed bars, k = {k}"))?;
         series.push((k, force_history(&report)?));
         initiations.push(report.first_crack);
