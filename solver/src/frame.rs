@@ -163,7 +163,7 @@ impl FrameBuilder {
         let mut particles = FrameParticles::default();
         for p in &st.patches {
             let n = sim.model.particles_per_axis.max(1) as f64;
-            let radius = (0.35 * sim.model.element_volume(p.element as usize).cbrt() / n) as f32;
+            let radius = (0.35 * crate::math::cbrt(sim.model.element_volume(p.element as usize)) / n) as f32;
             for i in 0..p.particle_count() {
                 particles.reference.push(f32x3(p.particle_x0(i)));
                 particles.displacement.push(f32x3(st.u[p.particle_node(i) as usize]));

@@ -8,18 +8,61 @@ pub type Mat3 = [[f64; 3]; 3];
 /// The identity matrix.
 pub const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
-/// `a * b + c`: fused (one rounding) where the target has FMA, as the x86_64 build
-/// of this workspace does, plain elsewhere. Either way the same on every thread.
+/// `a * b + c` with two roundings, never fused into an FMA: the same bits on
+/// every target, the desktop's x86-64-v3 (which has FMA) and the browser's
+/// wasm32 (which has none) alike. The hot loops write their sums through it so
+/// that the rule is visible where it matters.
 #[inline(always)]
-pub fn fmadd(a: f64, b: f64, c: f64) -> f64 {
-    #[cfg(target_feature = "fma")]
-    {
-        a.mul_add(b, c)
-    }
-    #[cfg(not(target_feature = "fma"))]
-    {
-        a * b + c
-    }
+pub fn madd(a: f64, b: f64, c: f64) -> f64 {
+    a * b + c
+}
+
+// Transcendental functions from the `libm` crate, a pure-Rust port of musl's:
+// the same bits on every target. `f64::exp` and friends call the platform's
+// libm instead (glibc on Linux, compiler-builtins' on wasm32), and those differ
+// in the last bit now and then, which plasticity and crack decisions can
+// amplify. `solver/clippy.toml` forbids the `f64` methods in the solver.
+
+/// `e^x`, the same bits on every target.
+#[inline]
+pub fn exp(x: f64) -> f64 {
+    libm::exp(x)
+}
+
+/// Natural logarithm, the same bits on every target.
+#[inline]
+pub fn ln(x: f64) -> f64 {
+    libm::log(x)
+}
+
+/// Cube root, the same bits on every target.
+#[inline]
+pub fn cbrt(x: f64) -> f64 {
+    libm::cbrt(x)
+}
+
+/// Sine of an angle in radians, the same bits on every target.
+#[inline]
+pub fn sin(x: f64) -> f64 {
+    libm::sin(x)
+}
+
+/// Cosine of an angle in radians, the same bits on every target.
+#[inline]
+pub fn cos(x: f64) -> f64 {
+    libm::cos(x)
+}
+
+/// Arc cosine in radians, `[0, pi]`, the same bits on every target.
+#[inline]
+pub fn acos(x: f64) -> f64 {
+    libm::acos(x)
+}
+
+/// The angle of `(x, y)` in radians, `(-pi, pi]`, the same bits on every target.
+#[inline]
+pub fn atan2(y: f64, x: f64) -> f64 {
+    libm::atan2(y, x)
 }
 
 /// `a - b`.
@@ -145,7 +188,7 @@ pub fn von_mises(s: &[f64; 6]) -> f64 {
 /// Rotation matrix about a unit axis by an angle (radians), Rodrigues' formula.
 pub fn rotation(axis: Vec3, angle: f64) -> Mat3 {
     let n = scale(axis, 1.0 / norm(axis));
-    let (s, c) = angle.sin_cos();
+    let (s, c) = (sin(angle), cos(angle));
     let k = [[0.0, -n[2], n[1]], [n[2], 0.0, -n[0]], [-n[1], n[0], 0.0]];
     let k2 = mul(&k, &k);
     let mut r = IDENTITY;

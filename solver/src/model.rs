@@ -105,11 +105,12 @@ fn jitter_interior(mesh: &mut Mesh, jitter: f64, seed: u64) {
             on_surface[mesh.elements[e as usize][a] as usize] = true;
         }
     }
-    let h = (0..mesh.elements.len())
-        .filter_map(|e| crate::element::hex8::reference_gradients(&mesh.element_coords(e)))
-        .map(|(_, dv)| dv.iter().sum::<f64>())
-        .fold(f64::INFINITY, f64::min)
-        .cbrt();
+    let h = crate::math::cbrt(
+        (0..mesh.elements.len())
+            .filter_map(|e| crate::element::hex8::reference_gradients(&mesh.element_coords(e)))
+            .map(|(_, dv)| dv.iter().sum::<f64>())
+            .fold(f64::INFINITY, f64::min),
+    );
     let mut state = seed;
     let mut uniform = || {
         // SplitMix64, then 53 bits to [-1, 1).

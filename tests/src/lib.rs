@@ -1,5 +1,8 @@
 //! Helpers shared by the end-to-end and verification tests: scenario texts for
-//! small blocks, a deterministic random generator, and history readers.
+//! small blocks, a deterministic random generator, history readers, and
+//! headless Chromium for the browser tests ([`browser`]).
+
+pub mod browser;
 
 use solver::Simulation;
 use solver::scenario::{LoadedScenario, from_text};

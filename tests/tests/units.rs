@@ -108,7 +108,6 @@ fn peak(h: &(Vec<String>, Vec<Vec<f64>>), c: usize) -> f64 {
 /// the first row above 1e-12 (where the runs part) and fails above `tol`.
 fn assert_same_run(name: &str, a: &(Vec<String>, Vec<Vec<f64>>), b: &(Vec<String>, Vec<Vec<f64>>), tol: f64) {
     assert_eq!(a.0, b.0, "{name}: same columns");
-    assert_eq!(a.1.len(), b.1.len(), "{name}: same number of steps");
     let peaks: Vec<f64> = (0..a.0.len()).map(|c| peak(a, c)).collect();
     // Per row: the largest relative difference and its column.
     let rows: Vec<(f64, usize)> =
@@ -126,6 +125,8 @@ fn assert_same_run(name: &str, a: &(Vec<String>, Vec<Vec<f64>>), b: &(Vec<String
             a.1[i][0], rows[i].0, a.0[rows[i].1]
         );
     }
+    // The row counts are compared after the rows both have: where they part says more.
+    assert_eq!(a.1.len(), b.1.len(), "{name}: same number of steps");
     let (i, &(d, c)) = rows.iter().enumerate().fold((0, &(0.0, 0)), |m, x| if x.1.0 > m.1.0 { x } else { m });
     let what = format!("{} at row {i} (t = {:.6e} s): {:e} vs {:e}", a.0[c], a.1[i][0], a.1[i][c], b.1[i][c]);
     eprintln!("{name}: {} rows, largest difference {d:.2e} of the column's peak: {what}", a.1.len());

@@ -2,72 +2,22 @@
 //! server serves `web/` on 127.0.0.1, headless Chromium (Debian's `chromium`,
 //! which `.ci/run` installs) opens it, and the explorer must have started: the
 //! canvas is drawn (not blank), the page's status line names the default scenario
-//! with a simulated time above zero, and nothing panicked.
+//! with a simulated time above zero, and nothing panicked. Then, driven over
+//! the DevTools protocol as a user with a keyboard: Ctrl+S downloads a
+//! checkpoint, Ctrl+O opens it again, and the desktop build resumes both
+//! downloads to the very bits of its own run (saved before the first
+//! enrichment: the particles' shape functions still differ in the last bits).
 
-use std::io::{BufRead, BufReader, Write};
-use std::net::TcpListener;
+use serde_json::json;
+use solver::io::checkpoint;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::time::Duration;
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+use tests::browser::{Browser, Page, downloaded, serve};
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("repo root").to_path_buf()
-}
-
-/// Serves `root` on an ephemeral loopback port until the process ends; returns the port.
-fn serve(root: PathBuf) -> u16 {
-    let listener = TcpListener::bind("127.0.0.1:0").expect("a loopback port");
-    let port = listener.local_addr().expect("address").port();
-    std::thread::spawn(move || {
-        for stream in listener.incoming().flatten() {
-            let root = root.clone();
-            std::thread::spawn(move || {
-                // A connection the browser opens and never uses must not hold a thread forever.
-                let _ = stream.set_read_timeout(Some(Duration::from_secs(30)));
-                let mut reader = BufReader::new(&stream);
-                let mut line = String::new();
-                if reader.read_line(&mut line).is_err() {
-                    return;
-                }
-                // Drain the headers.
-                let mut h = String::new();
-                while reader.read_line(&mut h).is_ok_and(|n| n > 2) {
-                    h.clear();
-                }
-                let path = line.split_whitespace().nth(1).unwrap_or("/").split('?').next().unwrap_or("/");
-                let rel = if path == "/" { "index.html" } else { path.trim_start_matches('/') };
-                let file = root.join(rel);
-                let mut s = &stream;
-                match (rel.contains(".."), std::fs::read(&file)) {
-                    (false, Ok(body)) => {
-                        let mime = match file.extension().and_then(|e| e.to_str()) {
-                            Some("html") => "text/html; charset=utf-8",
-                            Some("js") => "text/javascript",
-                            Some("wasm") => "application/wasm",
-                            _ => "application/octet-stream",
-                        };
-                        let _ = write!(
-                            s,
-                            "HTTP/1.1 200 OK\r\nContent-Type: {mime}\r\nContent-Length: {}\r\nConnection: close\r\n\r\n",
-                            body.len()
-                        );
-                        let _ = s.write_all(&body);
-                    }
-                    _ => {
-                        let _ = write!(s, "HTTP/1.1 404 Not Found\r\nContent-Length: 0\r\nConnection: close\r\n\r\n");
-                    }
-                }
-                // Close gracefully: end our side, then read what the client still
-                // sends until it closes; dropping a socket with unread input resets
-                // it, and a reset can cut off the end of a response.
-                let _ = s.flush();
-                let _ = stream.shutdown(std::net::Shutdown::Write);
-                let mut rest = Vec::new();
-                let _ = std::io::Read::read_to_end(&mut reader, &mut rest);
-            });
-        }
-    });
-    port
 }
 
 /// Runs headless Chromium; a run that has not ended after `WATCHDOG` is killed
@@ -89,20 +39,7 @@ const WATCHDOG: Duration = Duration::from_secs(60);
 
 fn chromium_once(args: &[&str], profile: &Path) -> Option<std::process::Output> {
     let child = Command::new("chromium")
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--enable-unsafe-swiftshader",
-            "--disable-quic",
-            "--no-first-run",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-            "--enable-logging=stderr",
-            "--v=0",
-            "--window-size=1280,800",
-        ])
+        .args(tests::browser::CHROMIUM_FLAGS)
         .arg(format!("--user-data-dir={}", profile.display()))
         .args(args)
         .stdout(std::process::Stdio::piped())
@@ -125,15 +62,24 @@ fn chromium_once(args: &[&str], profile: &Path) -> Option<std::process::Output> 
     }
 }
 
+/// Builds the bundle with `web/build.sh` once for this file's tests (two builds
+/// at once would race on `web/pkg`) and serves `web/`; the port.
+fn bundle() -> u16 {
+    static PORT: OnceLock<u16> = OnceLock::new();
+    *PORT.get_or_init(|| {
+        let build = Command::new(repo().join("web/build.sh")).output().expect("web/build.sh runs");
+        let said = String::from_utf8_lossy(&build.stderr);
+        assert!(build.status.success(), "web/build.sh failed:\n{said}");
+        let wasm = repo().join("web/pkg/spgcrack_bg.wasm");
+        let size = std::fs::metadata(&wasm).expect("the wasm module").len();
+        println!("wasm module: {} KiB", size / 1024);
+        serve(repo().join("web"))
+    })
+}
+
 #[test]
 fn the_explorer_runs_in_headless_chromium() {
-    let build = Command::new(repo().join("web/build.sh")).output().expect("web/build.sh runs");
-    let said = String::from_utf8_lossy(&build.stderr);
-    assert!(build.status.success(), "web/build.sh failed:\n{said}");
-    let wasm = repo().join("web/pkg/spgcrack_bg.wasm");
-    let size = std::fs::metadata(&wasm).expect("the wasm module").len();
-    println!("wasm module: {} KiB", size / 1024);
-    let port = serve(repo().join("web"));
+    let port = bundle();
     let url = format!("http://127.0.0.1:{port}/");
     let dir = tests::temp_dir("web_browser");
 
@@ -176,4 +122,107 @@ fn the_explorer_runs_in_headless_chromium() {
     let dark = lum.iter().filter(|&&l| l < 60.0).count() as f64 / lum.len() as f64;
     println!("screenshot: mean {mean:.1}, sd {sd:.1}, bright {bright:.2}, dark {dark:.2}");
     assert!(sd > 30.0 && bright > 0.1 && dark > 0.1, "the page looks blank: sd {sd:.1}, bright {bright}, dark {dark}");
+}
+
+/// The simulated time (ms) in the page's status line, once it satisfies `ok`.
+fn time_when(page: &mut Page, ok: impl Fn(f64) -> bool, what: &str, profile: &Path) -> f64 {
+    let start = Instant::now();
+    let mut status = String::new();
+    while start.elapsed() < Duration::from_secs(240) {
+        status = page.eval("document.getElementById('status').textContent").as_str().unwrap_or("").to_string();
+        let t = status.split(" t = ").nth(1).and_then(|r| r.split(' ').next()).and_then(|v| v.parse::<f64>().ok());
+        if let Some(t) = t.filter(|&t| ok(t)) {
+            println!("{what}: {status} ({:.0} s)", start.elapsed().as_secs_f64());
+            return t;
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    let shot = profile.with_extension("png");
+    page.screenshot(&shot);
+    panic!("{what}: not reached in 240 s; status \"{status}\", page in {}\n{}", shot.display(), Browser::log(profile));
+}
+
+/// `spgcrack resume` of `ckpt` to the scenario's end on this machine: the state digest.
+fn resumed_digest(ckpt: &Path, out: &Path) -> String {
+    let (c, o) = (ckpt.to_str().expect("utf8"), out.to_str().expect("utf8"));
+    tests::cli(&["resume", c, "--vtk-every", "0", "--quiet", "--out", o]).expect("resumes");
+    summary_digest(out)
+}
+
+fn summary_digest(out: &Path) -> String {
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary")).expect("json");
+    s["run"]["state_digest"].as_str().expect("a digest").to_string()
+}
+
+#[test]
+fn a_checkpoint_saved_in_the_browser_opens_again_and_resumes_on_the_desktop_bit_for_bit() {
+    let port = bundle();
+    let dir = tests::temp_dir("web_checkpoint");
+    let downloads = dir.join("downloads");
+    std::fs::create_dir_all(&downloads).expect("downloads folder");
+    let profile = dir.join("profile");
+    let browser = Browser::launch(&profile);
+    let mut page = Page::open(&browser, &format!("http://127.0.0.1:{port}/"), &downloads);
+    page.call("Page.setInterceptFileChooserDialog", json!({ "enabled": true }));
+
+    // Before the plate's first enrichment (28.0 ms): the shape functions of
+    // the particles still take `exp` from the platform's libm, which differs
+    // between the desktop and wasm32 (ARCHITECTURE.md). Everything up to there
+    // is the same bits on both.
+    time_when(&mut page, |t| t >= 15.0, "running", &profile);
+    page.click(900.0, 300.0); // the 3D view: the canvas takes the keyboard
+    page.ctrl_key('s');
+    let saved =
+        downloaded(&downloads, "spgcrack.ckpt", Duration::from_secs(60)).expect("Ctrl+S downloads a checkpoint");
+    // Out of the way: Chromium writes the next download of that name over it.
+    let first = dir.join("first.ckpt");
+    std::fs::rename(&saved, &first).expect("moved");
+    let c1 = checkpoint::read(&first).expect("the download is a checkpoint this build reads");
+    let t1 = c1.snapshot.time();
+    println!(
+        "first checkpoint: {} bytes at {:.3} ms, step {}, {} cracks",
+        std::fs::metadata(&first).expect("size").len(),
+        t1 * 1e3,
+        c1.snapshot.state.step,
+        c1.snapshot.state.cracks.len()
+    );
+    assert!(t1 >= 0.015, "saved at {t1} s");
+    assert!(c1.snapshot.state.enrichment.first_time.is_none(), "saved before the first enrichment, at {t1} s");
+
+    // Space pauses; Ctrl+O with that file then goes back to the checkpoint's
+    // time and stays there, paused; Space runs it on.
+    let later = time_when(&mut page, |t| t > t1 * 1e3 + 0.2, "before pausing", &profile);
+    page.key(' ');
+    let paused = time_when(&mut page, |t| t >= later, "paused", &profile);
+    std::thread::sleep(Duration::from_secs(2));
+    time_when(&mut page, |t| t == paused, "still paused", &profile);
+    page.ctrl_key('o');
+    let chooser =
+        page.cdp.event("Page.fileChooserOpened", Duration::from_secs(30)).expect("Ctrl+O opens a file chooser");
+    page.call("DOM.setFileInputFiles", json!({ "files": [first], "backendNodeId": chooser["backendNodeId"] }));
+    let ms = |t: f64| format!("{:.3}", t * 1e3);
+    time_when(&mut page, |t| format!("{t:.3}") == ms(t1), "reopened at the checkpoint's time", &profile);
+    page.click(900.0, 300.0);
+    page.key(' ');
+    time_when(&mut page, |t| t >= t1 * 1e3 + 1.0, "running on", &profile);
+    page.ctrl_key('s');
+    let second = downloaded(&downloads, "spgcrack.ckpt", Duration::from_secs(60)).expect("a second download");
+    let c2 = checkpoint::read(&second).expect("a checkpoint");
+    let t2 = c2.snapshot.time();
+    assert!(c2.snapshot.state.enrichment.first_time.is_none(), "saved before the first enrichment, at {t2} s");
+    println!("second checkpoint at {:.3} ms", t2 * 1e3);
+    assert!(t2 > t1, "the reopened run went on: {t2} s after {t1} s");
+    let log = Browser::log(&profile);
+    assert!(!log.contains("panicked"), "a panic in the page:\n{log}");
+    drop(browser);
+
+    // The desktop build takes both browser checkpoints to the end and lands on
+    // the bits of its own run from t = 0: the browser computed the same numbers.
+    let whole = dir.join("whole");
+    tests::cli(&["run", "notched_plate", "--vtk-every", "0", "--quiet", "--out", whole.to_str().expect("utf8")])
+        .expect("runs");
+    let digest = summary_digest(&whole);
+    assert_eq!(resumed_digest(&first, &dir.join("resumed1")), digest, "the first browser checkpoint, resumed");
+    assert_eq!(resumed_digest(&second, &dir.join("resumed2")), digest, "the reopened run's checkpoint, resumed");
 }

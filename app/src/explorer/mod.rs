@@ -348,7 +348,15 @@ impl Explorer {
                 ui.strong("spgcrack");
                 ui.separator();
                 let idle = self.dialog.is_none();
-                if ui.add_enabled(idle, egui::Button::new("Open...")).clicked() {
+                // Ctrl+O and Ctrl+S (Cmd on macOS) as in any desktop program; in the
+                // browser eframe keeps them from the page (no "save page as").
+                let open_key = egui::KeyboardShortcut::new(egui::Modifiers::COMMAND, egui::Key::O);
+                let save_key = egui::KeyboardShortcut::new(egui::Modifiers::COMMAND, egui::Key::S);
+                let (open_pressed, save_pressed) =
+                    ui.input_mut(|i| (i.consume_shortcut(&open_key), i.consume_shortcut(&save_key)));
+                let open = ui
+                    .add_enabled(idle, egui::Button::new("Open...").shortcut_text(ui.ctx().format_shortcut(&open_key)));
+                if open.clicked() || (idle && open_pressed) {
                     self.dialog = Some(Pending::open(Purpose::Open));
                 }
                 #[cfg(not(target_arch = "wasm32"))]
@@ -362,7 +370,9 @@ impl Explorer {
                     if ui.add_enabled(idle, egui::Button::new("Export VTK...")).clicked() {
                         self.dialog = Some(Pending::open(Purpose::Vtk));
                     }
-                    if ui.add_enabled(idle, egui::Button::new("Save checkpoint...")).clicked() {
+                    let save =
+                        egui::Button::new("Save checkpoint...").shortcut_text(ui.ctx().format_shortcut(&save_key));
+                    if ui.add_enabled(idle, save).clicked() || (idle && save_pressed) {
                         self.dialog = Some(Pending::open(Purpose::Checkpoint));
                     }
                 }
@@ -375,12 +385,14 @@ impl Explorer {
                         let r = crate::web::page::download("history.csv", self.history.to_csv().as_bytes(), "text/csv");
                         self.set_notice(r.map_or_else(|e| e, |()| "downloaded history.csv".into()));
                     }
+                    let save = egui::Button::new("Save checkpoint").shortcut_text(ui.ctx().format_shortcut(&save_key));
                     if ui
-                        .button("Save checkpoint")
+                        .add(save)
                         .on_hover_text(
                             "Download the current state (.ckpt): Open... continues it, here or in `spgcrack resume`",
                         )
                         .clicked()
+                        || save_pressed
                     {
                         self.driver.send(Command::SaveCheckpoint("spgcrack.ckpt".into()));
                     }

@@ -56,13 +56,20 @@ impl Explorer {
     fn run_controls(&mut self, ui: &mut egui::Ui) {
         let running = self.status.as_ref().is_some_and(|s| s.running);
         let finished = self.status.as_ref().is_some_and(|s| s.finished);
+        // Space runs and pauses, as in a player, unless a widget has the keyboard.
+        let space = !ui.ctx().egui_wants_keyboard_input() && ui.input(|i| i.key_pressed(egui::Key::Space));
         ui.horizontal(|ui| {
+            // A pause also holds over a restart or an opened file: they start paused.
             if running {
-                if ui.button("Pause").clicked() {
+                if ui.button("Pause").on_hover_text("Space").clicked() || space {
                     self.send(Command::Pause);
+                    self.run_on_restart = false;
                 }
-            } else if ui.add_enabled(!finished, egui::Button::new("Run")).clicked() {
+            } else if ui.add_enabled(!finished, egui::Button::new("Run")).on_hover_text("Space").clicked()
+                || (space && !finished)
+            {
                 self.send(Command::Run);
+                self.run_on_restart = true;
             }
             if ui.add_enabled(!running && !finished, egui::Button::new("Step")).clicked() {
                 self.send(Command::Step);

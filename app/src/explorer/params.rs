@@ -80,16 +80,34 @@ impl Params {
 
     /// The overrides that turn `base` (the scenario as loaded) into these parameters.
     pub fn overrides(&self, base: &Scenario) -> Vec<String> {
-        let mut o = vec![
+        // Only what differs: a checkpoint's scenario reopened with an untouched
+        // panel must give no override of what a resume may not change. In
+        // another unit system the panel's stress and velocity are always new.
+        let new_units = self.units != base.units;
+        let mut o = Vec::new();
+        let mut set = |differs: bool, o_: String| {
+            if differs || new_units {
+                o.push(o_);
+            }
+        };
+        let (e, c) = (&base.enrichment, &base.crack);
+        set(
+            self.adapt_threshold != e.adapt_threshold,
             format!("enrichment.adapt_threshold={:e}", self.adapt_threshold),
-            format!("crack.threshold={:e}", self.crack_threshold),
-            format!("crack.max_kink_deg={:e}", self.max_kink_deg),
+        );
+        set(self.crack_threshold != c.threshold, format!("crack.threshold={:e}", self.crack_threshold));
+        set(self.max_kink_deg != c.max_kink_deg, format!("crack.max_kink_deg={:e}", self.max_kink_deg));
+        set(
+            self.particles_per_axis != e.particles_per_axis,
             format!("enrichment.particles_per_axis={}", self.particles_per_axis),
-            format!("material.yield_stress={:e}", self.yield_stress),
-        ];
+        );
+        set(self.yield_stress != base.material.yield_stress, format!("material.yield_stress={:e}", self.yield_stress));
         for (i, b) in base.boundary.iter().enumerate() {
             if b.kind == BoundaryKind::Velocity && b.velocity != 0.0 {
-                o.push(format!("boundary.{i}.velocity={:e}", b.velocity.signum() * self.velocity));
+                set(
+                    self.velocity != b.velocity.abs(),
+                    format!("boundary.{i}.velocity={:e}", b.velocity.signum() * self.velocity),
+                );
             }
         }
         if self.units != base.units {
@@ -180,6 +198,19 @@ mod tests {
                 .expect("valid overrides");
             assert_eq!(again.scenario, l.scenario, "{name}");
         }
+    }
+
+    #[test]
+    fn only_changed_parameters_become_overrides() {
+        // A reopened checkpoint's untouched panel asks for nothing a resume refuses.
+        let l = plate();
+        let mut p = Params::of(&l.scenario);
+        assert!(p.overrides(&l.scenario).is_empty(), "{:?}", p.overrides(&l.scenario));
+        p.max_kink_deg = 90.0;
+        assert_eq!(p.overrides(&l.scenario), ["crack.max_kink_deg=9e1"]);
+        crate::session::check_resume_overrides(&p.overrides(&l.scenario)).expect("a threshold may change on resume");
+        p.particles_per_axis = 3;
+        assert!(crate::session::check_resume_overrides(&p.overrides(&l.scenario)).is_err());
     }
 
     #[test]

@@ -93,7 +93,7 @@ pub fn cut_hexahedron(x: &[Vec3; 8], centre: Vec3, normal: Vec3) -> Option<CutPo
         .enumerate()
         .map(|(i, p)| {
             let d = math::sub(*p, centre);
-            (math::dot(d, e2).atan2(math::dot(d, e1)), i)
+            (math::atan2(math::dot(d, e2), math::dot(d, e1)), i)
         })
         .collect();
     order.sort_by(|a, b| a.0.total_cmp(&b.0));

@@ -24,7 +24,7 @@ pub(crate) fn damage_centre(patch: &Patch, tau: f64) -> Vec3 {
     let top = (0..patch.particle_count()).map(|p| patch.particle_plastic_strain(p)).fold(0.0, f64::max);
     let (mut sum, mut w) = ([0.0; 3], 0.0);
     for p in 0..patch.particle_count() {
-        let k = ((patch.particle_plastic_strain(p) - top) / tau).exp();
+        let k = math::exp((patch.particle_plastic_strain(p) - top) / tau);
         sum = math::add(sum, math::scale(patch.particle_x0(p), k));
         w += k;
     }
@@ -92,7 +92,7 @@ impl Cone {
     /// The cone of `s` with opening `angle_deg` (degrees) and radius `radius` (m).
     pub fn of_segment(s: &FrontSegment, angle_deg: f64, radius: f64) -> Self {
         let apex = math::scale(math::add(s.a, s.b), 0.5);
-        Cone { apex, axis: s.outward, radius, cos_half: (0.5 * angle_deg).to_radians().cos() }
+        Cone { apex, axis: s.outward, radius, cos_half: math::cos((0.5 * angle_deg).to_radians()) }
     }
 
     /// Volume-weighted mean damage of the points inside: `(position, damage,
@@ -170,7 +170,7 @@ mod tests {
         let cone = Cone::of_segment(&s, 90.0, 2.0);
         // Ahead on the axis (in), 40 degrees off (in), 50 degrees off (out),
         // behind (out), too far (out).
-        let at = |deg: f64, r: f64| [r * deg.to_radians().cos(), r * deg.to_radians().sin(), 0.0];
+        let at = |deg: f64, r: f64| [r * math::cos(deg.to_radians()), r * math::sin(deg.to_radians()), 0.0];
         let pts = [(at(0.0, 1.0), 1.0, 1.0), (at(40.0, 1.0), 3.0, 1.0), (at(50.0, 1.0), 100.0, 1.0)];
         let far = [(at(180.0, 1.0), 100.0, 1.0), (at(0.0, 2.5), 100.0, 1.0)];
         assert_eq!(cone.mean_damage(pts.into_iter().chain(far)), 2.0);

@@ -27,13 +27,13 @@ pub(crate) fn limit_kink(normal: Vec3, along: Vec3, sigma: &[f64; 6], f: &math::
     if math::dot(m, n) < 0.0 {
         m = math::scale(m, -1.0);
     }
-    let angle = math::dot(m, n).clamp(-1.0, 1.0).acos();
+    let angle = math::acos(math::dot(m, n).clamp(-1.0, 1.0));
     if angle <= limit {
         return normal;
     }
     let w = math::sub(n, math::scale(m, math::dot(n, m)));
     let w = math::scale(w, 1.0 / math::norm(w));
-    math::add(math::scale(m, limit.cos()), math::scale(w, limit.sin()))
+    math::add(math::scale(m, math::cos(limit)), math::scale(w, math::sin(limit)))
 }
 
 #[cfg(test)]
@@ -46,10 +46,10 @@ mod tests {
     #[test]
     fn a_normal_within_the_limit_is_kept_and_one_beyond_is_turned_to_it() {
         let along = [0.0, 0.0, 1.0];
-        let deg = |a: f64| [a.to_radians().sin(), a.to_radians().cos(), 0.0];
+        let deg = |a: f64| [math::sin(a.to_radians()), math::cos(a.to_radians()), 0.0];
         assert_eq!(limit_kink(deg(20.0), along, &SIGMA_Y, &math::IDENTITY, 30.0), deg(20.0));
         let turned = limit_kink(deg(70.0), along, &SIGMA_Y, &math::IDENTITY, 30.0);
-        let angle = math::dot(turned, [0.0, 1.0, 0.0]).acos().to_degrees();
+        let angle = math::acos(math::dot(turned, [0.0, 1.0, 0.0])).to_degrees();
         assert!((angle - 30.0).abs() < 1e-9, "{angle}");
         assert!(turned[0] > 0.0, "turned towards the side it came from: {turned:?}");
     }

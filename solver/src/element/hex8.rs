@@ -106,7 +106,10 @@ pub fn check_element(conn: &[u32; 8], x: &[Vec3; 8]) -> Result<(), BadElement> {
     }
     let scale = {
         let d = math::sub(x[6], x[0]);
-        math::dot(d, d).powf(1.5).max(f64::MIN_POSITIVE)
+        {
+            let l2 = math::dot(d, d);
+            (l2 * l2.sqrt()).max(f64::MIN_POSITIVE)
+        }
     };
     let mut min_det = f64::INFINITY;
     for xi in NODE_XI.iter().chain(GAUSS_POINTS.iter()) {

@@ -18,7 +18,7 @@
 
 use super::hex8::HEX_FACES;
 use crate::material::J2;
-use crate::math::{self, Vec3, fmadd};
+use crate::math::{self, Vec3, madd};
 
 /// One value per Gauss point of an element.
 pub type Lanes = [f64; 8];
@@ -129,8 +129,8 @@ pub(crate) fn hex8_step(
                 let (ua, va) = (u[a][i], v[a][i]);
                 let g = &re.grad[a][j];
                 for q in 0..8 {
-                    sh[q] = fmadd(ua, g[q], sh[q]);
-                    sd[q] = fmadd(va, g[q], sd[q]);
+                    sh[q] = madd(ua, g[q], sh[q]);
+                    sd[q] = madd(va, g[q], sd[q]);
                 }
             }
             h[i][j] = sh;
@@ -148,7 +148,7 @@ pub(crate) fn hex8_step(
             let mut acc = [0.0; 8];
             for j in 0..3 {
                 for q in 0..8 {
-                    acc[q] = fmadd(pw[i][j][q], ga[j][q], acc[q]);
+                    acc[q] = madd(pw[i][j][q], ga[j][q], acc[q]);
                 }
             }
             force[a][i] = lane_sum(&acc);

@@ -9,6 +9,16 @@
 //!
 //! Node sets of lower dimension are supported when they are axis-aligned (a
 //! direction in which every `y_I` vanishes is left out of the solve).
+//!
+//! The one place the solver still takes `exp` and `ln` from the platform's libm
+//! (glibc on the desktop, compiler-builtins' on wasm32), so the browser's shape
+//! functions can differ from the desktop's in the last bit. With the `libm`
+//! crate here, the plate in m and its twin in mm parted at 40.7 ms: a point on
+//! an edge of the hull of the nodes it sees converged in 48 Newton iterations
+//! in one and took 104 in the other, and the boundary check after 60 gave it
+//! Shepard functions in only one of them. ARCHITECTURE.md, "What is
+//! bit-identical where", has the rest.
+#![allow(clippy::disallowed_methods)]
 
 use crate::math::{self, Vec3};
 

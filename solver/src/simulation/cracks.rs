@@ -331,7 +331,7 @@ impl Simulation {
             return None;
         }
         let n = math::scale(n, 1.0 / ln);
-        let delta = 1e-6 * self.model.element_volume(e as usize).cbrt();
+        let delta = 1e-6 * math::cbrt(self.model.element_volume(e as usize));
         // Points a hair inside the triangle, so edges shared with other
         // triangles do not decide the side.
         let centroid = math::scale(math::add(math::add(tri[0], tri[1]), tri[2]), 1.0 / 3.0);
@@ -378,7 +378,7 @@ impl Simulation {
     /// Non-local damage, stress and deformation gradient at `x` in enriched
     /// element `e` (Eq. 32), over `nonlocal_radius` x element size.
     fn nonlocal(&self, e: usize, x: Vec3) -> NonLocal {
-        let radius = self.params.crack.nonlocal_radius * self.model.element_volume(e).cbrt();
+        let radius = self.params.crack.nonlocal_radius * math::cbrt(self.model.element_volume(e));
         nonlocal(&self.state.patches[self.state.patch_of[e] as usize], radius, x)
     }
 
@@ -386,8 +386,11 @@ impl Simulation {
     /// (or, in an element not yet enriched, the Gauss points) of its two elements.
     fn cone_damage(&self, s: &FrontSegment) -> f64 {
         let p = &self.params.crack;
-        let cone =
-            Cone::of_segment(s, p.cone_angle_deg, p.cone_radius * self.model.element_volume(s.next as usize).cbrt());
+        let cone = Cone::of_segment(
+            s,
+            p.cone_angle_deg,
+            p.cone_radius * math::cbrt(self.model.element_volume(s.next as usize)),
+        );
         let mut points = Vec::new();
         for e in [s.element as usize, s.next as usize] {
             match self.state.patch_of[e] {

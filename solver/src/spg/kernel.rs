@@ -18,7 +18,7 @@ use crate::element::kernel::{
     KernelScratch, Lanes, PointJacobians, dilatation_sums, kinematics, nominal_stress, pressure_sums, update_stress,
 };
 use crate::material::J2;
-use crate::math::{Vec3, fmadd};
+use crate::math::{Vec3, madd};
 
 /// What a patch reports besides its new state.
 #[derive(Clone, Copy, Debug, Default)]
@@ -181,7 +181,7 @@ fn patch_step_body(
         }
     }
     patch.h_valid = true;
-    out.dt_critical = patch.basis.dt_critical * out.min_jacobian.clamp(0.0, 1.0).cbrt();
+    out.dt_critical = patch.basis.dt_critical * crate::math::cbrt(out.min_jacobian.clamp(0.0, 1.0));
 
     force[..nn].copy_from_slice(&fl[..nn]);
     out
@@ -210,13 +210,13 @@ fn group_gradients(
                 let gr = &gk[j];
                 for i in 0..3 {
                     for q in 0..8 {
-                        sd[i][q] = fmadd(vk[i], gr[q], sd[i][q]);
+                        sd[i][q] = madd(vk[i], gr[q], sd[i][q]);
                     }
                 }
             }
             for i in 0..3 {
                 let hn = &h_prev[i][j];
-                scratch.h[i][j] = std::array::from_fn(|q| fmadd(dt, sd[i][q], hn[q]));
+                scratch.h[i][j] = std::array::from_fn(|q| madd(dt, sd[i][q], hn[q]));
                 scratch.hd[i][j] = sd[i];
             }
         }
@@ -228,8 +228,8 @@ fn group_gradients(
                 let gr = &gk[j];
                 for i in 0..3 {
                     for q in 0..8 {
-                        sh[i][q] = fmadd(uk[i], gr[q], sh[i][q]);
-                        sd[i][q] = fmadd(vk[i], gr[q], sd[i][q]);
+                        sh[i][q] = madd(uk[i], gr[q], sh[i][q]);
+                        sd[i][q] = madd(vk[i], gr[q], sd[i][q]);
                     }
                 }
             }
@@ -261,8 +261,8 @@ fn group_defects(psi: &[Lanes], ul: &[Vec3], vl: &[Vec3], g: usize, np: usize) -
     for ((pk, uk), vk) in psi.iter().zip(ul).zip(vl) {
         for i in 0..3 {
             for q in 0..8 {
-                d[i][q] = fmadd(-pk[q], uk[i], d[i][q]);
-                dd[i][q] = fmadd(-pk[q], vk[i], dd[i][q]);
+                d[i][q] = madd(-pk[q], uk[i], d[i][q]);
+                dd[i][q] = madd(-pk[q], vk[i], dd[i][q]);
             }
         }
     }
@@ -283,10 +283,10 @@ fn accumulate_forces(
         for i in 0..3 {
             let acc = &mut fk[i];
             for q in 0..8 {
-                acc[q] = fmadd(pw[i][0][q], gk[0][q], acc[q]);
-                acc[q] = fmadd(pw[i][1][q], gk[1][q], acc[q]);
-                acc[q] = fmadd(pw[i][2][q], gk[2][q], acc[q]);
-                acc[q] = fmadd(-pk[q], t[i][q], acc[q]);
+                acc[q] = madd(pw[i][0][q], gk[0][q], acc[q]);
+                acc[q] = madd(pw[i][1][q], gk[1][q], acc[q]);
+                acc[q] = madd(pw[i][2][q], gk[2][q], acc[q]);
+                acc[q] = madd(-pk[q], t[i][q], acc[q]);
             }
         }
     }

@@ -108,10 +108,10 @@ pub(crate) type BasisKey = (usize, i64, [[i64; 3]; 7]);
 /// The [`BasisKey`] of an element with corners `x`, volume `volume` (m^3) and `n`
 /// particles per axis.
 pub(crate) fn basis_key(x: &[Vec3; 8], volume: f64, n: usize) -> BasisKey {
-    let size = volume.cbrt();
+    let size = math::cbrt(volume);
     let unit = size * (-40f64).exp2();
     let corners = std::array::from_fn(|a| std::array::from_fn(|c| ((x[a + 1][c] - x[0][c]) / unit).round() as i64));
-    (n, (volume.ln() / 3.0 * 36f64.exp2() + 0.37).round() as i64, corners)
+    (n, (math::ln(volume) / 3.0 * 36f64.exp2() + 0.37).round() as i64, corners)
 }
 
 impl Patch {
@@ -218,7 +218,7 @@ impl Patch {
             x0,
             xi,
             volume,
-            spacing: volume.cbrt(),
+            spacing: math::cbrt(volume),
             state: vec![GaussState::default(); groups],
             h: Vec::new(),
             h_valid: false,
@@ -258,7 +258,7 @@ impl Patch {
     /// is the cell's volume by the same quadrature.
     pub fn build_shape_functions(&mut self, params: &EnrichmentParams, density: f64) -> Result<(), String> {
         let prior = self.prior(params);
-        let n = (self.particle_count() as f64).cbrt().round() as usize;
+        let n = math::cbrt(self.particle_count() as f64).round() as usize;
         let nn = self.nodes.len();
         let groups = self.particle_count().div_ceil(8);
         self.h = vec![[[[0.0; 8]; 3]; 3]; groups];
