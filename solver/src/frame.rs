@@ -6,6 +6,7 @@
 //! Every drawable part carries its reference position and its displacement, so a
 //! viewer can draw `X + s * u` for any displacement magnification `s`.
 
+use crate::field::Field;
 use crate::math::Vec3;
 use crate::simulation::Simulation;
 use std::sync::Arc;
@@ -69,6 +70,13 @@ pub struct FrameParticles {
     pub element: Vec<u32>,
     /// A drawing radius (m): 0.35 of the particle spacing of its element.
     pub radius: Vec<f32>,
+    /// Velocities (m/s).
+    pub velocity: Vec<[f32; 3]>,
+    /// Cauchy stress (Pa, Voigt `[xx, yy, zz, xy, yz, zx]`).
+    pub stress: Vec<[f32; 6]>,
+    /// Non-local damage about the particle (-), the crack criterion's measure
+    /// (METHOD.md Eq. 32, over the crack's non-local radius).
+    pub damage: Vec<f32>,
 }
 
 /// One crack's surface: every triangle twice, one face per side, each moved by
@@ -103,6 +111,13 @@ pub struct Frame {
     pub element_strain: Vec<f32>,
     /// Whether each element is enriched with particles.
     pub enriched: Vec<bool>,
+    /// Whether a crack cuts each element.
+    pub cracked: Vec<bool>,
+    /// Mean Cauchy stress of each element (Pa, Voigt): its Gauss points', or
+    /// its particles' once enriched.
+    pub element_stress: Vec<[f32; 6]>,
+    /// Nodal velocities (m/s), in the order of `displacement`.
+    pub velocity: Vec<[f32; 3]>,
     /// The particles.
     pub particles: FrameParticles,
     /// The cracks, in id order.
@@ -161,16 +176,29 @@ impl FrameBuilder {
         }
         let ne = sim.model.mesh.elements.len();
         let mut particles = FrameParticles::default();
+        let mut element_stress: Vec<[f32; 6]> = (0..ne).map(|e| sim.element_stress(e).map(|c| c as f32)).collect();
         for p in &st.patches {
+            let size = crate::math::cbrt(sim.model.element_volume(p.element as usize));
             let n = sim.model.particles_per_axis.max(1) as f64;
-            let radius = (0.35 * crate::math::cbrt(sim.model.element_volume(p.element as usize)) / n) as f32;
+            let radius = (0.35 * size / n) as f32;
+            let reach = sim.params.crack.nonlocal_radius * size;
+            let mut mean = [0.0f64; 6];
             for i in 0..p.particle_count() {
+                let node = p.particle_node(i) as usize;
+                let stress = p.particle_stress(i);
                 particles.reference.push(f32x3(p.particle_x0(i)));
-                particles.displacement.push(f32x3(st.u[p.particle_node(i) as usize]));
+                particles.displacement.push(f32x3(st.u[node]));
+                particles.velocity.push(f32x3(st.v[node]));
                 particles.plastic_strain.push(p.particle_plastic_strain(i) as f32);
+                particles.stress.push(stress.map(|c| c as f32));
+                particles.damage.push(crate::crack::damage::nonlocal(p, reach, p.particle_x0(i)).damage as f32);
                 particles.element.push(p.element);
                 particles.radius.push(radius);
+                for c in 0..6 {
+                    mean[c] += stress[c] / p.particle_count() as f64;
+                }
             }
+            element_stress[p.element as usize] = mean.map(|c| c as f32);
         }
         let mut cracks: Vec<FrameCrack> =
             st.cracks.iter().map(|c| FrameCrack { id: c.id, ..FrameCrack::default() }).collect();
@@ -191,6 +219,9 @@ impl FrameBuilder {
             displacement: st.u.iter().map(|&u| f32x3(u)).collect(),
             element_strain: (0..ne).map(|e| sim.element_damage(e) as f32).collect(),
             enriched: (0..ne).map(|e| sim.is_enriched(e)).collect(),
+            cracked: st.crack_of.iter().map(|&c| c != u32::MAX).collect(),
+            element_stress,
+            velocity: st.v.iter().map(|&v| f32x3(v)).collect(),
             particles,
             cracks,
             history: crate::history_values(sim),
@@ -237,5 +268,80 @@ impl Frame {
             }
         }
         (lo, hi)
+    }
+}
+
+/// `|v|`.
+fn magnitude(v: [f32; 3]) -> f32 {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
+impl Frame {
+    /// The value of `field` for element `e` (nodal fields: the mean of its
+    /// corners' magnitudes is not kept, so 0; surfaces use [`Self::quad_value`]).
+    pub fn element_value(&self, field: Field, e: usize) -> f32 {
+        match field {
+            Field::PlasticStrain | Field::Damage => self.element_strain[e],
+            Field::Kind => match (self.enriched[e], self.cracked[e]) {
+                (_, true) => crate::field::kind::CRACKED,
+                (true, false) => crate::field::kind::PATCH,
+                (false, false) => crate::field::kind::HEXAHEDRON,
+            },
+            Field::Displacement | Field::Velocity => 0.0,
+            stress => stress.of_stress(&self.element_stress[e]).unwrap_or(0.0),
+        }
+    }
+
+    /// The value of `field` on the boundary quad `quad` of element `e`: a nodal
+    /// field's mean over the quad's corners, else the element's value.
+    pub fn quad_value(&self, field: Field, quad: &[u32; 4], e: usize) -> f32 {
+        let mean = |v: &[[f32; 3]]| quad.iter().map(|&n| magnitude(v[n as usize])).sum::<f32>() / 4.0;
+        match field {
+            Field::Displacement => mean(&self.displacement),
+            Field::Velocity => mean(&self.velocity),
+            f => self.element_value(f, e),
+        }
+    }
+
+    /// The value of `field` at particle `i`.
+    pub fn particle_value(&self, field: Field, i: usize) -> f32 {
+        let p = &self.particles;
+        match field {
+            Field::PlasticStrain => p.plastic_strain[i],
+            Field::Damage => p.damage[i],
+            Field::Displacement => magnitude(p.displacement[i]),
+            Field::Velocity => magnitude(p.velocity[i]),
+            Field::Kind => self.element_value(Field::Kind, p.element[i] as usize),
+            stress => stress.of_stress(&p.stress[i]).unwrap_or(0.0),
+        }
+    }
+
+    /// The range `(lo, hi)` of `field` over what a view shows: the surface
+    /// quads of plain elements and the particles. Diverging fields get a range
+    /// symmetric about 0; the others run from 0 (or their minimum, if negative).
+    /// Never empty: `hi > lo`.
+    pub fn field_range(&self, field: Field) -> (f32, f32) {
+        if field == Field::Kind {
+            return (crate::field::kind::HEXAHEDRON, crate::field::kind::CRACKED);
+        }
+        let topo = &self.topology;
+        let surface = topo
+            .quads
+            .iter()
+            .zip(&topo.quad_element)
+            .filter(|(_, e)| !self.enriched[**e as usize])
+            .map(|(q, &e)| self.quad_value(field, q, e as usize));
+        let particles = (0..self.particles.reference.len()).map(|i| self.particle_value(field, i));
+        let (lo, hi) = surface
+            .chain(particles)
+            .filter(|v| v.is_finite())
+            .fold((0.0f32, 0.0f32), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        let (lo, hi) = if field.diverging() {
+            let m = lo.abs().max(hi.abs());
+            (-m, m)
+        } else {
+            (lo, hi)
+        };
+        if hi > lo { (lo, hi) } else { (lo, lo + 1e-3) }
     }
 }

@@ -31,6 +31,7 @@
 
 pub mod crack;
 pub mod element;
+pub mod field;
 mod frame;
 pub mod fuzz;
 pub mod io;
@@ -48,6 +49,7 @@ mod simulation;
 mod spg;
 pub mod units;
 
+pub use field::Field;
 pub use frame::{Frame, FrameBuilder, FrameCrack, FrameParticles, FrameTopology};
 pub use model::Model;
 pub use output::{history_header, history_values, next_frame_time};

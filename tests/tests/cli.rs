@@ -412,7 +412,11 @@ fn shot_writes_an_animation_as_numbered_pngs_and_a_gif() {
     assert!(bad(&["--from", "0", "--to", "1e-4"]).contains("--every"), "--every is required with --from");
     assert!(bad(&["--at", "0", "--gif", g]).contains("--from"), "--gif needs an animation");
     assert!(bad(&["--from", "0", "--to", "1e-4", "--every", "1e-4", "--gif", f]).contains("must end in .gif"));
-    assert!(bad(&["--at", "0", "--range", "0.05:0.01"]).contains("0 <= LO < HI"));
+    assert!(bad(&["--at", "0", "--range", "0.05:0.01"]).contains("LO < HI"));
+    let wrong = bad(&["--at", "0", "--field", "stress"]);
+    for name in solver::Field::ALL.map(|f| f.name()) {
+        assert!(wrong.contains(name), "a wrong --field lists {name}: {wrong}");
+    }
 
     // A fixed strain range: the bar yielded by 10 ms; coloured over 0 to 1
     // instead of 0 to its own largest strain (auto), the picture changes.

@@ -6,7 +6,7 @@
 
 use egui_kittest::SnapshotOptions;
 use egui_kittest::wgpu::{WgpuTestRenderer, create_render_state, default_wgpu_setup};
-use solver::{Frame, Simulation};
+use solver::{Field, Frame, Simulation};
 use spgcrack::explorer::{Driver, Explorer};
 use spgcrack::render::offscreen::Offscreen;
 use spgcrack::render::scene::CRACK_COLOUR;
@@ -84,6 +84,48 @@ fn the_plate_after_cracking() {
     assert!(frame.crack_triangles() > 0);
     assert!(crack_pixels(&img) > 20, "the crack faces show: {} pixels", crack_pixels(&img));
     egui_kittest::image_snapshot_options(&img, "plate_cracked", &options());
+}
+
+#[test]
+fn every_field_of_the_plate_at_40_ms() {
+    // One run to 40 ms (cracks growing), drawn in each field with its own map and range.
+    let loaded = solver::scenario::load("notched_plate", &[]).expect("built-in");
+    let mut sim = Simulation::new(&loaded, Some(2)).expect("builds");
+    sim.advance_to(0.040, |_| {}).expect("runs");
+    let frame = Frame::capture(&sim);
+    let (lo, hi) = frame.bounds();
+    let camera = Camera::fit(lo, hi, ViewPreset::Front, SIZE[0] as f32 / SIZE[1] as f32);
+    let mut gpu = Offscreen::new().expect("a wgpu adapter");
+    let mut pictures = Vec::new();
+    for field in Field::ALL {
+        let view = ViewOptions::default().with_field(field);
+        let (a, b) = view.colour_range(&frame);
+        println!("{:>14}: {a:.4e} to {b:.4e} {}", field.name(), field.unit(frame.topology.units));
+        if field.diverging() {
+            // Pressure and the largest principal stress: the map is centred on 0.
+            assert_eq!(a, -b, "{}: a range symmetric about 0", field.name());
+            assert_eq!(view.colour(&frame, 0.0), spgcrack::render::Colormap::CoolWarm.sample(0.5));
+            assert!(b > 0.0);
+        }
+        let rgba = gpu.render(&Scene::build(&frame, &view), &camera, SIZE).expect("renders");
+        let img = image::RgbaImage::from_raw(SIZE[0], SIZE[1], rgba).expect("size");
+        egui_kittest::image_snapshot_options(&img, format!("plate_40ms_{}", field.name()), &options());
+        pictures.push((field, img));
+    }
+    // Every field gives its own picture.
+    for (i, (fa, a)) in pictures.iter().enumerate() {
+        for (fb, b) in &pictures[i + 1..] {
+            let differing = a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count();
+            assert!(differing > 500, "{} and {} differ in {differing} pixels only", fa.name(), fb.name());
+        }
+    }
+    // The stress measures agree with the solver's own stress of an element on the surface.
+    let e = frame.topology.quad_element[0] as usize;
+    let s = sim.element_stress(e);
+    let vm = solver::math::von_mises(&s) as f32;
+    assert!((frame.element_value(Field::VonMises, e) - vm).abs() <= 1e-5 * vm.abs().max(1.0));
+    let p = (-(s[0] + s[1] + s[2]) / 3.0) as f32;
+    assert!((frame.element_value(Field::Pressure, e) - p).abs() <= 1e-5 * vm.abs().max(1.0));
 }
 
 /// The whole explorer on `name`, after `frames` UI frames of `steps` solver steps each.

@@ -47,9 +47,13 @@ pub struct ShotArgs {
     /// Draw element edges.
     #[arg(long)]
     pub edges: bool,
-    /// Colour plastic strain over this fixed range, LO:HI (-) [default: 0 to
-    /// each picture's largest]; a movie's colours then mean the same
-    /// throughout.
+    /// The field to colour by: plastic_strain, von_mises, pressure,
+    /// max_principal, damage, displacement, velocity or kind.
+    #[arg(long, default_value = "plastic_strain", value_parser = parse_field)]
+    pub field: solver::Field,
+    /// Colour the field over this fixed range, LO:HI, in the field's unit
+    /// [default: 0 to each picture's largest; symmetric about 0 for pressure
+    /// and max_principal]; a movie's colours then mean the same throughout.
     #[arg(long, value_name = "LO:HI", value_parser = parse_range)]
     pub range: Option<(f32, f32)>,
     /// Solver threads.
@@ -88,13 +92,18 @@ impl ViewArg {
     }
 }
 
-/// `LO:HI`, two finite numbers with `0 <= LO < HI`.
+/// `--field NAME`: one of [`solver::Field::ALL`]'s names; the error lists them.
+fn parse_field(s: &str) -> Result<solver::Field, String> {
+    solver::Field::from_name(s)
+}
+
+/// `LO:HI`, two finite numbers with `LO < HI` (negative for a signed field).
 fn parse_range(s: &str) -> Result<(f32, f32), String> {
     let parsed =
         s.split_once(':').and_then(|(a, b)| Some((a.trim().parse::<f32>().ok()?, b.trim().parse::<f32>().ok()?)));
     match parsed {
-        Some((lo, hi)) if lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo < hi => Ok((lo, hi)),
-        _ => Err(format!("{s:?}: expected LO:HI with 0 <= LO < HI, e.g. 0:0.05")),
+        Some((lo, hi)) if lo.is_finite() && hi.is_finite() && lo < hi => Ok((lo, hi)),
+        _ => Err(format!("{s:?}: expected LO:HI with LO < HI, e.g. 0:0.05 or -3e8:3e8")),
     }
 }
 
@@ -157,9 +166,10 @@ pub fn shot(args: &ShotArgs) -> anyhow::Result<()> {
     let mut progress = Progress::new(last, !args.quiet);
     let mut gpu = offscreen::Offscreen::new().map_err(anyhow::Error::msg)?;
     let range =
-        args.range.map_or(crate::render::StrainRange::Auto, |(lo, hi)| crate::render::StrainRange::Fixed(lo, hi));
+        args.range.map_or(crate::render::ColourRange::Auto, |(lo, hi)| crate::render::ColourRange::Fixed(lo, hi));
     let options =
-        ViewOptions { magnification: args.magnification as f32, edges: args.edges, range, ..ViewOptions::default() };
+        ViewOptions { magnification: args.magnification as f32, edges: args.edges, range, ..ViewOptions::default() }
+            .with_field(args.field);
     // One camera for every picture of an animation: the first one's, so the body moves in a still frame.
     let mut camera = None;
     let mut gif = args.gif.as_ref().map(|_| GifFrames::new(w as u16, h as u16));

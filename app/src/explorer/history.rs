@@ -71,9 +71,12 @@ pub fn frame_bytes(f: &Frame) -> u64 {
     let p = &f.particles;
     let crack_vertices: usize = f.cracks.iter().map(|c| c.reference.len()).sum();
     (f.displacement.len() * 12
+        + f.velocity.len() * 12
         + f.element_strain.len() * 4
+        + f.element_stress.len() * 24
         + f.enriched.len()
-        + p.reference.len() * (12 + 12 + 4 + 4 + 4)
+        + f.cracked.len()
+        + p.reference.len() * (12 + 12 + 12 + 24 + 4 + 4 + 4 + 4)
         + crack_vertices * 36
         + f.history.len() * 8
         + std::mem::size_of::<Frame>()) as u64
@@ -283,6 +286,9 @@ mod tests {
             displacement: Vec::new(),
             element_strain: Vec::new(),
             enriched: Vec::new(),
+            cracked: Vec::new(),
+            element_stress: Vec::new(),
+            velocity: Vec::new(),
             particles: particles_of,
             cracks: Vec::new(),
             history: Vec::new(),

@@ -1,7 +1,7 @@
 //! The side panel: scenario picker, run controls, parameters and view options.
 
 use super::{Explorer, Resolution};
-use crate::render::{Colormap, ParticleColour, StrainRange, ViewPreset};
+use crate::render::{Colormap, ColourRange, ParticleColour, ViewPreset};
 use crate::session::{Command, Source, Thresholds};
 use egui::{Color32, RichText, Slider, SliderClamping};
 
@@ -192,8 +192,22 @@ impl Explorer {
             ui.checkbox(&mut o.edges, "Edges");
         });
         ui.horizontal(|ui| {
+            ui.label("Field");
+            let before = o.field;
+            egui::ComboBox::from_id_salt("field").selected_text(o.field.label()).show_ui(ui, |ui| {
+                for f in solver::Field::ALL {
+                    ui.selectable_value(&mut o.field, f, f.label());
+                }
+            });
+            if o.field != before {
+                // The field's own map (cool-warm for a signed one), and its own range.
+                *o = o.with_field(o.field);
+                o.range = ColourRange::Auto;
+            }
+        });
+        ui.horizontal(|ui| {
             ui.label("Particles by");
-            ui.selectable_value(&mut o.particle_colour, ParticleColour::PlasticStrain, "strain");
+            ui.selectable_value(&mut o.particle_colour, ParticleColour::Field, "field");
             ui.selectable_value(&mut o.particle_colour, ParticleColour::Group, "group");
         });
         ui.horizontal(|ui| {
@@ -203,15 +217,20 @@ impl Explorer {
             }
         });
         ui.horizontal(|ui| {
-            let mut fixed = matches!(o.range, StrainRange::Fixed(..));
+            let mut fixed = matches!(o.range, ColourRange::Fixed(..));
             ui.checkbox(&mut fixed, "Fixed range");
+            let shown = self.frame.as_ref().map_or((0.0, 0.01), |f| o.colour_range(f));
             match (fixed, &mut o.range) {
-                (true, StrainRange::Fixed(lo, hi)) => {
-                    ui.add(egui::DragValue::new(lo).speed(1e-4).range(0.0..=*hi).max_decimals(4));
-                    ui.add(egui::DragValue::new(hi).speed(1e-4).range(*lo..=10.0).max_decimals(4));
+                (true, ColourRange::Fixed(lo, hi)) => {
+                    let speed = (*hi - *lo).abs().max(1e-3) as f64 * 0.01;
+                    ui.add(egui::DragValue::new(lo).speed(speed).range(f32::MIN..=*hi));
+                    ui.add(egui::DragValue::new(hi).speed(speed).range(*lo..=f32::MAX));
                 }
-                (true, r) => *r = StrainRange::Fixed(0.0, 0.01),
-                (false, r) => *r = StrainRange::Auto,
+                (true, r) => {
+                    // Start from what is shown now.
+                    *r = ColourRange::Fixed(shown.0, shown.1);
+                }
+                (false, r) => *r = ColourRange::Auto,
             }
         });
         ui.horizontal(|ui| {

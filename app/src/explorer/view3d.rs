@@ -144,13 +144,30 @@ impl View3d {
     }
 
     fn legend(&self, ui: &egui::Ui, view: Rect, frame: &Frame) {
-        let (lo, hi) = self.options.strain_range(frame);
+        let (lo, hi) = self.options.colour_range(frame);
         let bar =
             Rect::from_min_size(view.right_top() + vec2(-74.0, 34.0), vec2(18.0, (view.height() * 0.4).min(260.0)));
         let painter = ui.painter_at(view);
+        let font = egui::FontId::proportional(12.0);
+        let ink = Color32::from_gray(20);
+        let field = self.options.field;
+        let unit = field.unit(frame.topology.units);
+        let title = if unit.is_empty() { field.label().to_string() } else { format!("{} ({unit})", field.label()) };
         // A light card behind the legend, so its text reads over any body colour.
-        let card = Rect::from_min_max(bar.left_top() - vec2(44.0, 26.0), bar.right_bottom() + vec2(62.0, 10.0));
+        let card = Rect::from_min_max(bar.left_top() - vec2(64.0, 26.0), bar.right_bottom() + vec2(62.0, 10.0));
         painter.rect_filled(card, 4.0, Color32::from_rgba_unmultiplied(235, 238, 242, 220));
+        painter.text(bar.center_top() - vec2(0.0, 8.0), egui::Align2::CENTER_BOTTOM, title, font.clone(), ink);
+        if field == solver::Field::Kind {
+            // Three swatches instead of a scale.
+            for (k, name) in ["hexahedron", "SPG patch", "cracked"].iter().enumerate() {
+                let c = crate::render::scene::KIND_COLOURS[k];
+                let y = bar.top() + 10.0 + 22.0 * k as f32;
+                let sw = Rect::from_min_size(pos2(bar.left(), y - 7.0), vec2(14.0, 14.0));
+                painter.rect_filled(sw, 2.0, Color32::from_rgb(c[0], c[1], c[2]));
+                painter.text(pos2(sw.right() + 4.0, y), egui::Align2::LEFT_CENTER, *name, font.clone(), ink);
+            }
+            return;
+        }
         let n = 48;
         for i in 0..n {
             let t = i as f32 / (n - 1) as f32;
@@ -164,19 +181,16 @@ impl View3d {
             );
         }
         painter.rect_stroke(bar, 0.0, Stroke::new(1.0, Color32::from_gray(40)), egui::StrokeKind::Outside);
-        let font = egui::FontId::proportional(12.0);
-        let ink = Color32::from_gray(20);
         for k in 0..=4 {
             let t = k as f32 / 4.0;
             let y = bar.bottom() - bar.height() * t;
             painter.text(
                 pos2(bar.right() + 4.0, y),
                 egui::Align2::LEFT_CENTER,
-                format!("{:.4}", lo + t * (hi - lo)),
+                crate::explorer::format::three_digits((lo + t * (hi - lo)) as f64),
                 font.clone(),
                 ink,
             );
         }
-        painter.text(bar.center_top() - vec2(0.0, 8.0), egui::Align2::CENTER_BOTTOM, "plastic strain", font, ink);
     }
 }

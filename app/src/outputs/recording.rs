@@ -117,7 +117,7 @@ impl Recorder {
         rec.set_time_sequence("step", frame.step as i64);
         let topo = &frame.topology;
         let options = ViewOptions::default();
-        let (lo, hi) = options.strain_range(frame);
+        let (lo, hi) = options.colour_range(frame);
         let map = |eps: f32| colour(Colormap::Viridis.sample((eps - lo) / (hi - lo)));
 
         // The surface over the mesh nodes: node strain = mean of its visible quads' elements.

@@ -1,4 +1,4 @@
-//! Perceptual colormaps (viridis, turbo), read from `assets/colormaps/*.csv`
+//! Perceptual colormaps (viridis, turbo, and the diverging cool-warm), read from `assets/colormaps/*.csv`
 //! (stops of position and sRGB colour) and interpolated linearly between stops.
 
 /// A colormap the views offer.
@@ -9,26 +9,39 @@ pub enum Colormap {
     Viridis,
     /// High contrast rainbow-like map with a smooth lightness profile.
     Turbo,
+    /// Diverging blue - grey - red (Moreland's cool-warm), for signed fields
+    /// centred on 0.
+    CoolWarm,
 }
 
 impl Colormap {
     /// Every map, for pickers.
-    pub const ALL: [Colormap; 2] = [Colormap::Viridis, Colormap::Turbo];
+    pub const ALL: [Colormap; 3] = [Colormap::Viridis, Colormap::Turbo, Colormap::CoolWarm];
+
+    /// The map a field is shown with by default: cool-warm for a diverging one.
+    pub fn for_field(field: solver::Field) -> Colormap {
+        if field.diverging() { Colormap::CoolWarm } else { Colormap::Viridis }
+    }
 
     /// Display name.
     pub fn name(self) -> &'static str {
         match self {
             Colormap::Viridis => "viridis",
             Colormap::Turbo => "turbo",
+            Colormap::CoolWarm => "cool-warm",
         }
     }
 
     fn stops(self) -> &'static [(f32, [u8; 3])] {
         static VIRIDIS: std::sync::OnceLock<Vec<(f32, [u8; 3])>> = std::sync::OnceLock::new();
         static TURBO: std::sync::OnceLock<Vec<(f32, [u8; 3])>> = std::sync::OnceLock::new();
+        static COOLWARM: std::sync::OnceLock<Vec<(f32, [u8; 3])>> = std::sync::OnceLock::new();
         match self {
             Colormap::Viridis => VIRIDIS.get_or_init(|| parse(include_str!("../../../assets/colormaps/viridis.csv"))),
             Colormap::Turbo => TURBO.get_or_init(|| parse(include_str!("../../../assets/colormaps/turbo.csv"))),
+            Colormap::CoolWarm => {
+                COOLWARM.get_or_init(|| parse(include_str!("../../../assets/colormaps/coolwarm.csv")))
+            }
         }
     }
 
@@ -74,8 +87,24 @@ mod tests {
     fn maps_parse_every_stop_and_lightness_rises_along_viridis() {
         assert_eq!(Colormap::Viridis.stops().len(), 9);
         assert_eq!(Colormap::Turbo.stops().len(), 17);
+        assert_eq!(Colormap::CoolWarm.stops().len(), 17);
         let luma = |c: [u8; 3]| 0.2126 * c[0] as f32 + 0.7152 * c[1] as f32 + 0.0722 * c[2] as f32;
         let l: Vec<f32> = (0..=20).map(|i| luma(Colormap::Viridis.sample(i as f32 / 20.0))).collect();
         assert!(l.windows(2).all(|w| w[1] > w[0]), "{l:?}");
+    }
+
+    #[test]
+    fn cool_warm_is_grey_at_its_centre_and_mirrors_its_lightness() {
+        // Moreland (2009): (59, 76, 192) to (180, 4, 38) through (221, 221, 221).
+        assert_eq!(Colormap::CoolWarm.sample(0.0), [59, 76, 192]);
+        assert_eq!(Colormap::CoolWarm.sample(0.5), [221, 221, 221]);
+        assert_eq!(Colormap::CoolWarm.sample(1.0), [180, 4, 38]);
+        let luma = |c: [u8; 3]| 0.2126 * c[0] as f32 + 0.7152 * c[1] as f32 + 0.0722 * c[2] as f32;
+        for i in 1..8 {
+            let t = i as f32 / 16.0;
+            let (a, b) = (luma(Colormap::CoolWarm.sample(0.5 - t)), luma(Colormap::CoolWarm.sample(0.5 + t)));
+            assert!((a - b).abs() < 25.0, "{t}: {a} vs {b}");
+            assert!(a < luma(Colormap::CoolWarm.sample(0.5)), "darker away from the centre");
+        }
     }
 }

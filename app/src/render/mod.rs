@@ -13,4 +13,4 @@ pub mod scene;
 pub use camera::{Camera, ViewPreset};
 pub use colormap::Colormap;
 pub use gpu::SceneRenderer;
-pub use scene::{ParticleColour, Scene, StrainRange, ViewOptions};
+pub use scene::{ColourRange, ParticleColour, Scene, ViewOptions};

@@ -4,25 +4,26 @@
 
 use super::colormap::Colormap;
 use bytemuck::{Pod, Zeroable};
-use solver::{Frame, FrameCrack};
+use solver::{Field, Frame, FrameCrack};
 
 /// What a particle's colour shows.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum ParticleColour {
-    /// Effective plastic strain, on the surface's colour scale.
+    /// The view's field, on the surface's colour scale.
     #[default]
-    PlasticStrain,
+    Field,
     /// The enriched element (group) it belongs to.
     Group,
 }
 
-/// The strain range the colours span.
+/// The range of the field the colours span.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub enum StrainRange {
-    /// 0 to the frame's largest plastic strain.
+pub enum ColourRange {
+    /// The frame's own ([`Frame::field_range`]): from 0 to the largest value,
+    /// symmetric about 0 for a diverging field.
     #[default]
     Auto,
-    /// A fixed range (-).
+    /// A fixed range, in the field's unit.
     Fixed(f32, f32),
 }
 
@@ -39,10 +40,12 @@ pub struct ViewOptions {
     pub cracks: bool,
     /// Draw element edges on the surface.
     pub edges: bool,
-    /// The colormap of plastic strain.
+    /// The field the surface (and the particles) show.
+    pub field: Field,
+    /// The colormap of the field.
     pub colormap: Colormap,
-    /// The strain range of the colormap.
-    pub range: StrainRange,
+    /// The range of the colormap.
+    pub range: ColourRange,
 }
 
 impl Default for ViewOptions {
@@ -50,25 +53,43 @@ impl Default for ViewOptions {
         ViewOptions {
             magnification: 1.0,
             particles: true,
-            particle_colour: ParticleColour::PlasticStrain,
+            particle_colour: ParticleColour::Field,
             cracks: true,
             edges: false,
+            field: Field::PlasticStrain,
             colormap: Colormap::Viridis,
-            range: StrainRange::Auto,
+            range: ColourRange::Auto,
         }
     }
 }
 
 impl ViewOptions {
-    /// The strain range `(lo, hi)` used for `frame` (hi > lo).
-    pub fn strain_range(&self, frame: &Frame) -> (f32, f32) {
+    /// These options showing `field` with its own colormap ([`Colormap::for_field`]).
+    pub fn with_field(self, field: Field) -> Self {
+        ViewOptions { field, colormap: Colormap::for_field(field), ..self }
+    }
+
+    /// The range `(lo, hi)` of the field used for `frame` (hi > lo).
+    pub fn colour_range(&self, frame: &Frame) -> (f32, f32) {
         let (lo, hi) = match self.range {
-            StrainRange::Auto => (0.0, frame.max_plastic_strain()),
-            StrainRange::Fixed(lo, hi) => (lo, hi),
+            ColourRange::Auto => frame.field_range(self.field),
+            ColourRange::Fixed(lo, hi) => (lo, hi),
         };
         (lo, if hi > lo { hi } else { lo + 1e-3 })
     }
+
+    /// The colour of value `v` of the field.
+    pub fn colour(&self, frame: &Frame, v: f32) -> [u8; 3] {
+        if self.field == Field::Kind {
+            return KIND_COLOURS[(v.round() as usize).min(2)];
+        }
+        let (lo, hi) = self.colour_range(frame);
+        self.colormap.sample((v - lo) / (hi - lo))
+    }
 }
+
+/// The colours of [`Field::Kind`] (sRGB): hexahedron, SPG patch, cracked patch.
+pub const KIND_COLOURS: [[u8; 3]; 3] = [[150, 160, 175], [240, 175, 40], [120, 60, 200]];
 
 /// The colour of crack faces (sRGB): a red that none of the strain maps use.
 pub const CRACK_COLOUR: [u8; 3] = [235, 30, 80];
@@ -188,12 +209,11 @@ impl Scene {
         self.lines.clear();
         let topo = &frame.topology;
         let s = opt.magnification;
-        let (lo, hi) = opt.strain_range(frame);
-        let colour = |eps: f32| rgba(opt.colormap.sample((eps - lo) / (hi - lo)));
+        let colour = |v: f32| rgba(opt.colour(frame, v));
         let at = |n: u32| moved(topo.nodes[n as usize], frame.displacement[n as usize], s);
         for (q, e) in visible_quads(frame) {
             let p = q.map(at);
-            let c = colour(frame.element_strain[e as usize]);
+            let c = colour(frame.quad_value(opt.field, q, e as usize));
             for tri in QUAD_TRIANGLES {
                 let n = normal(p[tri[0]], p[tri[1]], p[tri[2]]);
                 for k in tri {
@@ -212,7 +232,7 @@ impl Scene {
             let pt = &frame.particles;
             for (i, centre) in particle_positions(frame, s).enumerate() {
                 let c = match opt.particle_colour {
-                    ParticleColour::PlasticStrain => colour(pt.plastic_strain[i]),
+                    ParticleColour::Field => colour(frame.particle_value(opt.field, i)),
                     ParticleColour::Group => rgba(group_colour(pt.element[i])),
                 };
                 self.points.push(PointInstance { centre, radius: pt.radius[i], colour: c });
