@@ -219,7 +219,7 @@ impl FrameBuilder {
             displacement: st.u.iter().map(|&u| f32x3(u)).collect(),
             element_strain: (0..ne).map(|e| sim.element_damage(e) as f32).collect(),
             enriched: (0..ne).map(|e| sim.is_enriched(e)).collect(),
-            cracked: st.crack_of.iter().map(|&c| c != u32::MAX).collect(),
+            cracked: (0..ne).map(|e| sim.is_cracked(e)).collect(),
             element_stress,
             velocity: st.v.iter().map(|&v| f32x3(v)).collect(),
             particles,

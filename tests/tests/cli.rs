@@ -37,7 +37,11 @@ fn headless_run_writes_history_summary_and_vtk() {
     assert_eq!(files.len(), 15, "frames 0, 5, 10, 15, 20: mesh, particles and cracks: {files:?}");
     for f in files.iter().filter(|f| f.starts_with("frame_")) {
         let vtu = std::fs::read_to_string(out.join(f)).expect("vtu");
-        assert!(vtu.contains("NumberOfPoints=\"189\" NumberOfCells=\"80\"") && vtu.contains("Name=\"plastic_strain\""));
+        assert!(vtu.contains("NumberOfPoints=\"189\" NumberOfCells=\"80\""));
+        // Every field of the views, under the name `shot --field` takes.
+        for field in solver::Field::ALL {
+            assert!(vtu.contains(&format!("Name=\"{}\"", field.name())), "{f} has {}", field.name());
+        }
     }
     for f in ["cracks_reference.obj", "cracks_deformed.obj", "cracks_reference.vtu", "cracks_deformed.vtu"] {
         assert!(out.join(f).is_file(), "{f} is written");

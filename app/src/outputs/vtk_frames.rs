@@ -50,11 +50,13 @@ impl VtkFrames {
         self.written_step = Some(sim.state.step);
         let frame = self.pvd_len() / 3;
         self.pvd.add(sim.state.time, 0, &name)?;
-        // Part 1: the SPG particles, with plastic strain and group (element) id.
+        // Part 1: the SPG particles, with plastic strain, stress measures and group (element) id.
         let parts = sim.particles();
         let pos: Vec<[f64; 3]> = parts.iter().map(|p| p.0).collect();
         let eps: Vec<f64> = parts.iter().map(|p| p.1).collect();
         let group: Vec<f64> = parts.iter().map(|p| p.2 as f64).collect();
+        let m: Vec<[f64; 3]> = sim.particle_stresses().iter().map(measures).collect();
+        let [vm, pr, smax] = [0, 1, 2].map(|k| m.iter().map(|v| v[k]).collect::<Vec<f64>>());
         let pname = format!("particles_{frame:05}.vtu");
         write_vtu(
             &self.dir.join(&pname),
@@ -63,6 +65,9 @@ impl VtkFrames {
             Cells::Vertices,
             &[
                 Field { name: "plastic_strain", components: 1, values: &eps },
+                Field { name: "von_mises", components: 1, values: &vm },
+                Field { name: "pressure", components: 1, values: &pr },
+                Field { name: "max_principal", components: 1, values: &smax },
                 Field { name: "group", components: 1, values: &group },
             ],
             &[],
@@ -95,17 +100,37 @@ impl VtkFrames {
     }
 }
 
-/// Writes the mesh of the current state (displacement, velocity, element plastic
-/// strain, von Mises and stress) as one `.vtu` file.
+/// The stress measures of [`solver::Field`] (von Mises, pressure, max
+/// principal) of a stress, in that order.
+fn measures(s: &[f64; 6]) -> [f64; 3] {
+    let (values, _) = solver::math::symmetric_eigen(&solver::math::sym_to_mat(s));
+    [solver::math::von_mises(s), -(s[0] + s[1] + s[2]) / 3.0, values.into_iter().fold(f64::NEG_INFINITY, f64::max)]
+}
+
+/// Writes the mesh of the current state as one `.vtu` file: displacement and
+/// velocity on the nodes; on the cells stress and every cell field of
+/// [`solver::Field`] under its name (the plastic strain is the Gauss points',
+/// `damage` the crack criterion's element measure, `kind` 0 hexahedron, 1 SPG
+/// patch, 2 cracked patch).
 pub fn write_single(path: &Path, sim: &Simulation) -> std::io::Result<()> {
     let ne = sim.model.mesh.elements.len();
     let mut eps = Vec::with_capacity(ne);
-    let mut vm = Vec::with_capacity(ne);
+    let [mut vm, mut p, mut smax] = [(); 3].map(|_| Vec::with_capacity(ne));
+    let (mut damage, mut kind) = (Vec::with_capacity(ne), Vec::with_capacity(ne));
     let mut stress = Vec::with_capacity(6 * ne);
     for e in 0..ne {
         let s = sim.element_stress(e);
         eps.push(sim.element_plastic_strain(e));
-        vm.push(solver::math::von_mises(&s));
+        let [a, b, c] = measures(&s);
+        vm.push(a);
+        p.push(b);
+        smax.push(c);
+        damage.push(sim.element_damage(e));
+        kind.push(match (sim.is_enriched(e), sim.is_cracked(e)) {
+            (_, true) => 2.0,
+            (true, false) => 1.0,
+            (false, false) => 0.0,
+        });
         stress.extend_from_slice(&s);
     }
     let disp: Vec<f64> = sim.state.u.iter().flatten().copied().collect();
@@ -122,6 +147,10 @@ pub fn write_single(path: &Path, sim: &Simulation) -> std::io::Result<()> {
         &[
             Field { name: "plastic_strain", components: 1, values: &eps },
             Field { name: "von_mises", components: 1, values: &vm },
+            Field { name: "pressure", components: 1, values: &p },
+            Field { name: "max_principal", components: 1, values: &smax },
+            Field { name: "damage", components: 1, values: &damage },
+            Field { name: "kind", components: 1, values: &kind },
             Field { name: "stress", components: 6, values: &stress },
         ],
     )

@@ -231,6 +231,11 @@ impl Simulation {
         self.state.patch_of[e] != NO_PATCH
     }
 
+    /// Whether a crack cuts element `e`.
+    pub fn is_cracked(&self, e: usize) -> bool {
+        self.state.crack_of[e] != u32::MAX
+    }
+
     /// Number of SPG particles.
     pub fn particle_count(&self) -> usize {
         self.state.patches.iter().map(|p| p.particle_count()).sum()
