@@ -119,21 +119,15 @@ impl Field {
         matches!(self, Field::Pressure | Field::MaxPrincipal)
     }
 
-    /// Whether it lives on the nodes (then a surface quad shows its corners' mean).
-    pub fn nodal(self) -> bool {
-        matches!(self, Field::Displacement | Field::Velocity)
-    }
-
     /// Its value for a stress (Voigt `[xx, yy, zz, xy, yz, zx]`); `None` for a
     /// field that is not a function of the stress.
-    pub fn of_stress(self, s: &[f32; 6]) -> Option<f32> {
-        let s64 = s.map(f64::from);
+    pub fn of_stress(self, s: &[f64; 6]) -> Option<f64> {
         match self {
-            Field::VonMises => Some(math::von_mises(&s64) as f32),
-            Field::Pressure => Some((-(s64[0] + s64[1] + s64[2]) / 3.0) as f32),
+            Field::VonMises => Some(math::von_mises(s)),
+            Field::Pressure => Some(-(s[0] + s[1] + s[2]) / 3.0),
             Field::MaxPrincipal => {
-                let (values, _) = math::symmetric_eigen(&math::sym_to_mat(&s64));
-                Some(values.into_iter().fold(f64::NEG_INFINITY, f64::max) as f32)
+                let (values, _) = math::symmetric_eigen(&math::sym_to_mat(s));
+                Some(values.into_iter().fold(f64::NEG_INFINITY, f64::max))
             }
             _ => None,
         }
@@ -169,13 +163,13 @@ mod tests {
     fn stress_measures_of_known_states() {
         // Uniaxial tension 100: von Mises 100, pressure -100/3, largest principal 100.
         let uni = [100.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-        let close = |a: Option<f32>, b: f32| (a.expect("a stress field") - b).abs() <= 1e-4 * b.abs().max(1.0);
+        let close = |a: Option<f64>, b: f64| (a.expect("a stress field") - b).abs() <= 1e-9 * b.abs().max(1.0);
         assert!(close(Field::VonMises.of_stress(&uni), 100.0));
         assert!(close(Field::Pressure.of_stress(&uni), -100.0 / 3.0));
         assert!(close(Field::MaxPrincipal.of_stress(&uni), 100.0));
         // Pure shear tau = 50 in xy: von Mises sqrt(3) tau, principal +-tau, no pressure.
         let shear = [0.0, 0.0, 0.0, 50.0, 0.0, 0.0];
-        assert!(close(Field::VonMises.of_stress(&shear), 50.0 * 3f32.sqrt()));
+        assert!(close(Field::VonMises.of_stress(&shear), 50.0 * 3f64.sqrt()));
         assert!(close(Field::Pressure.of_stress(&shear), 0.0));
         assert!(close(Field::MaxPrincipal.of_stress(&shear), 50.0));
         // Hydrostatic compression 30: pressure 30, no von Mises.

@@ -271,6 +271,11 @@ impl Frame {
     }
 }
 
+/// A stress field's value of a frame's (single-precision) stress.
+fn stress_value(field: Field, s: &[f32; 6]) -> f32 {
+    field.of_stress(&s.map(f64::from)).unwrap_or(0.0) as f32
+}
+
 /// `|v|`.
 fn magnitude(v: [f32; 3]) -> f32 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
@@ -288,7 +293,7 @@ impl Frame {
                 (false, false) => crate::field::kind::HEXAHEDRON,
             },
             Field::Displacement | Field::Velocity => 0.0,
-            stress => stress.of_stress(&self.element_stress[e]).unwrap_or(0.0),
+            stress => stress_value(stress, &self.element_stress[e]),
         }
     }
 
@@ -312,7 +317,7 @@ impl Frame {
             Field::Displacement => magnitude(p.displacement[i]),
             Field::Velocity => magnitude(p.velocity[i]),
             Field::Kind => self.element_value(Field::Kind, p.element[i] as usize),
-            stress => stress.of_stress(&p.stress[i]).unwrap_or(0.0),
+            stress => stress_value(stress, &p.stress[i]),
         }
     }
 

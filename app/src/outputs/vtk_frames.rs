@@ -103,8 +103,8 @@ impl VtkFrames {
 /// The stress measures of [`solver::Field`] (von Mises, pressure, max
 /// principal) of a stress, in that order.
 fn measures(s: &[f64; 6]) -> [f64; 3] {
-    let (values, _) = solver::math::symmetric_eigen(&solver::math::sym_to_mat(s));
-    [solver::math::von_mises(s), -(s[0] + s[1] + s[2]) / 3.0, values.into_iter().fold(f64::NEG_INFINITY, f64::max)]
+    use solver::Field;
+    [Field::VonMises, Field::Pressure, Field::MaxPrincipal].map(|f| f.of_stress(s).unwrap_or(0.0))
 }
 
 /// Writes the mesh of the current state as one `.vtu` file: displacement and
