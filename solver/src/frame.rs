@@ -20,6 +20,14 @@ pub struct FrameTopology {
     pub quads: Vec<[u32; 4]>,
     /// The element each boundary quad belongs to (0-based).
     pub quad_element: Vec<u32>,
+    /// Every element's eight node indices (hexahedron order, `element::NODE_XI`).
+    pub elements: Vec<[u32; 8]>,
+    /// Per element and local face (`element::HEX_FACES` order, counter-clockwise
+    /// seen from outside), the element across it, `u32::MAX` on the surface.
+    pub face_neighbors: Vec<[u32; 6]>,
+    /// The largest speed a crack tip may reach (velocity unit): `crack.max_speed`
+    /// or the material's Rayleigh wave speed. Plots draw it as the tip speed's bound.
+    pub crack_speed_limit: f64,
     /// Names of the history columns, as in `history.csv`.
     pub history_header: Vec<String>,
     /// The unit system of every number in the frame and its history row.
@@ -41,6 +49,9 @@ impl FrameTopology {
             nodes: mesh.nodes.iter().map(|x| x.map(|c| c as f32)).collect(),
             quads,
             quad_element: faces.iter().map(|&(e, _)| e).collect(),
+            elements: mesh.elements.clone(),
+            face_neighbors: sim.model.face_neighbors.clone(),
+            crack_speed_limit: sim.params.crack_speed_limit,
             history_header: crate::history_header(sim),
             units: sim.model.units,
             reaction_columns: sim

@@ -165,3 +165,37 @@ fn the_explorer_on_the_jointed_bars() {
 fn harness_builder() -> egui_kittest::HarnessBuilder<Explorer> {
     egui_kittest::Harness::<Explorer>::builder().with_accessibility_check(false)
 }
+
+#[test]
+fn the_plots_of_the_plate_to_40_ms_read_in_units() {
+    // The plate's history rows every 0.5 ms to 40 ms, as the explorer records them.
+    let loaded = solver::scenario::load("notched_plate", &[]).expect("built-in");
+    let mut sim = Simulation::new(&loaded, Some(2)).expect("builds");
+    let mut history = spgcrack::explorer::History::default();
+    history.reset(&solver::history_header(&sim), loaded.scenario.units, 0.07, 1 << 20);
+    for i in 0..=80 {
+        sim.advance_to(i as f64 * 5e-4, |_| {}).expect("runs");
+        history.extend([solver::history_values(&sim)]);
+    }
+    let frame = Frame::capture(&sim);
+    let area = frame.history_value("crack_area").expect("a column");
+    let speed = frame.history_value("tip_speed").expect("a column");
+    assert!(area > 0.0 && speed > 0.0, "cracks grow by 40 ms: {area} m^2, {speed} m/s");
+    // The tip-speed bound drawn is the material's Rayleigh wave speed.
+    let limit = frame.topology.crack_speed_limit;
+    assert!((limit - 2829.6).abs() < 0.1, "{limit} m/s");
+    let reactions = frame.topology.reaction_columns.clone();
+    let mut harness = egui_kittest::Harness::builder()
+        .with_size([1000.0, 210.0])
+        .renderer(WgpuTestRenderer::from_render_state(create_render_state(
+            default_wgpu_setup(),
+            egui_wgpu::RendererOptions::PREDICTABLE,
+        )))
+        .build_ui(move |ui| {
+            egui::CentralPanel::default_margins().show(ui, |ui| {
+                spgcrack::explorer::plots::show(ui, &history, &reactions, limit, 160.0, Some(0.030));
+            });
+        });
+    harness.run();
+    harness.snapshot_options("plots_plate_40ms", &options());
+}

@@ -12,7 +12,7 @@ mod history;
 mod native;
 mod panel;
 pub mod params;
-mod plots;
+pub mod plots;
 mod screenshot;
 mod timeline_bar;
 mod view3d;
@@ -306,9 +306,11 @@ impl Explorer {
             egui::ScrollArea::vertical().show(ui, |ui| self.side_panel(ui));
         });
         egui::Panel::bottom("plots").resizable(false).show(ui, |ui| {
-            let reactions = self.frame.as_ref().map_or(&[][..], |f| &f.topology.reaction_columns[..]);
+            let topology = self.frame.as_ref().map(|f| &f.topology);
+            let reactions = topology.map_or(&[][..], |t| &t.reaction_columns[..]);
+            let limit = topology.map_or(0.0, |t| t.crack_speed_limit);
             let cursor = self.is_looking_back().then(|| self.shown_frame().map(|f| f.time)).flatten();
-            plots::show(ui, &self.history, reactions, 160.0, cursor);
+            plots::show(ui, &self.history, reactions, limit, 160.0, cursor);
         });
         egui::Panel::bottom("timeline").resizable(false).show(ui, |ui| self.timeline_bar(ui));
         let shown = self.shown_frame().cloned();
