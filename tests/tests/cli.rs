@@ -417,6 +417,8 @@ fn shot_writes_an_animation_as_numbered_pngs_and_a_gif() {
     assert!(bad(&["--at", "0", "--gif", g]).contains("--from"), "--gif needs an animation");
     assert!(bad(&["--from", "0", "--to", "1e-4", "--every", "1e-4", "--gif", f]).contains("must end in .gif"));
     assert!(bad(&["--at", "0", "--range", "0.05:0.01"]).contains("LO < HI"));
+    assert!(bad(&["--at", "0", "--clip", "w=1"]).contains("AXIS x, y or z"));
+    assert!(bad(&["--at", "0", "--clip", "z=1e9"]).contains("--clip z=1000000000: the body spans z from"));
     let wrong = bad(&["--at", "0", "--field", "stress"]);
     for name in solver::Field::ALL.map(|f| f.name()) {
         assert!(wrong.contains(name), "a wrong --field lists {name}: {wrong}");

@@ -199,3 +199,66 @@ fn the_plots_of_the_plate_to_40_ms_read_in_units() {
     harness.run();
     harness.snapshot_options("plots_plate_40ms", &options());
 }
+
+#[test]
+fn a_section_of_the_bars_at_the_joint_shows_the_field_inside_and_the_crack_through_it() {
+    // The bars just after the crack runs through the bottom bar (7.2 ms), cut
+    // at mid-thickness z = 0.25 m (as `spgcrack shot --clip z=0.25` does).
+    let loaded = solver::scenario::load("jointed_bars", &[]).expect("built-in");
+    let mut sim = Simulation::new(&loaded, Some(2)).expect("builds");
+    sim.advance_to(0.0072, |_| {}).expect("runs");
+    let frame = Frame::capture(&sim);
+    assert!(frame.crack_triangles() > 0, "cracked by 7.2 ms");
+    let clip = spgcrack::render::Clip::parse("z=0.25").expect("parses");
+    let whole = ViewOptions::default().with_field(Field::VonMises);
+    let cut = ViewOptions { clip: Some(clip), ..whole };
+    // Looking at the joint (x from 7 to 8.5 m) from +z, face on to the cut.
+    let (lo, hi) = ([7.0, -0.2, 0.0], [8.5, 1.2, 0.5]);
+    let camera = Camera::fit(lo, hi, ViewPreset::Front, SIZE[0] as f32 / SIZE[1] as f32);
+    let mut gpu = Offscreen::new().expect("a wgpu adapter");
+    let mut render = |opt: &ViewOptions| {
+        let scene = Scene::build(&frame, opt);
+        let rgba = gpu.render(&scene, &camera, SIZE).expect("renders");
+        (scene, image::RgbaImage::from_raw(SIZE[0], SIZE[1], rgba).expect("size"))
+    };
+    let (whole_scene, whole_img) = render(&whole);
+    let (cut_scene, cut_img) = render(&cut);
+    // What the pixels show, picked on a grid: elements with no face on the
+    // body's surface (the interior), and crack faces.
+    let on_surface: std::collections::HashSet<u32> = frame.topology.quad_element.iter().copied().collect();
+    let seen = |scene: &Scene| {
+        let picker = spgcrack::render::pick::Picker::new(scene, &camera, SIZE.map(|s| s as f32));
+        let (mut interior, mut crack) = (0, 0);
+        for y in (0..SIZE[1]).step_by(4) {
+            for x in (0..SIZE[0]).step_by(4) {
+                match picker.pick([x as f32 + 0.5, y as f32 + 0.5]) {
+                    Some(spgcrack::render::Part::Element(e)) if !on_surface.contains(&e) => interior += 1,
+                    Some(spgcrack::render::Part::Crack) => crack += 1,
+                    _ => {}
+                }
+            }
+        }
+        (interior, crack)
+    };
+    let (whole_interior, _) = seen(&whole_scene);
+    let (cut_interior, cut_crack) = seen(&cut_scene);
+    println!("interior samples: whole {whole_interior}, cut {cut_interior}; crack samples on the cut {cut_crack}");
+    assert_eq!(whole_interior, 0, "from outside no interior element shows");
+    assert!(cut_interior > 200, "the cut face shows the inside: {cut_interior} samples");
+    assert!(cut_crack > 0, "the crack shows through the section");
+    // The interior faces are coloured by their own von Mises stress.
+    let interior_colours = cut_scene
+        .triangle_part
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| matches!(p, spgcrack::render::Part::Element(e) if !on_surface.contains(e)))
+        .all(|(t, p)| {
+            let spgcrack::render::Part::Element(e) = p else { return false };
+            let c = cut.colour(&frame, frame.element_value(Field::VonMises, *e as usize));
+            cut_scene.triangles[3 * t].colour[..3] == c
+        });
+    assert!(interior_colours);
+    let differing = whole_img.pixels().zip(cut_img.pixels()).filter(|(p, q)| p != q).count();
+    assert!(differing > 5000, "the section changes {differing} pixels");
+    egui_kittest::image_snapshot_options(&cut_img, "bars_section_z0.25", &options());
+}

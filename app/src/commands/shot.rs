@@ -56,6 +56,11 @@ pub struct ShotArgs {
     /// and max_principal]; a movie's colours then mean the same throughout.
     #[arg(long, value_name = "LO:HI", value_parser = parse_range)]
     pub range: Option<(f32, f32)>,
+    /// A section plane, AXIS=VALUE (`z=0.25`): the body beyond it (coordinate
+    /// above VALUE, in the scenario's length unit) is cut away, so the cut
+    /// face shows the field inside.
+    #[arg(long, value_name = "AXIS=VALUE", value_parser = crate::render::Clip::parse)]
+    pub clip: Option<crate::render::Clip>,
     /// Solver threads.
     #[command(flatten)]
     pub threads: ThreadsArg,
@@ -167,9 +172,27 @@ pub fn shot(args: &ShotArgs) -> anyhow::Result<()> {
     let mut gpu = offscreen::Offscreen::new().map_err(anyhow::Error::msg)?;
     let range =
         args.range.map_or(crate::render::ColourRange::Auto, |(lo, hi)| crate::render::ColourRange::Fixed(lo, hi));
-    let options =
-        ViewOptions { magnification: args.magnification as f32, edges: args.edges, range, ..ViewOptions::default() }
-            .with_field(args.field);
+    let options = ViewOptions {
+        magnification: args.magnification as f32,
+        edges: args.edges,
+        range,
+        clip: args.clip,
+        ..ViewOptions::default()
+    }
+    .with_field(args.field);
+    if let Some(c) = args.clip {
+        let (lo, hi) = Frame::capture(&sim).bounds();
+        let (a, b) = (lo[c.axis], hi[c.axis]);
+        if !(a..=b).contains(&c.value) {
+            let unit = loaded.scenario.units.table().length.symbol;
+            anyhow::bail!(
+                "--clip {}={}: the body spans {} from {a} to {b} {unit}",
+                c.axis_name(),
+                c.value,
+                c.axis_name()
+            );
+        }
+    }
     // One camera for every picture of an animation: the first one's, so the body moves in a still frame.
     let mut camera = None;
     let mut gif = args.gif.as_ref().map(|_| GifFrames::new(w as u16, h as u16));

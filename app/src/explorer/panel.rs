@@ -1,7 +1,7 @@
 //! The side panel: scenario picker, run controls, parameters and view options.
 
 use super::{Explorer, Resolution};
-use crate::render::{Colormap, ColourRange, ParticleColour, ViewPreset};
+use crate::render::{Clip, Colormap, ColourRange, ParticleColour, ViewPreset};
 use crate::session::{Command, Source, Thresholds};
 use egui::{Color32, RichText, Slider, SliderClamping};
 
@@ -231,6 +231,31 @@ impl Explorer {
                     *r = ColourRange::Fixed(shown.0, shown.1);
                 }
                 (false, r) => *r = ColourRange::Auto,
+            }
+        });
+        // The section plane: its axis, and where it cuts within the body.
+        let bounds = self.frame.as_ref().map(|f| f.bounds());
+        let length = self.frame.as_ref().map_or("m", |f| f.topology.units.table().length.symbol);
+        ui.horizontal(|ui| {
+            let mut on = o.clip.is_some();
+            ui.checkbox(&mut on, "Section")
+                .on_hover_text("Cut the body and look inside: the part beyond the plane goes");
+            match (on, &mut o.clip, bounds) {
+                (true, None, Some((lo, hi))) => {
+                    // Start in the middle of z, across the thickness.
+                    o.clip = Some(Clip { axis: 2, value: 0.5 * (lo[2] + hi[2]) });
+                }
+                (false, c, _) => *c = None,
+                _ => {}
+            }
+            if let (Some(c), Some((lo, hi))) = (&mut o.clip, bounds) {
+                for (k, name) in ["x", "y", "z"].iter().enumerate() {
+                    if ui.selectable_label(c.axis == k, *name).clicked() && c.axis != k {
+                        *c = Clip { axis: k, value: 0.5 * (lo[k] + hi[k]) };
+                    }
+                }
+                let (a, b) = (lo[c.axis], hi[c.axis]);
+                ui.add(Slider::new(&mut c.value, a..=b).max_decimals(4).suffix(format!(" {length}")));
             }
         });
         ui.horizontal(|ui| {

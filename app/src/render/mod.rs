@@ -7,10 +7,11 @@ pub mod colormap;
 pub mod gpu;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod offscreen;
+pub mod pick;
 pub mod png;
 pub mod scene;
 
 pub use camera::{Camera, ViewPreset};
 pub use colormap::Colormap;
 pub use gpu::SceneRenderer;
-pub use scene::{ColourRange, ParticleColour, Scene, ViewOptions};
+pub use scene::{Clip, ColourRange, Part, ParticleColour, Scene, ViewOptions};

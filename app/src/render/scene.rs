@@ -27,6 +27,42 @@ pub enum ColourRange {
     Fixed(f32, f32),
 }
 
+/// A section plane: the body is cut at `value` across `axis` and the part
+/// beyond (coordinate above `value`) is taken away, so the cut face shows the
+/// field inside. Elements, particles and crack triangles go by their reference
+/// centres, so a part does not flicker in and out as it moves.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Clip {
+    /// 0, 1, 2 for x, y, z.
+    pub axis: usize,
+    /// Where the plane cuts (the scenario's length unit).
+    pub value: f32,
+}
+
+impl Clip {
+    /// `AXIS=VALUE` (`z=0.25`): the axis x, y or z and a finite number.
+    pub fn parse(s: &str) -> Result<Clip, String> {
+        let bad = || format!("{s:?}: expected AXIS=VALUE with AXIS x, y or z, e.g. z=0.25");
+        let (a, v) = s.split_once('=').ok_or_else(bad)?;
+        let axis = ["x", "y", "z"].iter().position(|n| n.eq_ignore_ascii_case(a.trim())).ok_or_else(bad)?;
+        let value: f32 = v.trim().parse().map_err(|_| bad())?;
+        if !value.is_finite() {
+            return Err(bad());
+        }
+        Ok(Clip { axis, value })
+    }
+
+    /// The axis's name.
+    pub fn axis_name(&self) -> &'static str {
+        ["x", "y", "z"][self.axis.min(2)]
+    }
+
+    /// Whether a reference position `x` is kept (not beyond the plane).
+    pub fn keeps(&self, x: [f32; 3]) -> bool {
+        x[self.axis] <= self.value
+    }
+}
+
 /// How to draw a frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ViewOptions {
@@ -46,6 +82,8 @@ pub struct ViewOptions {
     pub colormap: Colormap,
     /// The range of the colormap.
     pub range: ColourRange,
+    /// A section plane, if any.
+    pub clip: Option<Clip>,
 }
 
 impl Default for ViewOptions {
@@ -59,6 +97,7 @@ impl Default for ViewOptions {
             field: Field::PlasticStrain,
             colormap: Colormap::Viridis,
             range: ColourRange::Auto,
+            clip: None,
         }
     }
 }
@@ -130,6 +169,17 @@ pub struct LineVertex {
     pub colour: [u8; 4],
 }
 
+/// What a scene triangle or sprite shows, for picking.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Part {
+    /// A face of this element (0-based).
+    Element(u32),
+    /// This particle (0-based, the frame's order).
+    Particle(u32),
+    /// A crack face.
+    Crack,
+}
+
 /// Everything to draw for one frame.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Scene {
@@ -139,6 +189,10 @@ pub struct Scene {
     pub points: Vec<PointInstance>,
     /// Line segments, two vertices each.
     pub lines: Vec<LineVertex>,
+    /// What each triangle shows (one per triangle).
+    pub triangle_part: Vec<Part>,
+    /// The particle each sprite shows.
+    pub point_particle: Vec<u32>,
 }
 
 fn rgba(c: [u8; 3]) -> [u8; 4] {
@@ -207,50 +261,101 @@ impl Scene {
         self.triangles.clear();
         self.points.clear();
         self.lines.clear();
+        self.triangle_part.clear();
+        self.point_particle.clear();
         let topo = &frame.topology;
-        let s = opt.magnification;
-        let colour = |v: f32| rgba(opt.colour(frame, v));
-        let at = |n: u32| moved(topo.nodes[n as usize], frame.displacement[n as usize], s);
-        for (q, e) in visible_quads(frame) {
-            let p = q.map(at);
-            let c = colour(frame.quad_value(opt.field, q, e as usize));
-            for tri in QUAD_TRIANGLES {
-                let n = normal(p[tri[0]], p[tri[1]], p[tri[2]]);
-                for k in tri {
-                    self.triangles.push(MeshVertex { position: p[k], normal: n, colour: c });
+        match opt.clip {
+            None => {
+                for (q, e) in visible_quads(frame) {
+                    self.quad(frame, opt, q, e);
                 }
             }
-            if opt.edges {
-                for k in 0..4 {
-                    for v in [p[k], p[(k + 1) % 4]] {
-                        self.lines.push(LineVertex { position: v, colour: rgba(EDGE_COLOUR) });
+            Some(clip) => {
+                // The kept plain elements' faces on the surface or on the cut.
+                let kept = |e: u32| clip.keeps(element_centre(frame, e as usize));
+                for (e, conn) in topo.elements.iter().enumerate() {
+                    if frame.enriched[e] || !kept(e as u32) {
+                        continue;
                     }
-                }
-            }
-        }
-        if opt.particles {
-            let pt = &frame.particles;
-            for (i, centre) in particle_positions(frame, s).enumerate() {
-                let c = match opt.particle_colour {
-                    ParticleColour::Field => colour(frame.particle_value(opt.field, i)),
-                    ParticleColour::Group => rgba(group_colour(pt.element[i])),
-                };
-                self.points.push(PointInstance { centre, radius: pt.radius[i], colour: c });
-            }
-        }
-        if opt.cracks {
-            for crack in &frame.cracks {
-                let mut p = [[0.0; 3]; 3];
-                for (k, v) in crack_face_positions(crack, s).enumerate() {
-                    p[k % 3] = v;
-                    if k % 3 == 2 {
-                        let n = normal(p[0], p[1], p[2]);
-                        for position in p {
-                            self.triangles.push(MeshVertex { position, normal: n, colour: rgba(CRACK_COLOUR) });
+                    for (f, face) in solver::element::HEX_FACES.iter().enumerate() {
+                        let n = topo.face_neighbors[e][f];
+                        if n == u32::MAX || !kept(n) {
+                            self.quad(frame, opt, &face.map(|a| conn[a]), e as u32);
                         }
                     }
                 }
             }
         }
+        let s = opt.magnification;
+        let keeps = |x: [f32; 3]| opt.clip.is_none_or(|c| c.keeps(x));
+        if opt.particles {
+            let pt = &frame.particles;
+            for (i, centre) in particle_positions(frame, s).enumerate() {
+                if !keeps(pt.reference[i]) {
+                    continue;
+                }
+                let c = match opt.particle_colour {
+                    ParticleColour::Field => rgba(opt.colour(frame, frame.particle_value(opt.field, i))),
+                    ParticleColour::Group => rgba(group_colour(pt.element[i])),
+                };
+                self.points.push(PointInstance { centre, radius: pt.radius[i], colour: c });
+                self.point_particle.push(i as u32);
+            }
+        }
+        if opt.cracks {
+            for crack in &frame.cracks {
+                let mut p = [[0.0; 3]; 3];
+                let n_tri = crack.reference.len() / 3;
+                for (k, v) in crack_face_positions(crack, s).enumerate() {
+                    p[k % 3] = v;
+                    if k % 3 == 2 {
+                        let r = &crack.reference[3 * ((k / 3) % n_tri)..][..3];
+                        let centre = [0, 1, 2].map(|c| (r[0][c] + r[1][c] + r[2][c]) / 3.0);
+                        if !keeps(centre) {
+                            continue;
+                        }
+                        let n = normal(p[0], p[1], p[2]);
+                        for position in p {
+                            self.triangles.push(MeshVertex { position, normal: n, colour: rgba(CRACK_COLOUR) });
+                        }
+                        self.triangle_part.push(Part::Crack);
+                    }
+                }
+            }
+        }
     }
+
+    /// Adds the quad `q` (node indices) of element `e`, coloured by the field.
+    fn quad(&mut self, frame: &Frame, opt: &ViewOptions, q: &[u32; 4], e: u32) {
+        let topo = &frame.topology;
+        let s = opt.magnification;
+        let p = q.map(|n| moved(topo.nodes[n as usize], frame.displacement[n as usize], s));
+        let c = rgba(opt.colour(frame, frame.quad_value(opt.field, q, e as usize)));
+        for tri in QUAD_TRIANGLES {
+            let n = normal(p[tri[0]], p[tri[1]], p[tri[2]]);
+            for k in tri {
+                self.triangles.push(MeshVertex { position: p[k], normal: n, colour: c });
+            }
+            self.triangle_part.push(Part::Element(e));
+        }
+        if opt.edges {
+            for k in 0..4 {
+                for v in [p[k], p[(k + 1) % 4]] {
+                    self.lines.push(LineVertex { position: v, colour: rgba(EDGE_COLOUR) });
+                }
+            }
+        }
+    }
+}
+
+/// The reference centre of element `e` (the mean of its nodes).
+pub fn element_centre(frame: &Frame, e: usize) -> [f32; 3] {
+    let topo = &frame.topology;
+    let mut c = [0.0f32; 3];
+    for &n in &topo.elements[e] {
+        for k in 0..3 {
+            c[k] += topo.nodes[n as usize][k] / 8.0;
+        }
+    }
+    c
 }
