@@ -81,7 +81,7 @@ fn depth_in_triangle(q: glam::Vec2, a: Vec3, b: Vec3, c: Vec3) -> Option<f32> {
     let u = (c2 - b2).perp_dot(q - b2) / area;
     let v = (a2 - c2).perp_dot(q - c2) / area;
     let w = 1.0 - u - v;
-    (u >= 0.0 && v >= 0.0 && w >= 0.0).then(|| u * a.z + v * b.z + w * c.z)
+    (u >= 0.0 && v >= 0.0 && w >= 0.0).then_some(u * a.z + v * b.z + w * c.z)
 }
 
 #[cfg(test)]
