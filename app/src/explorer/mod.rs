@@ -13,6 +13,8 @@ mod native;
 mod panel;
 pub mod params;
 pub mod plots;
+pub mod probe;
+mod probe_window;
 mod screenshot;
 mod timeline_bar;
 mod view3d;
@@ -83,6 +85,8 @@ pub struct Explorer {
     /// While an opened scenario's restart is pending: what to go back to if it
     /// fails, and the failed-restart count it is judged against.
     pending_open: Option<(Box<PanelState>, u64)>,
+    /// The probe clicked and the pinned ones.
+    pub probes: probe::Probes,
 }
 
 impl Explorer {
@@ -120,6 +124,7 @@ impl Explorer {
             branch_parent: None,
             base_overrides: Vec::new(),
             pending_open: None,
+            probes: probe::Probes::default(),
         })
     }
 
@@ -148,6 +153,17 @@ impl Explorer {
     /// solver's newest.
     pub fn is_looking_back(&self) -> bool {
         self.view_time.is_some() || self.history.viewed != self.history.live
+    }
+
+    /// Where the point `x` of the body (as drawn, displacement magnified)
+    /// shows in the 3D view (points), if in front of the eye.
+    pub fn screen_position(&self, x: [f32; 3]) -> Option<egui::Pos2> {
+        self.view.project(x)
+    }
+
+    /// The 3D view's options.
+    pub fn view_settings(&self) -> &crate::render::ViewOptions {
+        &self.view.options
     }
 
     /// The latest status received.
@@ -251,14 +267,17 @@ impl Explorer {
                 let t = &u.frame.topology;
                 self.history.reset(&t.history_header, t.units, u.status.end_time, history::FRAME_BUDGET);
                 self.view_time = None;
+                self.probes.restart(&u.frame);
             }
             if let Some(b) = &u.branched {
                 let parent = self.branch_parent.take().unwrap_or(self.history.live);
                 self.history.branch_at(b.at, &b.name, parent);
                 self.view_time = None;
+                self.probes.branch_at(b.at);
             }
             self.history.extend(u.rows);
             self.history.push_frame(Arc::clone(&u.frame));
+            self.probes.record(&u.frame);
             self.frame = Some(u.frame);
             self.status = Some(u.status);
         }
@@ -281,10 +300,18 @@ impl Explorer {
             },
             (Purpose::Screenshot, Picked::Path(path)) => self.screenshot(ctx, ShotTarget::File(path), None),
             (Purpose::History, Picked::Path(path)) => {
-                let r = solver::io::write_atomic(&path, self.history.to_csv().as_bytes());
+                let mut r = solver::io::write_atomic(&path, self.history.to_csv().as_bytes()).map(|()| path.clone());
+                let mut wrote = path.display().to_string();
+                if r.is_ok() && !self.probes.pinned.is_empty() {
+                    // The pinned probes beside it: history.csv -> history_probes.csv.
+                    let probes = probe::probes_path(&path);
+                    let csv = self.probes.to_csv(self.history.units);
+                    r = solver::io::write_atomic(&probes, csv.as_bytes()).map(|()| probes.clone());
+                    wrote = format!("{wrote} and {}", probes.display());
+                }
                 self.set_notice(match r {
-                    Ok(()) => format!("wrote {}", path.display()),
-                    Err(e) => format!("cannot write {}: {e}", path.display()),
+                    Ok(_) => format!("wrote {wrote}"),
+                    Err(e) => format!("cannot write {wrote}: {e}"),
                 });
             }
             (Purpose::Vtk, Picked::Path(path)) => self.driver.send(Command::ExportVtk(path)),
@@ -314,8 +341,16 @@ impl Explorer {
         });
         egui::Panel::bottom("timeline").resizable(false).show(ui, |ui| self.timeline_bar(ui));
         let shown = self.shown_frame().cloned();
+        if ui.input(|i| i.key_pressed(egui::Key::Escape)) && ctx.memory(|m| m.focused().is_none()) {
+            self.probes.clear();
+        }
         egui::CentralPanel::no_frame().show(ui, |ui| match (&shown, self.has_renderer) {
-            (Some(frame), true) => self.view.show(ui, frame),
+            (Some(frame), true) => {
+                let markers = self.probes.markers(frame, self.view.options.magnification);
+                if let Some(part) = self.view.show(ui, frame, &markers) {
+                    self.probes.select(part, frame);
+                }
+            }
             (_, false) => {
                 ui.centered_and_justified(|ui| ui.label("The 3D view needs the wgpu renderer."));
             }
@@ -323,6 +358,9 @@ impl Explorer {
                 ui.centered_and_justified(|ui| ui.label("Starting the solver..."));
             }
         });
+        if let Some(frame) = &shown {
+            self.probe_window(&ctx, frame);
+        }
         #[cfg(target_arch = "wasm32")]
         if let (Some(f), Some(st)) = (&self.frame, &self.status) {
             crate::web::page::set_status(&format!(
@@ -384,7 +422,12 @@ impl Explorer {
                         self.screenshot(ui.ctx(), ShotTarget::Download("spgcrack.png"), None);
                     }
                     if ui.button("Export CSV").clicked() {
-                        let r = crate::web::page::download("history.csv", self.history.to_csv().as_bytes(), "text/csv");
+                        let mut r =
+                            crate::web::page::download("history.csv", self.history.to_csv().as_bytes(), "text/csv");
+                        if r.is_ok() && !self.probes.pinned.is_empty() {
+                            let csv = self.probes.to_csv(self.history.units);
+                            r = crate::web::page::download("history_probes.csv", csv.as_bytes(), "text/csv");
+                        }
                         self.set_notice(r.map_or_else(|e| e, |()| "downloaded history.csv".into()));
                     }
                     let save = egui::Button::new("Save checkpoint").shortcut_text(ui.ctx().format_shortcut(&save_key));

@@ -273,7 +273,11 @@ impl Explorer {
             }
         });
         ui.label(
-            RichText::new("Drag: orbit · shift/right drag: pan · scroll: zoom · double-click: reset").small().weak(),
+            RichText::new(
+                "Drag: orbit · shift/right drag: pan · scroll: zoom · double-click: reset · click: probe · Esc: clear",
+            )
+            .small()
+            .weak(),
         );
     }
 }

@@ -9,7 +9,7 @@ use egui::{Color32, RichText};
 use egui_plot::{AxisHints, Line, Plot};
 
 /// The colours of a plot's series, in order (Tableau 10's first four, light enough for the dark theme).
-const SERIES: [Color32; 4] = [
+pub const SERIES: [Color32; 4] = [
     Color32::from_rgb(78, 148, 222),
     Color32::from_rgb(240, 140, 50),
     Color32::from_rgb(90, 190, 90),

@@ -1,7 +1,7 @@
 //! The 3D view in the window: camera interaction, the paint callback that draws
 //! the scene with [`SceneRenderer`], and the colorbar legend on top.
 
-use crate::render::{Camera, Scene, SceneRenderer, ViewOptions, ViewPreset};
+use crate::render::{Camera, Part, Scene, SceneRenderer, ViewOptions, ViewPreset};
 use egui::{Color32, Rect, Sense, Stroke, pos2, vec2};
 use solver::Frame;
 use std::sync::Arc;
@@ -16,6 +16,8 @@ pub struct View3d {
     generation: u64,
     built_for: Option<(usize, u64, f64, ViewOptions)>,
     aspect: f32,
+    /// Where the view was last drawn (points).
+    rect: Rect,
 }
 
 impl Default for View3d {
@@ -27,6 +29,7 @@ impl Default for View3d {
             generation: 0,
             built_for: None,
             aspect: 1.5,
+            rect: Rect::NOTHING,
         }
     }
 }
@@ -101,15 +104,34 @@ impl View3d {
         self.camera = Some(cam);
     }
 
-    /// Shows the view of `frame` filling `ui`'s remaining space.
-    pub fn show(&mut self, ui: &mut egui::Ui, frame: &Frame) {
+    /// Where the view was last drawn (points).
+    pub fn rect(&self) -> Rect {
+        self.rect
+    }
+
+    /// Where the point `x` (the scenario's length unit, as drawn: magnified)
+    /// shows on the screen (points), if in front of the eye.
+    pub fn project(&self, x: [f32; 3]) -> Option<egui::Pos2> {
+        let camera = self.camera?;
+        let c = camera.view_projection(self.aspect) * glam::Vec3::from(x).extend(1.0);
+        (c.w > 0.0).then(|| {
+            let (nx, ny) = (c.x / c.w, c.y / c.w);
+            self.rect.min + vec2((nx + 1.0) * 0.5 * self.rect.width(), (1.0 - ny) * 0.5 * self.rect.height())
+        })
+    }
+
+    /// Shows the view of `frame` filling `ui`'s remaining space, with a ring at
+    /// each of `markers` (positions as drawn, and colours). Returns what a
+    /// click picked, if anything was clicked.
+    pub fn show(&mut self, ui: &mut egui::Ui, frame: &Frame, markers: &[([f32; 3], Color32)]) -> Option<Part> {
         let rect = ui.available_rect_before_wrap();
         let response = ui.allocate_rect(rect, Sense::click_and_drag());
+        self.rect = rect;
         self.aspect = rect.width().max(1.0) / rect.height().max(1.0);
         if self.camera.is_none() || response.double_clicked() {
             self.reset(frame, ViewPreset::Iso);
         }
-        let Some(camera) = self.camera.as_mut() else { return };
+        let camera = self.camera.as_mut()?;
         let h = rect.height().max(1.0);
         let d = response.drag_delta() / h;
         let pan = response.dragged_by(egui::PointerButton::Secondary)
@@ -141,6 +163,17 @@ impl View3d {
             ViewCallback { scene: Arc::clone(&self.scene), generation: self.generation, camera, size },
         ));
         self.legend(ui, rect, frame);
+        let painter = ui.painter_at(rect);
+        for (x, colour) in markers {
+            if let Some(p) = self.project(*x) {
+                painter.circle_stroke(p, 7.0, Stroke::new(2.5, Color32::BLACK));
+                painter.circle_stroke(p, 7.0, Stroke::new(1.5, *colour));
+                painter.circle_filled(p, 1.5, *colour);
+            }
+        }
+        let click = response.clicked().then(|| response.interact_pointer_pos()).flatten()?;
+        let picker = crate::render::pick::Picker::new(&self.scene, &camera, [rect.width(), rect.height()]);
+        picker.pick([click.x - rect.min.x, click.y - rect.min.y])
     }
 
     fn legend(&self, ui: &egui::Ui, view: Rect, frame: &Frame) {
