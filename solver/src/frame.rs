@@ -187,12 +187,12 @@ impl FrameBuilder {
         }
         let ne = sim.model.mesh.elements.len();
         let mut particles = FrameParticles::default();
+        particles.damage = sim.particle_damages().into_iter().map(|d| d as f32).collect();
         let mut element_stress: Vec<[f32; 6]> = (0..ne).map(|e| sim.element_stress(e).map(|c| c as f32)).collect();
         for p in &st.patches {
             let size = crate::math::cbrt(sim.model.element_volume(p.element as usize));
             let n = sim.model.particles_per_axis.max(1) as f64;
             let radius = (0.35 * size / n) as f32;
-            let reach = sim.params.crack.nonlocal_radius * size;
             let mut mean = [0.0f64; 6];
             for i in 0..p.particle_count() {
                 let node = p.particle_node(i) as usize;
@@ -202,7 +202,6 @@ impl FrameBuilder {
                 particles.velocity.push(f32x3(st.v[node]));
                 particles.plastic_strain.push(p.particle_plastic_strain(i) as f32);
                 particles.stress.push(stress.map(|c| c as f32));
-                particles.damage.push(crate::crack::damage::nonlocal(p, reach, p.particle_x0(i)).damage as f32);
                 particles.element.push(p.element);
                 particles.radius.push(radius);
                 for c in 0..6 {

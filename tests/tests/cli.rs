@@ -43,6 +43,13 @@ fn headless_run_writes_history_summary_and_vtk() {
             assert!(vtu.contains(&format!("Name=\"{}\"", field.name())), "{f} has {}", field.name());
         }
     }
+    // The particles carry the particle fields (none here, but the arrays are named).
+    for f in files.iter().filter(|f| f.starts_with("particles_")) {
+        let vtu = std::fs::read_to_string(out.join(f)).expect("vtu");
+        for name in ["plastic_strain", "von_mises", "pressure", "max_principal", "damage", "group"] {
+            assert!(vtu.contains(&format!("Name=\"{name}\"")), "{f} has {name}");
+        }
+    }
     for f in ["cracks_reference.obj", "cracks_deformed.obj", "cracks_reference.vtu", "cracks_deformed.vtu"] {
         assert!(out.join(f).is_file(), "{f} is written");
     }

@@ -79,6 +79,8 @@ fn a_recording_holds_every_frame_and_the_history_s_forces() {
         "/plots/counts/enriched",
         "/plots/counts/particles",
         "/plots/counts/crack_triangles",
+        "/plots/crack/area",
+        "/plots/crack/tip_speed",
         "/plots/reaction_force/bottom",
         "/plots/reaction_force/top",
     ] {
@@ -86,7 +88,7 @@ fn a_recording_holds_every_frame_and_the_history_s_forces() {
         // One row per frame, plus the static series style where there is one.
         assert!(n == frames || n == frames + 1, "{e}: {n} rows for {frames} frames; entities: {rows:?}");
     }
-    assert!(rows.get("/body/surface").copied().unwrap_or(0) >= frames, "{rows:?}");
+    assert_eq!(rows.get("/body/surface").copied(), Some(frames), "one row per frame: {rows:?}");
     assert!(rows.contains_key("/scenario") && rows.contains_key("/info"));
     assert!(rows.keys().any(|k| k.starts_with("/cracks/")), "a crack is logged: {rows:?}");
 
@@ -101,6 +103,24 @@ fn a_recording_holds_every_frame_and_the_history_s_forces() {
             let scale = row[c].abs().max(1.0);
             assert!((row[c] - value).abs() <= 1e-12 * scale, "{set} at t = {time}: {value} vs {}", row[c]);
         }
+    }
+    // Every field of the views, per vertex and per particle, under its name.
+    for entity in ["/body/surface", "/body/particles"] {
+        let names: std::collections::BTreeSet<String> = chunks
+            .iter()
+            .filter(|c| c.entity_path().to_string() == entity)
+            .flat_map(|c| c.components_identifiers().map(|i| i.to_string()).collect::<Vec<_>>())
+            .collect();
+        for f in solver::Field::ALL {
+            assert!(names.contains(f.name()), "{entity} has {}: {names:?}", f.name());
+        }
+    }
+    // The crack series are the history's.
+    for (entity, column) in [("/plots/crack/area", "crack_area"), ("/plots/crack/tip_speed", "tip_speed")] {
+        let c = header.iter().position(|h| h == column).expect("column");
+        let logged = series(&chunks, entity);
+        assert_eq!(logged.iter().map(|p| p.1).collect::<Vec<_>>(), history.iter().map(|r| r[c]).collect::<Vec<_>>());
+        assert!(logged.last().is_some_and(|p| p.1 > 0.0), "{entity}: the crack has grown by 31 ms");
     }
     let counts = series(&chunks, "/plots/counts/enriched");
     let enriched = header.iter().position(|h| h == "enriched_elements").expect("column");

@@ -4,17 +4,18 @@
 //!
 //! Entities: `scenario` and `info` (static text), `body/surface` (deformed boundary
 //! mesh over the mesh nodes, vertex colours from the plastic-strain colormap and
-//! the node strains as an `plastic_strain` scalar field; triangle indices logged
-//! only when the visible surface changes), `body/particles`, `cracks/<id>` (both
-//! faces), `plots/reaction_force/<set>`, `plots/energy/{kinetic,internal,external}`,
-//! `plots/counts/{enriched,particles,crack_triangles}`. Timelines: `sim_time`
-//! (seconds) and `step`.
+//! every [`Field`] per vertex as a scalar component under its name, `von_mises`
+//! etc.; triangle indices logged only when the visible surface changes),
+//! `body/particles` (the same fields per particle), `cracks/<id>` (both faces),
+//! `plots/reaction_force/<set>`, `plots/energy/{kinetic,internal,external}`,
+//! `plots/counts/{enriched,particles,crack_triangles}`, `plots/crack/{area,tip_speed}`.
+//! Timelines: `sim_time` (seconds) and `step`.
 
 pub use crate::outputs::recording_args::RerunArgs;
 use crate::render::scene::{CRACK_COLOUR, QUAD_TRIANGLES, crack_face_positions, particle_positions, visible_quads};
 use crate::render::{Colormap, ViewOptions};
-use solver::Frame;
 use solver::scenario::LoadedScenario;
+use solver::{Field, Frame};
 use std::path::{Path, PathBuf};
 
 /// Application id of the recordings.
@@ -106,6 +107,10 @@ impl Recorder {
         {
             rec.log_static(format!("plots/counts/{e}"), &rerun::SeriesLines::new().with_names([n]))?;
         }
+        let area = format!("crack area ({})", units.area.symbol);
+        rec.log_static("plots/crack/area", &rerun::SeriesLines::new().with_names([area]))?;
+        let speed = format!("largest tip speed ({})", units.velocity.symbol);
+        rec.log_static("plots/crack/tip_speed", &rerun::SeriesLines::new().with_names([speed]))?;
         Ok(())
     }
 
@@ -120,51 +125,66 @@ impl Recorder {
         let (lo, hi) = options.colour_range(frame);
         let map = |eps: f32| colour(Colormap::Viridis.sample((eps - lo) / (hi - lo)));
 
-        // The surface over the mesh nodes: node strain = mean of its visible quads' elements.
+        // The surface over the mesh nodes; an element field at a node is the
+        // mean over the visible quads there, a nodal one the node's own.
         let nn = topo.nodes.len();
-        let mut sum = vec![0.0f32; nn];
         let mut count = vec![0u32; nn];
         let mut indices = Vec::new();
-        for (q, e) in visible_quads(frame) {
+        for (q, _) in visible_quads(frame) {
             for &n in q {
-                sum[n as usize] += frame.element_strain[e as usize];
                 count[n as usize] += 1;
             }
             for t in QUAD_TRIANGLES {
                 indices.push(rerun::datatypes::UVec3D::new(q[t[0]], q[t[1]], q[t[2]]));
             }
         }
-        let strain: Vec<f64> =
-            sum.iter().zip(&count).map(|(s, &c)| if c > 0 { (*s / c as f32) as f64 } else { 0.0 }).collect();
+        let node_field = |field: Field| -> Vec<f64> {
+            let magnitude = |v: &[f32; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() as f64;
+            match field {
+                Field::Displacement => frame.displacement.iter().map(magnitude).collect(),
+                Field::Velocity => frame.velocity.iter().map(magnitude).collect(),
+                f => {
+                    let mut sum = vec![0.0f64; nn];
+                    for (q, e) in visible_quads(frame) {
+                        for &n in q {
+                            sum[n as usize] += frame.element_value(f, e as usize) as f64;
+                        }
+                    }
+                    sum.iter().zip(&count).map(|(s, &c)| if c > 0 { s / c as f64 } else { 0.0 }).collect()
+                }
+            }
+        };
+        let fields: Vec<(Field, Vec<f64>)> = Field::ALL.iter().map(|&f| (f, node_field(f))).collect();
+        let strain = &fields[0].1;
         let positions: Vec<[f32; 3]> =
             topo.nodes.iter().zip(&frame.displacement).map(|(x, u)| [x[0] + u[0], x[1] + u[1], x[2] + u[2]]).collect();
         let colours: Vec<rerun::Color> = strain.iter().map(|&e| map(e as f32)).collect();
-        if self.surface_key.as_deref() != Some(&frame.enriched[..]) {
-            rec.log(
-                "body/surface",
-                &rerun::Mesh3D::new(positions).with_triangle_indices(indices).with_vertex_colors(colours),
-            )?;
-            self.surface_key = Some(frame.enriched.clone());
-        } else {
-            rec.log(
-                "body/surface",
-                &rerun::Mesh3D::update_fields().with_vertex_positions(positions).with_vertex_colors(colours),
-            )?;
+        // Every field of the views, per vertex, under its name (as in the VTK files).
+        let mut values = rerun::AnyValues::default();
+        for (f, v) in &fields {
+            values = values.with_component::<rerun::components::Scalar>(f.name(), v.clone());
         }
-        rec.log(
-            "body/surface",
-            &rerun::AnyValues::default().with_component::<rerun::components::Scalar>("plastic_strain", strain),
-        )?;
+        let mesh = if self.surface_key.as_deref() != Some(&frame.enriched[..]) {
+            self.surface_key = Some(frame.enriched.clone());
+            rerun::Mesh3D::new(positions).with_triangle_indices(indices).with_vertex_colors(colours)
+        } else {
+            rerun::Mesh3D::update_fields().with_vertex_positions(positions).with_vertex_colors(colours)
+        };
+        rec.log("body/surface", &[&mesh as &dyn rerun::AsComponents, &values])?;
 
         let p = &frame.particles;
-        rec.log(
-            "body/particles",
-            &rerun::Points3D::new(particle_positions(frame, 1.0))
-                .with_radii(p.radius.iter().copied())
-                .with_colors(p.plastic_strain.iter().map(|&e| map(e)))
-                // Rerun's class ids are u16: element numbers past 65535 wrap.
-                .with_class_ids(p.element.iter().map(|&e| e as u16)),
-        )?;
+        let points = rerun::Points3D::new(particle_positions(frame, 1.0))
+            .with_radii(p.radius.iter().copied())
+            .with_colors(p.plastic_strain.iter().map(|&e| map(e)))
+            // Rerun's class ids are u16: element numbers past 65535 wrap.
+            .with_class_ids(p.element.iter().map(|&e| e as u16));
+        let mut values = rerun::AnyValues::default();
+        for f in Field::ALL {
+            let v: Vec<f64> = (0..p.reference.len()).map(|i| frame.particle_value(f, i) as f64).collect();
+            values = values.with_component::<rerun::components::Scalar>(f.name(), v);
+        }
+        // One row per frame: the points and their fields together.
+        rec.log("body/particles", &[&points as &dyn rerun::AsComponents, &values])?;
         for c in &frame.cracks {
             rec.log(
                 format!("cracks/{}", c.id),
@@ -185,6 +205,8 @@ impl Recorder {
         rec.log("plots/counts/enriched", &rerun::Scalars::single(frame.enriched_elements() as f64))?;
         rec.log("plots/counts/particles", &rerun::Scalars::single(p.reference.len() as f64))?;
         rec.log("plots/counts/crack_triangles", &rerun::Scalars::single(frame.crack_triangles() as f64))?;
+        rec.log("plots/crack/area", &rerun::Scalars::single(h("crack_area")))?;
+        rec.log("plots/crack/tip_speed", &rerun::Scalars::single(h("tip_speed")))?;
         Ok(())
     }
 

@@ -50,13 +50,14 @@ impl VtkFrames {
         self.written_step = Some(sim.state.step);
         let frame = self.pvd_len() / 3;
         self.pvd.add(sim.state.time, 0, &name)?;
-        // Part 1: the SPG particles, with plastic strain, stress measures and group (element) id.
+        // Part 1: the SPG particles, with plastic strain, stress measures, damage and group (element) id.
         let parts = sim.particles();
         let pos: Vec<[f64; 3]> = parts.iter().map(|p| p.0).collect();
         let eps: Vec<f64> = parts.iter().map(|p| p.1).collect();
         let group: Vec<f64> = parts.iter().map(|p| p.2 as f64).collect();
         let m: Vec<[f64; 3]> = sim.particle_stresses().iter().map(measures).collect();
         let [vm, pr, smax] = [0, 1, 2].map(|k| m.iter().map(|v| v[k]).collect::<Vec<f64>>());
+        let damage = sim.particle_damages();
         let pname = format!("particles_{frame:05}.vtu");
         write_vtu(
             &self.dir.join(&pname),
@@ -68,6 +69,7 @@ impl VtkFrames {
                 Field { name: "von_mises", components: 1, values: &vm },
                 Field { name: "pressure", components: 1, values: &pr },
                 Field { name: "max_principal", components: 1, values: &smax },
+                Field { name: "damage", components: 1, values: &damage },
                 Field { name: "group", components: 1, values: &group },
             ],
             &[],

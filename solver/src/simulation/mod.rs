@@ -263,6 +263,21 @@ impl Simulation {
         out
     }
 
+    /// Non-local damage (-) about every particle, the crack criterion's measure
+    /// (METHOD.md Eq. 32, over the crack's non-local radius), in the order of
+    /// [`Self::particles`].
+    pub fn particle_damages(&self) -> Vec<f64> {
+        let mut out = Vec::with_capacity(self.particle_count());
+        for p in &self.state.patches {
+            let reach =
+                self.params.crack.nonlocal_radius * crate::math::cbrt(self.model.element_volume(p.element as usize));
+            out.extend(
+                (0..p.particle_count()).map(|i| crate::crack::damage::nonlocal(p, reach, p.particle_x0(i)).damage),
+            );
+        }
+        out
+    }
+
     /// Element damage (Eq. 28 for a hexahedron; the particles' mean once enriched).
     pub fn element_damage(&self, e: usize) -> f64 {
         match self.state.patch_of[e] {
