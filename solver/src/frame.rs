@@ -186,8 +186,10 @@ impl FrameBuilder {
             self.stencil_version = Some(st.structure_version);
         }
         let ne = sim.model.mesh.elements.len();
-        let mut particles = FrameParticles::default();
-        particles.damage = sim.particle_damages().into_iter().map(|d| d as f32).collect();
+        let mut particles = FrameParticles {
+            damage: sim.particle_damages().into_iter().map(|d| d as f32).collect(),
+            ..FrameParticles::default()
+        };
         let mut element_stress: Vec<[f32; 6]> = (0..ne).map(|e| sim.element_stress(e).map(|c| c as f32)).collect();
         for p in &st.patches {
             let size = crate::math::cbrt(sim.model.element_volume(p.element as usize));
