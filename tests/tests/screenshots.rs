@@ -262,3 +262,47 @@ fn a_section_of_the_bars_at_the_joint_shows_the_field_inside_and_the_crack_throu
     assert!(differing > 5000, "the section changes {differing} pixels");
     egui_kittest::image_snapshot_options(&cut_img, "bars_section_z0.25", &options());
 }
+
+#[test]
+fn export_gif_writes_the_kept_frames_as_an_animation() {
+    // Frames of the plate every 5 ms to 30 ms, as the explorer's timeline keeps them.
+    let loaded = solver::scenario::load("notched_plate", &[]).expect("built-in");
+    let mut sim = Simulation::new(&loaded, Some(2)).expect("builds");
+    let mut frames = Vec::new();
+    for i in 0..=6 {
+        sim.advance_to(i as f64 * 5e-3, |_| {}).expect("runs");
+        frames.push(std::sync::Arc::new(Frame::capture(&sim)));
+    }
+    let (lo, hi) = frames[0].bounds();
+    let camera = Camera::fit(lo, hi, ViewPreset::Front, 1.5);
+    let path = std::env::temp_dir().join(format!("spgcrack-export-{}.gif", std::process::id()));
+    let mut seen = Vec::new();
+    let options = ViewOptions::default().with_field(Field::VonMises);
+    let n = spgcrack::explorer::gif_export::export_gif(&frames, &camera, &options, [240, 160], &path, |d, t| {
+        seen.push((d, t))
+    })
+    .expect("exports");
+    assert_eq!(n, 7);
+    assert_eq!(seen.first(), Some(&(0, 7)));
+    assert_eq!(seen.last(), Some(&(7, 7)));
+    // It decodes, with the gif crate, to seven pictures of the size asked.
+    let mut decode = gif::DecodeOptions::new();
+    decode.set_color_output(gif::ColorOutput::RGBA);
+    let mut decoder = decode.read_info(std::fs::File::open(&path).expect("written")).expect("a gif");
+    assert_eq!((decoder.width(), decoder.height()), (240, 160));
+    let mut pictures = Vec::new();
+    while let Some(f) = decoder.read_next_frame().expect("a picture") {
+        assert_eq!((f.width, f.height, f.delay), (240, 160, 10));
+        pictures.push(f.buffer.to_vec());
+    }
+    assert_eq!(pictures.len(), 7);
+    // One colour range for the whole movie (the last frame's): the unloaded
+    // plate at t = 0 is the map's bottom colour throughout, the loaded one is not.
+    let differing = pictures[0].chunks(4).zip(pictures[6].chunks(4)).filter(|(a, b)| a != b).count();
+    assert!(differing > 2000, "{differing} pixels changed from 0 to 30 ms");
+    let _ = std::fs::remove_file(&path);
+    assert!(
+        spgcrack::explorer::gif_export::export_gif(&[], &camera, &options, [240, 160], &path, |_, _| {})
+            .is_err_and(|e| e.contains("no frames"))
+    );
+}

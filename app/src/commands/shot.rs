@@ -195,7 +195,7 @@ pub fn shot(args: &ShotArgs) -> anyhow::Result<()> {
     }
     // One camera for every picture of an animation: the first one's, so the body moves in a still frame.
     let mut camera = None;
-    let mut gif = args.gif.as_ref().map(|_| GifFrames::new(w as u16, h as u16));
+    let mut gif = args.gif.as_ref().map(|_| crate::render::gif::GifFrames::new(w as u16, h as u16));
     let mut frame = None;
     for (i, &t) in times.iter().enumerate() {
         sim.advance_to(t, |s| progress.update(s.state.time, s.state.step))
@@ -239,32 +239,4 @@ pub fn shot(args: &ShotArgs) -> anyhow::Result<()> {
         );
     }
     Ok(())
-}
-
-/// An animated GIF being encoded in memory (the `gif` crate; colours
-/// quantised per picture), looping, 10 pictures per second.
-struct GifFrames {
-    encoder: gif::Encoder<Vec<u8>>,
-    size: (u16, u16),
-}
-
-impl GifFrames {
-    fn new(w: u16, h: u16) -> Self {
-        // A Vec never fails to take the header.
-        let mut encoder = gif::Encoder::new(Vec::new(), w, h, &[]).expect("GIF header into memory");
-        let _ = encoder.set_repeat(gif::Repeat::Infinite);
-        GifFrames { encoder, size: (w, h) }
-    }
-
-    /// Appends a picture of `rgba` (changed in place by the quantiser).
-    fn push(&mut self, rgba: &mut [u8]) -> Result<(), gif::EncodingError> {
-        let mut frame = gif::Frame::from_rgba_speed(self.size.0, self.size.1, rgba, 10);
-        frame.delay = 10;
-        self.encoder.write_frame(&frame)
-    }
-
-    /// The file's bytes.
-    fn finish(self) -> std::io::Result<Vec<u8>> {
-        self.encoder.into_inner()
-    }
 }

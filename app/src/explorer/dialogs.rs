@@ -18,6 +18,8 @@ pub enum Purpose {
     Vtk,
     /// Save a checkpoint of the current state (for `spgcrack resume`).
     Checkpoint,
+    /// Save the frames shown so far as an animated GIF.
+    Gif,
 }
 
 /// The user's choice.
@@ -67,6 +69,7 @@ impl Pending {
                     Purpose::Checkpoint => {
                         d.add_filter("Checkpoint", &["ckpt"]).set_file_name("spgcrack.ckpt").save_file()
                     }
+                    Purpose::Gif => d.add_filter("GIF", &["gif"]).set_file_name("spgcrack.gif").save_file(),
                 };
                 let _ = tx.send(path.map(Picked::Path));
             }

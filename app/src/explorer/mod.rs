@@ -7,6 +7,8 @@ mod dialogs;
 mod driver;
 mod format;
 mod fps;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod gif_export;
 mod history;
 #[cfg(not(target_arch = "wasm32"))]
 mod native;
@@ -87,6 +89,8 @@ pub struct Explorer {
     pending_open: Option<(Box<PanelState>, u64)>,
     /// The probe clicked and the pinned ones.
     pub probes: probe::Probes,
+    /// Whether a GIF export runs.
+    gif_busy: Arc<std::sync::atomic::AtomicBool>,
 }
 
 impl Explorer {
@@ -125,6 +129,7 @@ impl Explorer {
             base_overrides: Vec::new(),
             pending_open: None,
             probes: probe::Probes::default(),
+            gif_busy: Arc::default(),
         })
     }
 
@@ -316,7 +321,46 @@ impl Explorer {
             }
             (Purpose::Vtk, Picked::Path(path)) => self.driver.send(Command::ExportVtk(path)),
             (Purpose::Checkpoint, Picked::Path(path)) => self.driver.send(Command::SaveCheckpoint(path)),
+            #[cfg(not(target_arch = "wasm32"))]
+            (Purpose::Gif, Picked::Path(path)) => self.export_gif(path),
+            #[cfg(target_arch = "wasm32")]
+            (Purpose::Gif, Picked::Path(_)) => {}
             (_, Picked::File { .. }) => {}
+        }
+    }
+
+    /// Starts writing the frames shown so far to `path` as a GIF, on a thread
+    /// of its own; the top bar follows it.
+    #[cfg(not(target_arch = "wasm32"))]
+    fn export_gif(&mut self, path: std::path::PathBuf) {
+        let until = self.shown_frame().map_or(f64::INFINITY, |f| f.time);
+        let frames: Vec<Arc<Frame>> =
+            self.history.viewed_branch().frames.iter().filter(|f| f.time <= until).cloned().collect();
+        let Some(camera) = self.view.camera else { return self.set_notice("nothing shown yet".into()) };
+        let options = self.view.options;
+        // The view's shape, 800 pixels wide.
+        let r = self.view.rect();
+        let size = [800, ((800.0 * r.height() / r.width().max(1.0)).round() as u32).clamp(16, 2000)];
+        let (notice, busy) = (Arc::clone(&self.notice), Arc::clone(&self.gif_busy));
+        let say = move |text: String| {
+            if let Ok(mut n) = notice.lock() {
+                *n = Some(text);
+            }
+        };
+        busy.store(true, std::sync::atomic::Ordering::Relaxed);
+        let spawned = std::thread::Builder::new().name("spgcrack-gif".into()).spawn(move || {
+            let result = gif_export::export_gif(&frames, &camera, &options, size, &path, |done, total| {
+                say(format!("writing {}: picture {done} of {total}", path.display()));
+            });
+            say(match result {
+                Ok(n) => format!("wrote {} ({n} pictures)", path.display()),
+                Err(e) => format!("GIF not written: {e}"),
+            });
+            busy.store(false, std::sync::atomic::Ordering::Relaxed);
+        });
+        if spawned.is_err() {
+            self.gif_busy.store(false, std::sync::atomic::Ordering::Relaxed);
+            self.set_notice("cannot start the GIF export".into());
         }
     }
 
@@ -379,6 +423,9 @@ impl Explorer {
             // Between solver updates the view still turns smoothly under the mouse
             // (input repaints at once); this keeps the clock and plots ticking.
             ctx.request_repaint_after(std::time::Duration::from_millis(33));
+        } else if self.gif_busy.load(std::sync::atomic::Ordering::Relaxed) {
+            // The export's progress in the top bar.
+            ctx.request_repaint_after(std::time::Duration::from_millis(100));
         }
     }
 
@@ -409,6 +456,14 @@ impl Explorer {
                     }
                     if ui.add_enabled(idle, egui::Button::new("Export VTK...")).clicked() {
                         self.dialog = Some(Pending::open(Purpose::Vtk));
+                    }
+                    let busy = self.gif_busy.load(std::sync::atomic::Ordering::Relaxed);
+                    if ui
+                        .add_enabled(idle && !busy, egui::Button::new("Export GIF..."))
+                        .on_hover_text("The frames shown so far, up to the time shown, as an animated GIF")
+                        .clicked()
+                    {
+                        self.dialog = Some(Pending::open(Purpose::Gif));
                     }
                     let save =
                         egui::Button::new("Save checkpoint...").shortcut_text(ui.ctx().format_shortcut(&save_key));

@@ -48,7 +48,9 @@ pub fn show(
     height: f32,
     cursor: Option<f64>,
 ) {
-    let width = (ui.available_width() - 3.0 * 8.0) / 4.0;
+    // Four plots and the three gaps between them fill the width.
+    let gap = ui.spacing().item_spacing.x;
+    let width = ((ui.available_width() - 3.0 * gap) / 4.0 - 1.0).max(60.0);
     let columns: Vec<&str> = reactions.iter().map(|(_, c)| c.as_str()).collect();
     let units = history.units.table();
     // Each curve, then the parent's after a branch (faded, all under one
@@ -173,7 +175,7 @@ fn plot(
         ui.set_width(size[0]);
         // The title, then each series' name in its colour (a legend that
         // covers no curve); a branch's parent is the grey one.
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             ui.label(format!("{title} ({unit})"));
             if lines.len() > 1 {
                 for (k, (name, _, _)) in lines.iter().filter(|l| !l.2).enumerate() {

@@ -4,6 +4,8 @@
 
 pub mod camera;
 pub mod colormap;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod gif;
 pub mod gpu;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod offscreen;
