@@ -104,7 +104,7 @@ fn every_field_of_the_plate_at_40_ms() {
         if field.diverging() {
             // Pressure and the largest principal stress: the map is centred on 0.
             assert_eq!(a, -b, "{}: a range symmetric about 0", field.name());
-            assert_eq!(view.colour(&frame, 0.0), spgcrack::render::Colormap::CoolWarm.sample(0.5));
+            assert_eq!(view.colour((a, b), 0.0), spgcrack::render::Colormap::CoolWarm.sample(0.5));
             assert!(b > 0.0);
         }
         let rgba = gpu.render(&Scene::build(&frame, &view), &camera, SIZE).expect("renders");
@@ -247,6 +247,7 @@ fn a_section_of_the_bars_at_the_joint_shows_the_field_inside_and_the_crack_throu
     assert!(cut_interior > 200, "the cut face shows the inside: {cut_interior} samples");
     assert!(cut_crack > 0, "the crack shows through the section");
     // The interior faces are coloured by their own von Mises stress.
+    let range = cut.colour_range(&frame);
     let interior_colours = cut_scene
         .triangle_part
         .iter()
@@ -254,7 +255,7 @@ fn a_section_of_the_bars_at_the_joint_shows_the_field_inside_and_the_crack_throu
         .filter(|(_, p)| matches!(p, spgcrack::render::Part::Element(e) if !on_surface.contains(e)))
         .all(|(t, p)| {
             let spgcrack::render::Part::Element(e) = p else { return false };
-            let c = cut.colour(&frame, frame.element_value(Field::VonMises, *e as usize));
+            let c = cut.colour(range, frame.element_value(Field::VonMises, *e as usize));
             cut_scene.triangles[3 * t].colour[..3] == c
         });
     assert!(interior_colours);

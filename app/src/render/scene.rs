@@ -117,12 +117,13 @@ impl ViewOptions {
         (lo, if hi > lo { hi } else { lo + 1e-3 })
     }
 
-    /// The colour of value `v` of the field.
-    pub fn colour(&self, frame: &Frame, v: f32) -> [u8; 3] {
+    /// The colour of value `v` of the field over `range` (from
+    /// [`Self::colour_range`], which reads the whole frame: find it once).
+    pub fn colour(&self, range: (f32, f32), v: f32) -> [u8; 3] {
         if self.field == Field::Kind {
             return KIND_COLOURS[(v.round() as usize).min(2)];
         }
-        let (lo, hi) = self.colour_range(frame);
+        let (lo, hi) = range;
         self.colormap.sample((v - lo) / (hi - lo))
     }
 }
@@ -264,10 +265,11 @@ impl Scene {
         self.triangle_part.clear();
         self.point_particle.clear();
         let topo = &frame.topology;
+        let range = opt.colour_range(frame);
         match opt.clip {
             None => {
                 for (q, e) in visible_quads(frame) {
-                    self.quad(frame, opt, q, e);
+                    self.quad(frame, opt, range, q, e);
                 }
             }
             Some(clip) => {
@@ -280,7 +282,7 @@ impl Scene {
                     for (f, face) in solver::element::HEX_FACES.iter().enumerate() {
                         let n = topo.face_neighbors[e][f];
                         if n == u32::MAX || !kept(n) {
-                            self.quad(frame, opt, &face.map(|a| conn[a]), e as u32);
+                            self.quad(frame, opt, range, &face.map(|a| conn[a]), e as u32);
                         }
                     }
                 }
@@ -295,7 +297,7 @@ impl Scene {
                     continue;
                 }
                 let c = match opt.particle_colour {
-                    ParticleColour::Field => rgba(opt.colour(frame, frame.particle_value(opt.field, i))),
+                    ParticleColour::Field => rgba(opt.colour(range, frame.particle_value(opt.field, i))),
                     ParticleColour::Group => rgba(group_colour(pt.element[i])),
                 };
                 self.points.push(PointInstance { centre, radius: pt.radius[i], colour: c });
@@ -325,12 +327,12 @@ impl Scene {
         }
     }
 
-    /// Adds the quad `q` (node indices) of element `e`, coloured by the field.
-    fn quad(&mut self, frame: &Frame, opt: &ViewOptions, q: &[u32; 4], e: u32) {
+    /// Adds the quad `q` (node indices) of element `e`, coloured by the field over `range`.
+    fn quad(&mut self, frame: &Frame, opt: &ViewOptions, range: (f32, f32), q: &[u32; 4], e: u32) {
         let topo = &frame.topology;
         let s = opt.magnification;
         let p = q.map(|n| moved(topo.nodes[n as usize], frame.displacement[n as usize], s));
-        let c = rgba(opt.colour(frame, frame.quad_value(opt.field, q, e as usize)));
+        let c = rgba(opt.colour(range, frame.quad_value(opt.field, q, e as usize)));
         for tri in QUAD_TRIANGLES {
             let n = normal(p[tri[0]], p[tri[1]], p[tri[2]]);
             for k in tri {
