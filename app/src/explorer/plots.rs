@@ -138,7 +138,7 @@ pub fn tick_label(value: f64, step: f64) -> String {
 /// egui_plot's default steps go by powers of ten: the plate's reactions (up
 /// to 450 GN) over a plot 120 points tall had lines every 100 GN, 12 points
 /// apart, too close to label, and the next level, 1000 GN, left only 0 in view.
-fn one_two_five(input: egui_plot::GridInput, spacings: f64) -> [f64; 3] {
+pub(super) fn one_two_five(input: egui_plot::GridInput, spacings: f64) -> [f64; 3] {
     let least = spacings * input.base_step_size.abs();
     if !(least > 0.0 && least.is_finite()) {
         return [1.0, 10.0, 100.0];
@@ -150,7 +150,7 @@ fn one_two_five(input: egui_plot::GridInput, spacings: f64) -> [f64; 3] {
 
 /// An axis labelled `label`, its ticks by [`tick_label`], shown from
 /// `spacing` points apart (fully from 1.5 times that).
-fn axis<'a>(hints: AxisHints<'a>, label: &str, spacing: f32) -> AxisHints<'a> {
+pub(super) fn axis<'a>(hints: AxisHints<'a>, label: &str, spacing: f32) -> AxisHints<'a> {
     hints.label(label).formatter(|m, _| tick_label(m.value, m.step_size)).label_spacing(spacing..=1.5 * spacing)
 }
 

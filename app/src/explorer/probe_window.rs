@@ -1,7 +1,7 @@
 //! The probe window over the 3D view: what the clicked element or particle
 //! reads now, Pin and Clear, and the pinned probes' records plotted.
 
-use super::Explorer;
+use super::{Explorer, plots};
 use super::probe::{RECORDED, display};
 use egui::RichText;
 use egui_plot::{Line, Plot};
@@ -88,8 +88,10 @@ impl Explorer {
                 Plot::new("probe plot")
                     .height(120.0)
                     .width(240.0)
-                    .x_axis_label("time (ms)")
-                    .y_axis_label(unit)
+                    .custom_x_axes(vec![plots::axis(egui_plot::AxisHints::new_x(), "time (ms)", 40.0)])
+                    .custom_y_axes(vec![plots::axis(egui_plot::AxisHints::new_y(), unit, 14.0).min_thickness(44.0)])
+                    .x_grid_spacer(egui_plot::uniform_grid_spacer(|g| plots::one_two_five(g, 6.0)))
+                    .y_grid_spacer(egui_plot::uniform_grid_spacer(|g| plots::one_two_five(g, 2.5)))
                     .include_y(0.0)
                     .allow_scroll(false)
                     .show(ui, |plot| {

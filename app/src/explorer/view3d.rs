@@ -184,7 +184,11 @@ impl View3d {
         let font = egui::FontId::proportional(12.0);
         let ink = Color32::from_gray(20);
         let field = self.options.field;
-        let unit = field.unit(frame.topology.units);
+        // Stresses of an SI run in MPa, as the panel and the probe give them.
+        let (unit, scale) = match field.quantity() {
+            solver::field::Quantity::Stress => super::params::stress_display(frame.topology.units),
+            _ => (field.unit(frame.topology.units), 1.0),
+        };
         let title = if unit.is_empty() { field.label().to_string() } else { format!("{} ({unit})", field.label()) };
         // A light card behind the legend, so its text reads over any body colour.
         let card = Rect::from_min_max(bar.left_top() - vec2(64.0, 26.0), bar.right_bottom() + vec2(62.0, 10.0));
@@ -220,7 +224,7 @@ impl View3d {
             painter.text(
                 pos2(bar.right() + 4.0, y),
                 egui::Align2::LEFT_CENTER,
-                crate::explorer::format::three_digits((lo + t * (hi - lo)) as f64),
+                crate::explorer::format::three_digits((lo + t * (hi - lo)) as f64 * scale),
                 font.clone(),
                 ink,
             );
