@@ -4,6 +4,29 @@
 
 pub mod browser;
 
+/// The whole explorer under egui_kittest with the wgpu renderer (Mesa's
+/// lavapipe is enough), 1280 x 800 points, on `session` (made from `source`)
+/// stepped inline `steps` solver steps per UI frame. The explorer is built
+/// without AccessKit (eframe's `accesskit` feature is off to keep the build
+/// small), so kittest's check that every widget has an accessible name is off.
+pub fn explorer_harness(
+    source: spgcrack::session::Source,
+    session: spgcrack::session::Session,
+    steps: u32,
+) -> egui_kittest::Harness<'static, spgcrack::explorer::Explorer> {
+    use egui_kittest::wgpu::{WgpuTestRenderer, create_render_state, default_wgpu_setup};
+    use spgcrack::explorer::{Driver, Explorer};
+    let render_state = create_render_state(default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
+    let budget = spgcrack::session::Budget::Steps(steps);
+    let driver = Driver::Inline { session: Box::new(session), budget };
+    let explorer = Explorer::new(driver, source, Some(&render_state)).expect("explorer");
+    egui_kittest::Harness::<Explorer>::builder()
+        .with_accessibility_check(false)
+        .with_size([1280.0, 800.0])
+        .renderer(WgpuTestRenderer::from_render_state(render_state))
+        .build_ui_state(|ui, app: &mut Explorer| app.ui(ui), explorer)
+}
+
 use solver::Simulation;
 use solver::scenario::{LoadedScenario, from_text};
 

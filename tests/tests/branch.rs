@@ -104,8 +104,7 @@ fn the_timeline_stays_within_its_budget_and_spread_over_the_run() {
 #[test]
 fn the_explorer_scrubs_back_branches_and_switches_between_branches() {
     use egui_kittest::kittest::Queryable;
-    use egui_kittest::wgpu::{WgpuTestRenderer, create_render_state, default_wgpu_setup};
-    use spgcrack::explorer::{Driver, Explorer};
+    use spgcrack::explorer::Explorer;
 
     // A fixed folder: the status line shows the checkpoint's path, and the
     // snapshot below must not change with the process id.
@@ -116,14 +115,7 @@ fn the_explorer_scrubs_back_branches_and_switches_between_branches() {
     let mut session = Session::new(&source, &[], Some(2)).expect("plate");
     session.set_timeline(Some(0.01), 512 << 20);
     session.apply(Command::Run);
-    let render_state = create_render_state(default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
-    let driver = Driver::Inline { session: Box::new(session), budget: Budget::Steps(40) };
-    let explorer = Explorer::new(driver, source, Some(&render_state)).expect("explorer");
-    let mut harness = egui_kittest::Harness::<Explorer>::builder()
-        .with_accessibility_check(false)
-        .with_size([1280.0, 800.0])
-        .renderer(WgpuTestRenderer::from_render_state(render_state))
-        .build_ui_state(|ui, app: &mut Explorer| app.ui(ui), explorer);
+    let mut harness = tests::explorer_harness(source, session, 40);
     let time = |h: &egui_kittest::Harness<Explorer>| h.state().frame().map_or(0.0, |f| f.time);
     while time(&harness) < 0.040 {
         harness.step();

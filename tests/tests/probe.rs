@@ -4,11 +4,10 @@
 //! a probed element that gets enriched reads its particles.
 
 use egui_kittest::kittest::Queryable;
-use egui_kittest::wgpu::{WgpuTestRenderer, create_render_state, default_wgpu_setup};
 use solver::{Field, Frame, Simulation};
+use spgcrack::explorer::Explorer;
 use spgcrack::explorer::probe::{Target, display};
-use spgcrack::explorer::{Driver, Explorer};
-use spgcrack::session::{Budget, Command, Session, Source};
+use spgcrack::session::{Command, Session, Source};
 
 /// The surface element of the plate's front face (z at its largest) whose
 /// face centre is nearest the plate's middle, not enriched in `frame`, with
@@ -55,14 +54,7 @@ fn a_clicked_element_reports_the_solvers_values_and_a_pinned_one_records_them() 
     let source = Source::builtin("notched_plate").expect("built-in");
     let mut session = Session::new(&source, &[], Some(2)).expect("plate");
     session.apply(Command::Run);
-    let render_state = create_render_state(default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
-    let driver = Driver::Inline { session: Box::new(session), budget: Budget::Steps(10) };
-    let explorer = Explorer::new(driver, source, Some(&render_state)).expect("explorer");
-    let mut harness = egui_kittest::Harness::<Explorer>::builder()
-        .with_accessibility_check(false)
-        .with_size([1280.0, 800.0])
-        .renderer(WgpuTestRenderer::from_render_state(render_state))
-        .build_ui_state(|ui, app: &mut Explorer| app.ui(ui), explorer);
+    let mut harness = tests::explorer_harness(source, session, 10);
     // To about 15 ms (the plate loaded, not yet enriched), then paused, face on.
     while harness.state().frame().map_or(0.0, |f| f.time) < 0.015 {
         harness.step();

@@ -7,11 +7,11 @@
 use egui_kittest::SnapshotOptions;
 use egui_kittest::wgpu::{WgpuTestRenderer, create_render_state, default_wgpu_setup};
 use solver::{Field, Frame, Simulation};
-use spgcrack::explorer::{Driver, Explorer};
+
 use spgcrack::render::offscreen::Offscreen;
 use spgcrack::render::scene::CRACK_COLOUR;
 use spgcrack::render::{Camera, Scene, ViewOptions, ViewPreset};
-use spgcrack::session::{Budget, Command, Session, Source};
+use spgcrack::session::{Command, Session, Source};
 
 const SIZE: [u32; 2] = [480, 320];
 
@@ -133,13 +133,7 @@ fn explorer_snapshot(name: &str, frames: usize, steps: u32) -> u64 {
     let source = Source::builtin(name).expect("built-in");
     let mut session = Session::new(&source, &[], Some(2)).expect("builds");
     session.apply(Command::Run);
-    let render_state = create_render_state(default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
-    let driver = Driver::Inline { session: Box::new(session), budget: Budget::Steps(steps) };
-    let explorer = Explorer::new(driver, source, Some(&render_state)).expect("explorer");
-    let mut harness = harness_builder()
-        .with_size([1280.0, 800.0])
-        .renderer(WgpuTestRenderer::from_render_state(render_state))
-        .build_ui_state(|ui, app: &mut Explorer| app.ui(ui), explorer);
+    let mut harness = tests::explorer_harness(source, session, steps);
     for _ in 0..frames {
         harness.step();
     }
@@ -157,13 +151,6 @@ fn the_explorer_on_the_plate_after_enrichment() {
 #[test]
 fn the_explorer_on_the_jointed_bars() {
     explorer_snapshot("jointed_bars", 6, 10);
-}
-
-/// A kittest harness builder. The explorer is built without AccessKit (eframe's
-/// `accesskit` feature is off to keep the build small), so kittest's check that
-/// every widget has an accessible name does not apply.
-fn harness_builder() -> egui_kittest::HarnessBuilder<Explorer> {
-    egui_kittest::Harness::<Explorer>::builder().with_accessibility_check(false)
 }
 
 #[test]

@@ -1,8 +1,8 @@
 //! The probe window over the 3D view: what the clicked element or particle
 //! reads now, Pin and Clear, and the pinned probes' records plotted.
 
-use super::{Explorer, plots};
 use super::probe::{RECORDED, display};
+use super::{Explorer, plots};
 use egui::RichText;
 use egui_plot::{Line, Plot};
 use solver::{Field, Frame};
