@@ -43,9 +43,16 @@ impl Explorer {
         if h.branches.len() < 2 {
             return;
         }
+        // The solver's branch says what the solver does with it.
+        let state = match &self.status {
+            Some(s) if s.finished => "finished",
+            Some(s) if s.error.is_some() => "stopped",
+            Some(s) if s.running => "running",
+            _ => "paused",
+        };
         let label = |i: usize| {
             let b = &h.branches[i];
-            if i == h.live { format!("{} (running)", b.name) } else { b.name.clone() }
+            if i == h.live { format!("{} ({state})", b.name) } else { b.name.clone() }
         };
         let mut viewed = h.viewed;
         egui::ComboBox::from_label("Branch").selected_text(label(viewed)).width(180.0).show_ui(ui, |ui| {
