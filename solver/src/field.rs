@@ -114,6 +114,12 @@ impl Field {
         }
     }
 
+    /// Whether it lives on the nodes (displacement, velocity), not on the
+    /// elements and particles.
+    pub fn nodal(self) -> bool {
+        matches!(self, Field::Displacement | Field::Velocity)
+    }
+
     /// Whether its sign matters, so that a colour scale centres on zero.
     pub fn diverging(self) -> bool {
         matches!(self, Field::Pressure | Field::MaxPrincipal)
@@ -142,6 +148,22 @@ pub mod kind {
     pub const PATCH: f32 = 1.0;
     /// A patch a crack cuts.
     pub const CRACKED: f32 = 2.0;
+    /// The names of the codes, in code order.
+    pub const NAMES: [&str; 3] = ["hexahedron", "SPG patch", "cracked patch"];
+
+    /// The code of an element that is enriched or not, cracked or not.
+    pub fn of(enriched: bool, cracked: bool) -> f32 {
+        match (enriched, cracked) {
+            (_, true) => CRACKED,
+            (true, false) => PATCH,
+            (false, false) => HEXAHEDRON,
+        }
+    }
+
+    /// The name of code `code` (rounded; out-of-range codes clamp).
+    pub fn name(code: f32) -> &'static str {
+        NAMES[(code.round().max(0.0) as usize).min(2)]
+    }
 }
 
 #[cfg(test)]

@@ -264,11 +264,6 @@ impl Frame {
         self.enriched.iter().filter(|&&e| e).count()
     }
 
-    /// The largest element or particle plastic strain (-).
-    pub fn max_plastic_strain(&self) -> f32 {
-        self.element_strain.iter().chain(&self.particles.plastic_strain).fold(0.0, |a, &b| a.max(b))
-    }
-
     /// Bounding box of the reference nodes (m): `(min, max)`.
     pub fn bounds(&self) -> ([f32; 3], [f32; 3]) {
         let mut lo = [f32::INFINITY; 3];
@@ -299,25 +294,27 @@ impl Frame {
     pub fn element_value(&self, field: Field, e: usize) -> f32 {
         match field {
             Field::PlasticStrain | Field::Damage => self.element_strain[e],
-            Field::Kind => match (self.enriched[e], self.cracked[e]) {
-                (_, true) => crate::field::kind::CRACKED,
-                (true, false) => crate::field::kind::PATCH,
-                (false, false) => crate::field::kind::HEXAHEDRON,
-            },
+            Field::Kind => crate::field::kind::of(self.enriched[e], self.cracked[e]),
             Field::Displacement | Field::Velocity => 0.0,
             stress => stress_value(stress, &self.element_stress[e]),
+        }
+    }
+
+    /// The value of a nodal field (displacement or velocity magnitude) at mesh
+    /// node `n`; `None` for the other fields.
+    pub fn node_value(&self, field: Field, n: usize) -> Option<f32> {
+        match field {
+            Field::Displacement => Some(magnitude(self.displacement[n])),
+            Field::Velocity => Some(magnitude(self.velocity[n])),
+            _ => None,
         }
     }
 
     /// The value of `field` on the boundary quad `quad` of element `e`: a nodal
     /// field's mean over the quad's corners, else the element's value.
     pub fn quad_value(&self, field: Field, quad: &[u32; 4], e: usize) -> f32 {
-        let mean = |v: &[[f32; 3]]| quad.iter().map(|&n| magnitude(v[n as usize])).sum::<f32>() / 4.0;
-        match field {
-            Field::Displacement => mean(&self.displacement),
-            Field::Velocity => mean(&self.velocity),
-            f => self.element_value(f, e),
-        }
+        let nodal: Option<f32> = quad.iter().map(|&n| self.node_value(field, n as usize)).sum();
+        nodal.map_or_else(|| self.element_value(field, e), |s| s / 4.0)
     }
 
     /// The value of `field` at particle `i`.

@@ -4,6 +4,24 @@
 
 pub mod browser;
 
+/// One decoded GIF picture: `(width, height, delay in 1/100 s, RGBA pixels)`.
+pub type GifPicture = (u16, u16, u16, Vec<u8>);
+
+/// An animated GIF decoded with the `gif` crate (the encoder's own): its
+/// size and its pictures.
+pub fn read_gif(path: &std::path::Path) -> ((u16, u16), Vec<GifPicture>) {
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::RGBA);
+    let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut decoder = options.read_info(file).expect("a gif");
+    let size = (decoder.width(), decoder.height());
+    let mut pictures = Vec::new();
+    while let Some(f) = decoder.read_next_frame().expect("a picture") {
+        pictures.push((f.width, f.height, f.delay, f.buffer.to_vec()));
+    }
+    (size, pictures)
+}
+
 /// The whole explorer under egui_kittest with the wgpu renderer (Mesa's
 /// lavapipe is enough), 1280 x 800 points, on `session` (made from `source`)
 /// stepped inline `steps` solver steps per UI frame. The explorer is built

@@ -400,14 +400,12 @@ fn shot_writes_an_animation_as_numbered_pngs_and_a_gif() {
     }
     assert!(!folder.join("frame_0005.png").exists(), "no sixth picture");
     // The GIF decodes, with the gif crate, to the same five pictures.
-    let mut options = gif::DecodeOptions::new();
-    options.set_color_output(gif::ColorOutput::RGBA);
-    let mut decoder = options.read_info(std::fs::File::open(&gif).expect("gif written")).expect("a gif");
-    assert_eq!((decoder.width(), decoder.height()), (160, 96));
+    let (size, decoded) = tests::read_gif(&gif);
+    assert_eq!(size, (160, 96));
     let mut frames = Vec::new();
-    while let Some(frame) = decoder.read_next_frame().expect("a frame") {
-        assert_eq!((frame.width, frame.height, frame.delay), (160, 96, 10));
-        frames.push(frame.buffer.to_vec());
+    for (w, h, delay, rgba) in decoded {
+        assert_eq!((w, h, delay), (160, 96, 10));
+        frames.push(rgba);
     }
     assert_eq!(frames.len(), 5);
     assert_ne!(frames[0], frames[4], "the bar has moved between the first and the last picture");

@@ -22,11 +22,17 @@ fn options() -> SnapshotOptions {
         .max_failed_pixels(20)
 }
 
-/// The plate run to `t` (s), drawn from `view` with `options`.
-fn plate_at(t: f64, view: ViewPreset, options: ViewOptions) -> (Frame, image::RgbaImage) {
-    let loaded = solver::scenario::load("notched_plate", &[]).expect("built-in");
+/// A built-in scenario's simulation on 2 threads, run to `t` (s).
+fn run(name: &str, t: f64) -> Simulation {
+    let loaded = solver::scenario::load(name, &[]).expect("built-in");
     let mut sim = Simulation::new(&loaded, Some(2)).expect("builds");
     sim.advance_to(t, |_| {}).expect("runs");
+    sim
+}
+
+/// The plate run to `t` (s), drawn from `view` with `options`.
+fn plate_at(t: f64, view: ViewPreset, options: ViewOptions) -> (Frame, image::RgbaImage) {
+    let sim = run("notched_plate", t);
     let frame = Frame::capture(&sim);
     let scene = Scene::build(&frame, &options);
     let (lo, hi) = frame.bounds();
@@ -89,9 +95,7 @@ fn the_plate_after_cracking() {
 #[test]
 fn every_field_of_the_plate_at_40_ms() {
     // One run to 40 ms (cracks growing), drawn in each field with its own map and range.
-    let loaded = solver::scenario::load("notched_plate", &[]).expect("built-in");
-    let mut sim = Simulation::new(&loaded, Some(2)).expect("builds");
-    sim.advance_to(0.040, |_| {}).expect("runs");
+    let sim = run("notched_plate", 0.040);
     let frame = Frame::capture(&sim);
     let (lo, hi) = frame.bounds();
     let camera = Camera::fit(lo, hi, ViewPreset::Front, SIZE[0] as f32 / SIZE[1] as f32);
@@ -156,10 +160,9 @@ fn the_explorer_on_the_jointed_bars() {
 #[test]
 fn the_plots_of_the_plate_to_40_ms_read_in_units() {
     // The plate's history rows every 0.5 ms to 40 ms, as the explorer records them.
-    let loaded = solver::scenario::load("notched_plate", &[]).expect("built-in");
-    let mut sim = Simulation::new(&loaded, Some(2)).expect("builds");
+    let mut sim = run("notched_plate", 0.0);
     let mut history = spgcrack::explorer::History::default();
-    history.reset(&solver::history_header(&sim), loaded.scenario.units, 0.07, 1 << 20);
+    history.reset(&solver::history_header(&sim), sim.model.units, 0.07, 1 << 20);
     for i in 0..=80 {
         sim.advance_to(i as f64 * 5e-4, |_| {}).expect("runs");
         history.extend([solver::history_values(&sim)]);
@@ -191,9 +194,7 @@ fn the_plots_of_the_plate_to_40_ms_read_in_units() {
 fn a_section_of_the_bars_at_the_joint_shows_the_field_inside_and_the_crack_through_it() {
     // The bars just after the crack runs through the bottom bar (7.2 ms), cut
     // at mid-thickness z = 0.25 m (as `spgcrack shot --clip z=0.25` does).
-    let loaded = solver::scenario::load("jointed_bars", &[]).expect("built-in");
-    let mut sim = Simulation::new(&loaded, Some(2)).expect("builds");
-    sim.advance_to(0.0072, |_| {}).expect("runs");
+    let sim = run("jointed_bars", 0.0072);
     let frame = Frame::capture(&sim);
     assert!(frame.crack_triangles() > 0, "cracked by 7.2 ms");
     let clip = spgcrack::render::Clip::parse("z=0.25").expect("parses");
@@ -254,8 +255,7 @@ fn a_section_of_the_bars_at_the_joint_shows_the_field_inside_and_the_crack_throu
 #[test]
 fn export_gif_writes_the_kept_frames_as_an_animation() {
     // Frames of the plate every 5 ms to 30 ms, as the explorer's timeline keeps them.
-    let loaded = solver::scenario::load("notched_plate", &[]).expect("built-in");
-    let mut sim = Simulation::new(&loaded, Some(2)).expect("builds");
+    let mut sim = run("notched_plate", 0.0);
     let mut frames = Vec::new();
     for i in 0..=6 {
         sim.advance_to(i as f64 * 5e-3, |_| {}).expect("runs");
@@ -274,14 +274,12 @@ fn export_gif_writes_the_kept_frames_as_an_animation() {
     assert_eq!(seen.first(), Some(&(0, 7)));
     assert_eq!(seen.last(), Some(&(7, 7)));
     // It decodes, with the gif crate, to seven pictures of the size asked.
-    let mut decode = gif::DecodeOptions::new();
-    decode.set_color_output(gif::ColorOutput::RGBA);
-    let mut decoder = decode.read_info(std::fs::File::open(&path).expect("written")).expect("a gif");
-    assert_eq!((decoder.width(), decoder.height()), (240, 160));
+    let (size, decoded) = tests::read_gif(&path);
+    assert_eq!(size, (240, 160));
     let mut pictures = Vec::new();
-    while let Some(f) = decoder.read_next_frame().expect("a picture") {
-        assert_eq!((f.width, f.height, f.delay), (240, 160, 10));
-        pictures.push(f.buffer.to_vec());
+    for (w, h, delay, rgba) in decoded {
+        assert_eq!((w, h, delay), (240, 160, 10));
+        pictures.push(rgba);
     }
     assert_eq!(pictures.len(), 7);
     // One colour range for the whole movie (the last frame's): the unloaded

@@ -166,11 +166,6 @@ impl Explorer {
         self.view.project(x)
     }
 
-    /// The 3D view's options.
-    pub fn view_settings(&self) -> &crate::render::ViewOptions {
-        &self.view.options
-    }
-
     /// The latest status received.
     pub fn status(&self) -> Option<&Status> {
         self.status.as_ref()

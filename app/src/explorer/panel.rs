@@ -219,17 +219,17 @@ impl Explorer {
         ui.horizontal(|ui| {
             let mut fixed = matches!(o.range, ColourRange::Fixed(..));
             ui.checkbox(&mut fixed, "Fixed range");
-            let shown = self.frame.as_ref().map_or((0.0, 0.01), |f| o.colour_range(f));
+            // Turned on: start from what is shown now (a pass over the frame, once).
+            let starting = fixed && o.range == ColourRange::Auto;
+            let shown =
+                if starting { self.frame.as_ref().map_or((0.0, 0.01), |f| o.colour_range(f)) } else { (0.0, 0.01) };
             match (fixed, &mut o.range) {
                 (true, ColourRange::Fixed(lo, hi)) => {
                     let speed = (*hi - *lo).abs().max(1e-3) as f64 * 0.01;
                     ui.add(egui::DragValue::new(lo).speed(speed).range(f32::MIN..=*hi));
                     ui.add(egui::DragValue::new(hi).speed(speed).range(*lo..=f32::MAX));
                 }
-                (true, r) => {
-                    // Start from what is shown now.
-                    *r = ColourRange::Fixed(shown.0, shown.1);
-                }
+                (true, r) => *r = ColourRange::Fixed(shown.0, shown.1),
                 (false, r) => *r = ColourRange::Auto,
             }
         });

@@ -43,6 +43,15 @@ pub fn stress_display(units: solver::units::UnitSystem) -> (&'static str, f64) {
     if t.stress.si == 1.0 { ("MPa", 1e-6) } else { (t.stress.symbol, 1.0) }
 }
 
+/// How the explorer shows `field`'s values: stresses as [`stress_display`]
+/// says, the rest in the field's own unit. `(symbol, displayed per scenario unit)`.
+pub fn field_display(field: solver::Field, units: solver::units::UnitSystem) -> (&'static str, f64) {
+    match field.quantity() {
+        solver::field::Quantity::Stress => stress_display(units),
+        _ => (field.unit(units), 1.0),
+    }
+}
+
 impl Params {
     /// The parameters of `sc` (resolution factor 1 for generated meshes).
     pub fn of(sc: &Scenario) -> Params {

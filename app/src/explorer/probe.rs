@@ -7,7 +7,7 @@
 //! element and reference position, which never change.
 
 use super::format::significant;
-use super::params::stress_display;
+use super::params::field_display;
 use crate::render::Part;
 use solver::{Field, Frame};
 
@@ -138,50 +138,40 @@ impl Target {
                 if frame.enriched[e] && !own.is_empty() {
                     // Its particles' means.
                     let n = own.len() as f32;
-                    let mut values =
-                        Field::ALL.map(|f| own.iter().map(|&i| frame.particle_value(f, i)).sum::<f32>() / n);
-                    values[7] = kind;
+                    let values = Field::ALL.map(|f| match f {
+                        Field::Kind => kind,
+                        f => own.iter().map(|&i| frame.particle_value(f, i)).sum::<f32>() / n,
+                    });
                     let (reference, displacement) = mean(&mut own.iter().map(|&i| (p.reference[i], p.displacement[i])));
-                    let what = format!("element {e} ({}, its {} particles)", kind_name(kind), own.len());
+                    let what =
+                        format!("element {e} ({}, its {} particles)", solver::field::kind::name(kind), own.len());
                     return Some(Reading { what, reference, displacement, values });
                 }
                 let (reference, displacement) =
                     mean(&mut conn.iter().map(|&n| (topo.nodes[n as usize], frame.displacement[n as usize])));
-                let (mut u, mut v) = (0.0f32, 0.0f32);
-                for &n in conn {
-                    u += norm(frame.displacement[n as usize]) / 8.0;
-                    v += norm(frame.velocity[n as usize]) / 8.0;
-                }
-                let values = Field::ALL.map(|f| match f {
-                    Field::Displacement => u,
-                    Field::Velocity => v,
-                    f => frame.element_value(f, e),
+                // A nodal field: the mean over its corners.
+                let values = Field::ALL.map(|f| {
+                    let nodal: Option<f32> = conn.iter().map(|&n| frame.node_value(f, n as usize)).sum();
+                    nodal.map_or_else(|| frame.element_value(f, e), |s| s / 8.0)
                 });
-                Some(Reading { what: format!("element {e} ({})", kind_name(kind)), reference, displacement, values })
+                Some(Reading {
+                    what: format!("element {e} ({})", solver::field::kind::name(kind)),
+                    reference,
+                    displacement,
+                    values,
+                })
             }
         }
     }
-}
-
-fn norm(v: [f32; 3]) -> f32 {
-    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
-}
-
-/// The name of an element kind code (`solver::field::kind`).
-pub fn kind_name(code: f32) -> &'static str {
-    ["hexahedron", "SPG patch", "cracked patch"][(code.round().max(0.0) as usize).min(2)]
 }
 
 /// A field's value as the probe shows it: four significant digits in the
 /// field's unit (stresses of an SI run in MPa), or the kind's name.
 pub fn display(field: Field, value: f32, units: solver::units::UnitSystem) -> String {
     if field == Field::Kind {
-        return kind_name(value).to_string();
+        return solver::field::kind::name(value).to_string();
     }
-    let (unit, scale) = match field.quantity() {
-        solver::field::Quantity::Stress => stress_display(units),
-        _ => (field.unit(units), 1.0),
-    };
+    let (unit, scale) = field_display(field, units);
     let v = significant(value as f64 * scale, 4);
     if unit.is_empty() { v } else { format!("{v} {unit}") }
 }

@@ -80,10 +80,7 @@ impl Explorer {
                     }
                 });
                 let field = RECORDED[probes.plotted.min(RECORDED.len() - 1)];
-                let (unit, scale) = match field.quantity() {
-                    solver::field::Quantity::Stress => super::params::stress_display(units),
-                    _ => (field.unit(units), 1.0),
-                };
+                let (unit, scale) = super::params::field_display(field, units);
                 let unit = if unit.is_empty() { "-" } else { unit };
                 Plot::new("probe plot")
                     .height(120.0)

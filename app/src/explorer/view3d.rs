@@ -177,7 +177,8 @@ impl View3d {
     }
 
     fn legend(&self, ui: &egui::Ui, view: Rect, frame: &Frame) {
-        let (lo, hi) = self.options.colour_range(frame);
+        // The range the scene was just built with, not a second pass over the frame.
+        let (lo, hi) = self.scene.range;
         let bar =
             Rect::from_min_size(view.right_top() + vec2(-74.0, 34.0), vec2(18.0, (view.height() * 0.4).min(260.0)));
         let painter = ui.painter_at(view);
@@ -185,10 +186,7 @@ impl View3d {
         let ink = Color32::from_gray(20);
         let field = self.options.field;
         // Stresses of an SI run in MPa, as the panel and the probe give them.
-        let (unit, scale) = match field.quantity() {
-            solver::field::Quantity::Stress => super::params::stress_display(frame.topology.units),
-            _ => (field.unit(frame.topology.units), 1.0),
-        };
+        let (unit, scale) = super::params::field_display(field, frame.topology.units);
         let title = if unit.is_empty() { field.label().to_string() } else { format!("{} ({unit})", field.label()) };
         // A light card behind the legend, so its text reads over any body colour.
         let card = Rect::from_min_max(bar.left_top() - vec2(64.0, 26.0), bar.right_bottom() + vec2(62.0, 10.0));
@@ -196,7 +194,7 @@ impl View3d {
         painter.text(bar.center_top() - vec2(0.0, 8.0), egui::Align2::CENTER_BOTTOM, title, font.clone(), ink);
         if field == solver::Field::Kind {
             // Three swatches instead of a scale.
-            for (k, name) in ["hexahedron", "SPG patch", "cracked"].iter().enumerate() {
+            for (k, name) in solver::field::kind::NAMES.iter().enumerate() {
                 let c = crate::render::scene::KIND_COLOURS[k];
                 let y = bar.top() + 10.0 + 22.0 * k as f32;
                 let sw = Rect::from_min_size(pos2(bar.left(), y - 7.0), vec2(14.0, 14.0));

@@ -139,20 +139,16 @@ impl Recorder {
             }
         }
         let node_field = |field: Field| -> Vec<f64> {
-            let magnitude = |v: &[f32; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() as f64;
-            match field {
-                Field::Displacement => frame.displacement.iter().map(magnitude).collect(),
-                Field::Velocity => frame.velocity.iter().map(magnitude).collect(),
-                f => {
-                    let mut sum = vec![0.0f64; nn];
-                    for (q, e) in visible_quads(frame) {
-                        for &n in q {
-                            sum[n as usize] += frame.element_value(f, e as usize) as f64;
-                        }
-                    }
-                    sum.iter().zip(&count).map(|(s, &c)| if c > 0 { s / c as f64 } else { 0.0 }).collect()
+            if field.nodal() {
+                return (0..nn).map(|n| frame.node_value(field, n).unwrap_or(0.0) as f64).collect();
+            }
+            let mut sum = vec![0.0f64; nn];
+            for (q, e) in visible_quads(frame) {
+                for &n in q {
+                    sum[n as usize] += frame.element_value(field, e as usize) as f64;
                 }
             }
+            sum.iter().zip(&count).map(|(s, &c)| if c > 0 { s / c as f64 } else { 0.0 }).collect()
         };
         let fields: Vec<(Field, Vec<f64>)> = Field::ALL.iter().map(|&f| (f, node_field(f))).collect();
         let strain = &fields[0].1;

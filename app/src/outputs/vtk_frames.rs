@@ -128,11 +128,7 @@ pub fn write_single(path: &Path, sim: &Simulation) -> std::io::Result<()> {
         p.push(b);
         smax.push(c);
         damage.push(sim.element_damage(e));
-        kind.push(match (sim.is_enriched(e), sim.is_cracked(e)) {
-            (_, true) => 2.0,
-            (true, false) => 1.0,
-            (false, false) => 0.0,
-        });
+        kind.push(solver::field::kind::of(sim.is_enriched(e), sim.is_cracked(e)) as f64);
         stress.extend_from_slice(&s);
     }
     let disp: Vec<f64> = sim.state.u.iter().flatten().copied().collect();

@@ -194,6 +194,8 @@ pub struct Scene {
     pub triangle_part: Vec<Part>,
     /// The particle each sprite shows.
     pub point_particle: Vec<u32>,
+    /// The field's range the colours span (`ViewOptions::colour_range` of the frame).
+    pub range: (f32, f32),
 }
 
 fn rgba(c: [u8; 3]) -> [u8; 4] {
@@ -266,6 +268,7 @@ impl Scene {
         self.point_particle.clear();
         let topo = &frame.topology;
         let range = opt.colour_range(frame);
+        self.range = range;
         match opt.clip {
             None => {
                 for (q, e) in visible_quads(frame) {

@@ -375,6 +375,17 @@ impl Simulation {
         damage_centre(&self.state.patches[self.state.patch_of[e] as usize], self.params.crack.tau)
     }
 
+    /// Non-local damage (-) about every particle, the crack criterion's measure
+    /// ([`Self::nonlocal`] at the particle), in the order of [`Self::particles`].
+    pub fn particle_damages(&self) -> Vec<f64> {
+        let patches = &self.state.patches;
+        let mut out = Vec::with_capacity(self.particle_count());
+        for p in patches {
+            out.extend((0..p.particle_count()).map(|i| self.nonlocal(p.element as usize, p.particle_x0(i)).damage));
+        }
+        out
+    }
+
     /// Non-local damage, stress and deformation gradient at `x` in enriched
     /// element `e` (Eq. 32), over `nonlocal_radius` x element size.
     fn nonlocal(&self, e: usize, x: Vec3) -> NonLocal {

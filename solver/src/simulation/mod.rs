@@ -233,7 +233,7 @@ impl Simulation {
 
     /// Whether a crack cuts element `e`.
     pub fn is_cracked(&self, e: usize) -> bool {
-        self.state.crack_of[e] != u32::MAX
+        self.state.crack_of[e] != crate::crack::NO_CRACK
     }
 
     /// Number of SPG particles.
@@ -259,21 +259,6 @@ impl Simulation {
         let mut out = Vec::with_capacity(self.particle_count());
         for p in &self.state.patches {
             out.extend((0..p.particle_count()).map(|i| p.particle_stress(i)));
-        }
-        out
-    }
-
-    /// Non-local damage (-) about every particle, the crack criterion's measure
-    /// (METHOD.md Eq. 32, over the crack's non-local radius), in the order of
-    /// [`Self::particles`].
-    pub fn particle_damages(&self) -> Vec<f64> {
-        let mut out = Vec::with_capacity(self.particle_count());
-        for p in &self.state.patches {
-            let reach =
-                self.params.crack.nonlocal_radius * crate::math::cbrt(self.model.element_volume(p.element as usize));
-            out.extend(
-                (0..p.particle_count()).map(|i| crate::crack::damage::nonlocal(p, reach, p.particle_x0(i)).damage),
-            );
         }
         out
     }
