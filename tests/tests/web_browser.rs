@@ -135,11 +135,21 @@ fn time_when(page: &mut Page, ok: impl Fn(f64) -> bool, what: &str, profile: &Pa
             println!("{what}: {status} ({:.0} s)", start.elapsed().as_secs_f64());
             return t;
         }
-        std::thread::sleep(Duration::from_millis(200));
+        // Often: before the first enrichment the plate runs about 80 ms a second here.
+        std::thread::sleep(Duration::from_millis(20));
     }
     let shot = profile.with_extension("png");
     page.screenshot(&shot);
     panic!("{what}: not reached in 240 s; status \"{status}\", page in {}\n{}", shot.display(), Browser::log(profile));
+}
+
+/// Space, then the time the run stopped at (ms): it stays there for 2 s.
+fn pause(page: &mut Page, profile: &Path) -> f64 {
+    page.key(' ');
+    std::thread::sleep(Duration::from_millis(500));
+    let paused = time_when(page, |_| true, "pausing", profile);
+    std::thread::sleep(Duration::from_secs(2));
+    time_when(page, |t| t == paused, "still paused", profile)
 }
 
 /// `spgcrack resume` of `ckpt` to the scenario's end on this machine: the state digest.
@@ -170,8 +180,11 @@ fn a_checkpoint_saved_in_the_browser_opens_again_and_resumes_on_the_desktop_bit_
     // the particles still take `exp` from the platform's libm, which differs
     // between the desktop and wasm32 (ARCHITECTURE.md). Everything up to there
     // is the same bits on both.
-    time_when(&mut page, |t| t >= 15.0, "running", &profile);
+    // Every save is of a paused run, so its time is known, and early: the
+    // run goes fast before the first enrichment, and a key takes a frame or two.
+    time_when(&mut page, |t| t >= 3.0, "running", &profile);
     page.click(900.0, 300.0); // the 3D view: the canvas takes the keyboard
+    let paused = pause(&mut page, &profile);
     page.ctrl_key('s');
     let saved =
         downloaded(&downloads, "spgcrack.ckpt", Duration::from_secs(60)).expect("Ctrl+S downloads a checkpoint");
@@ -187,29 +200,29 @@ fn a_checkpoint_saved_in_the_browser_opens_again_and_resumes_on_the_desktop_bit_
         c1.snapshot.state.step,
         c1.snapshot.state.cracks.len()
     );
-    assert!(t1 >= 0.015, "saved at {t1} s");
+    let ms = |t: f64| format!("{:.3}", t * 1e3);
+    assert_eq!(ms(t1), format!("{paused:.3}"), "the checkpoint is the paused state");
     assert!(c1.snapshot.state.enrichment.first_time.is_none(), "saved before the first enrichment, at {t1} s");
 
-    // Space pauses; Ctrl+O with that file then goes back to the checkpoint's
-    // time and stays there, paused; Space runs it on.
-    let later = time_when(&mut page, |t| t > t1 * 1e3 + 0.2, "before pausing", &profile);
+    // Space runs on and pauses again; Ctrl+O with that file then goes back to
+    // the checkpoint's time and stays there, paused; Space runs it on.
     page.key(' ');
-    let paused = time_when(&mut page, |t| t >= later, "paused", &profile);
-    std::thread::sleep(Duration::from_secs(2));
-    time_when(&mut page, |t| t == paused, "still paused", &profile);
+    time_when(&mut page, |t| t > t1 * 1e3, "running on", &profile);
+    pause(&mut page, &profile);
     page.ctrl_key('o');
     let chooser =
         page.cdp.event("Page.fileChooserOpened", Duration::from_secs(30)).expect("Ctrl+O opens a file chooser");
     page.call("DOM.setFileInputFiles", json!({ "files": [first], "backendNodeId": chooser["backendNodeId"] }));
-    let ms = |t: f64| format!("{:.3}", t * 1e3);
     time_when(&mut page, |t| format!("{t:.3}") == ms(t1), "reopened at the checkpoint's time", &profile);
     page.click(900.0, 300.0);
     page.key(' ');
-    time_when(&mut page, |t| t >= t1 * 1e3 + 1.0, "running on", &profile);
+    time_when(&mut page, |t| t > t1 * 1e3, "the reopened run goes on", &profile);
+    let paused = pause(&mut page, &profile);
     page.ctrl_key('s');
     let second = downloaded(&downloads, "spgcrack.ckpt", Duration::from_secs(60)).expect("a second download");
     let c2 = checkpoint::read(&second).expect("a checkpoint");
     let t2 = c2.snapshot.time();
+    assert_eq!(ms(t2), format!("{paused:.3}"), "the second checkpoint is the paused state");
     assert!(c2.snapshot.state.enrichment.first_time.is_none(), "saved before the first enrichment, at {t2} s");
     println!("second checkpoint at {:.3} ms", t2 * 1e3);
     assert!(t2 > t1, "the reopened run went on: {t2} s after {t1} s");
