@@ -37,6 +37,8 @@ pub(crate) fn write(
         "run": {
             "simulated_time": sim.state.time,
             "steps": sim.state.step,
+            "subcycling": sim.params.subcycling,
+            "substeps": sim.state.substeps,
             "frames": frames,
             "last_dt": sim.state.dt_prev,
             "wall_time_s": wall_secs,

@@ -240,6 +240,8 @@ impl Simulation {
         }
         self.state.node_offsets = count;
         self.state.node_entries = entries;
+        // New nodes (particles) took no substeps before.
+        self.state.fine.resize(nn, false);
         self.resize_scratch();
     }
 
@@ -249,5 +251,22 @@ impl Simulation {
         self.patch_force.resize(self.state.patches.len() * slots, [0.0; 3]);
         self.patch_out.resize(self.state.patches.len(), Default::default());
         self.partial.resize(self.state.u.len().div_ceil(super::NODE_CHUNK), 0.0);
+        // The levels: the patches' nodes are fine, and so is every hexahedron
+        // with a fine node (it advances with the smallest step of its nodes).
+        let nn = self.state.u.len();
+        self.fine_now.clear();
+        self.fine_now.resize(nn, false);
+        for p in &self.state.patches {
+            for &n in &p.nodes {
+                self.fine_now[n as usize] = true;
+            }
+        }
+        let (fine, patch_of) = (&self.fine_now, &self.state.patch_of);
+        self.interface.clear();
+        self.interface.extend(
+            self.model.mesh.elements.iter().enumerate().map(|(e, conn)| {
+                patch_of[e] == NO_PATCH && conn.iter().any(|&n| fine[n as usize])
+            }),
+        );
     }
 }

@@ -62,6 +62,12 @@ pub struct Simulation {
     pub(crate) patch_out: Vec<PatchOut>,
     /// Elements found due for enrichment (reused buffer).
     pub(crate) adapt_due: Vec<usize>,
+    /// Whether each node is fine: a patch's node, which takes the substeps of a
+    /// subcycled step (set with the patches, [`Self::resize_scratch`]).
+    pub(crate) fine_now: Vec<bool>,
+    /// Whether each element is a hexahedron with a fine node: it takes the
+    /// substeps too.
+    pub(crate) interface: Vec<bool>,
     /// Memory limit of the run (B): enrichment that would need more stops the
     /// run with [`SolverError::Memory`].
     pub max_memory: u64,
@@ -118,9 +124,15 @@ impl Simulation {
             energy: Energies::default(),
             dt: 0.0,
             dt_prev: 0.0,
+            dt_fine: f64::INFINITY,
+            substep_log2: 0,
+            fine: vec![false; nn],
+            substeps: 0,
             gauss: vec![GaussState::default(); ne],
             stress_work: 0.0,
             stab_energy: 0.0,
+            last_work: 0.0,
+            interface_lag: 0.0,
             patches: Vec::new(),
             patch_of: vec![NO_PATCH; ne],
             enrichment: EnrichmentRecord::default(),
@@ -141,6 +153,8 @@ impl Simulation {
             patch_force: Vec::new(),
             patch_out: Vec::new(),
             adapt_due: Vec::with_capacity(ne),
+            fine_now: vec![false; nn],
+            interface: vec![false; ne],
             max_memory: u64::MAX,
             bases: Default::default(),
             partial: vec![0.0; nn.div_ceil(NODE_CHUNK)],

@@ -10,6 +10,9 @@ use crate::scenario::{CrackParams, EnrichmentParams, Scenario};
 pub struct RunParams {
     /// Courant number of the stable step (-).
     pub cfl: f64,
+    /// Whether the patches' nodes subcycle (`time.subcycling`).
+    #[serde(default)]
+    pub subcycling: bool,
     /// Simulated end time (s): the one time a step is shortened to land on
     /// (METHOD.md section 6).
     pub end_time: f64,
@@ -28,6 +31,7 @@ impl RunParams {
     pub fn new(s: &Scenario) -> Self {
         RunParams {
             cfl: s.time.cfl,
+            subcycling: s.time.subcycling,
             end_time: s.time.end_time,
             enrichment: s.enrichment.clone(),
             crack: s.crack.clone(),

@@ -9,7 +9,8 @@ use crate::spg::patch::Patch;
 pub struct Energies {
     /// Kinetic energy at the last half step.
     pub kinetic: f64,
-    /// Stress work: elastic energy plus plastic dissipation.
+    /// Stress work: elastic energy plus plastic dissipation, at the last half
+    /// step (`State::internal_energy`).
     pub internal: f64,
     /// Work done by the prescribed boundaries (their reactions).
     pub external: f64,
@@ -34,11 +35,30 @@ pub struct State {
     pub dt: f64,
     /// The last step taken (s); 0 before the first.
     pub dt_prev: f64,
+    /// The patches' stable step (s; infinite without patches). With subcycling
+    /// `dt` is the hexahedra's and the patches' nodes take `2^k` substeps of
+    /// at most this each step; without, `dt` is the smaller of the two.
+    pub dt_fine: f64,
+    /// `k` of the last step: its fine nodes took `2^k` substeps of `dt_prev / 2^k`.
+    pub substep_log2: u32,
+    /// Whether each node took the substeps in the last step (a patch's node).
+    pub(crate) fine: Vec<bool>,
+    /// Substeps of the fine nodes since the start: the sum of `2^k` over the
+    /// steps (equal to `step` without subcycling).
+    pub substeps: u64,
     pub(crate) gauss: Vec<GaussState>,
     /// Stress work (with stabilization dissipation) since the start (J).
     pub(crate) stress_work: f64,
     /// Stored stabilization energy of the patches now (J).
     pub(crate) stab_energy: f64,
+    /// Stress work of the last evaluation of every element (J): the step of a
+    /// coarse one, the last substep of a fine one. Half of it lies past the
+    /// half step where the kinetic energy and the external work are taken.
+    pub(crate) last_work: f64,
+    /// Work the interface hexahedra took from their coarse nodes between the
+    /// coarse nodes' half step and the fine nodes' (J; 0 without subcycling):
+    /// in the stress work, not yet in the coarse nodes' kinetic energy.
+    pub(crate) interface_lag: f64,
     /// The SPG patches, in the order elements were enriched.
     pub(crate) patches: Vec<Patch>,
     /// For each element, the index of its patch, or `NO_PATCH`.
@@ -63,6 +83,19 @@ pub struct State {
     /// Counts changes of the approximation's structure (a patch installed or
     /// rebuilt, a crack cut): what a viewer caches per structure is valid while it stays.
     pub structure_version: u64,
+}
+
+impl State {
+    /// The internal energy at the half step (J), where the kinetic energy (the
+    /// velocities `v^{n+1/2}`) and the external work (to `t_{n+1/2}`) are: the
+    /// stress work to `t_{n+1}` less half the last step's, plus the stored
+    /// stabilization energy. A subcycled step's interface hexahedra took work
+    /// from their coarse nodes also between those nodes' half step and the
+    /// fine nodes' (`interface_lag`). Taken at `t_{n+1}` instead, the balance `KE + IE
+    /// - W` would be off by half a step's work, an error of order `dt / t`.
+    pub(crate) fn internal_energy(&self) -> f64 {
+        self.stress_work - 0.5 * self.last_work - self.interface_lag + self.stab_energy
+    }
 }
 
 /// `patch_of` value of an element that is not enriched.

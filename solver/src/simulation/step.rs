@@ -12,10 +12,13 @@
 //!    forces again where they changed the structure.
 
 use super::{ELEM_CHUNK, ElemPartial, NO_PATCH, NODE_CHUNK, Simulation, SolverError};
-use crate::element::kernel::{GaussState, KernelOut, KernelScratch, hex8_step};
+use crate::element::kernel::{KernelOut, KernelScratch, hex8_step};
 use crate::math::Vec3;
 use crate::par::*;
 use crate::spg::kernel::patch_step;
+
+/// The most levels a step is split into: at most `2^20` substeps.
+const MAX_SUBSTEP_LOG2: u32 = 20;
 
 impl Simulation {
     /// The step the next call to [`Self::step`] takes (s): the stable step
@@ -35,70 +38,127 @@ impl Simulation {
         }
     }
 
+    /// `k` of a coming step of `dt`: its fine nodes take `2^k` substeps of at
+    /// most the patches' stable step (0 without subcycling or patches).
+    fn substep_log2(&self, dt: f64) -> u32 {
+        let fine = self.state.dt_fine;
+        if !self.params.subcycling || !(fine < dt) || !(fine > 0.0) {
+            return 0;
+        }
+        // The smallest k with dt / 2^k <= fine.
+        (0..=MAX_SUBSTEP_LOG2).find(|&k| dt / (1u64 << k) as f64 <= fine).unwrap_or(MAX_SUBSTEP_LOG2)
+    }
+
     fn step_inner(&mut self) -> Result<(), SolverError> {
         let dt = self.next_dt();
         let lands = dt == self.params.end_time - self.state.time;
-        let dt_c = 0.5 * (self.state.dt_prev + dt);
-        let t_half = self.state.time + 0.5 * dt;
-        let (model, params) = (&self.model, &self.params);
-        let st = &mut self.state;
+        let k = self.substep_log2(dt);
+        let substeps = 1u64 << k;
+        // The fine nodes' substep, now and in the last step (dt / 2^k is exact).
+        let h = dt / substeps as f64;
+        let h_prev = self.state.dt_prev / (1u64 << self.state.substep_log2) as f64;
+        let t0 = self.state.time;
 
-        // 1-2. Free components: central difference. Then the prescribed ones.
-        let update_v = |v: &mut [Vec3], f: &[Vec3], inv_mass: &[f64]| {
-            v.par_chunks_mut(NODE_CHUNK).zip(f.par_chunks(NODE_CHUNK)).enumerate().for_each(|(c, (vc, fc))| {
-                let inv_mass = &inv_mass[c * NODE_CHUNK..];
-                for i in 0..vc.len() {
-                    for k in 0..3 {
-                        vc[i][k] -= dt_c * inv_mass[i] * fc[i][k];
-                    }
-                }
-            });
-        };
-        update_v(&mut st.v, &st.force, &st.inv_mass);
-        let mut w_ext = 0.0;
-        for p in &model.prescribed {
-            let (n, k) = (p.node as usize, p.axis as usize);
-            let m = st.mass[n];
-            // Undo the free update to recover v^{n-1/2}, then prescribe.
-            let v_old = st.v[n][k] + dt_c * st.inv_mass[n] * st.force[n][k];
-            let v_new = model.boundaries[p.boundary as usize].velocity_at(t_half);
-            st.v[n][k] = v_new;
-            // Reaction R = m (v_new - v_old) / dt_c + f; work R * mean velocity * dt_c.
-            w_ext += 0.5 * m * (v_new * v_new - v_old * v_old) + st.force[n][k] * 0.5 * (v_new + v_old) * dt_c;
+        // 1-2. Every node: a kick over the central-difference interval of its
+        // own steps (its last and its next), the prescribed components, a drift
+        // over its next step. The coarse nodes are then where they are at the
+        // step's end; the fine nodes after their first substep.
+        let w_ext = self.kick_drift(t0, [dt, h], [self.state.dt_prev, h_prev], false);
+        self.state.energy.external += w_ext;
+        // The fine nodes' further substeps (Belytschko, Yen and Mullen 1979): the
+        // patches and the hexahedra at them afresh each substep, the coarse nodes
+        // of those hexahedra interpolated linearly along their step.
+        for j in 1..substeps {
+            let tau = j as f64 * h;
+            self.fine_forces(dt - tau, h)?;
+            let w = self.kick_drift(t0 + tau, [h, h], [h, h], true);
+            self.state.energy.external += w;
         }
-        st.energy.external += w_ext;
-        let update_u = |u: &mut [Vec3], v: &[Vec3], mass: &[f64], partial: &mut [f64]| {
-            u.par_chunks_mut(NODE_CHUNK)
-                .zip(v.par_chunks(NODE_CHUNK))
-                .zip(partial.par_iter_mut())
-                .enumerate()
-                .for_each(|(c, ((uc, vc), ke))| {
-                    let base = c * NODE_CHUNK;
-                    let mut sum = 0.0;
-                    for i in 0..uc.len() {
-                        let m = mass[base + i];
-                        for k in 0..3 {
-                            uc[i][k] += dt * vc[i][k];
-                            sum += 0.5 * m * vc[i][k] * vc[i][k];
-                        }
-                    }
-                    *ke = sum;
-                });
+        let st = &mut self.state;
+        st.energy.kinetic = if substeps == 1 {
+            self.partial.iter().sum()
+        } else {
+            kinetic_energy(&st.v, &st.mass, &mut self.partial)
         };
-        update_u(&mut st.u, &st.v, &st.mass, &mut self.partial);
-        st.energy.kinetic = self.partial.iter().sum();
         // Landing on the end time: exactly it, whatever the rounding of the sum.
-        st.time = if lands { params.end_time } else { st.time + dt };
+        st.time = if lands { self.params.end_time } else { st.time + dt };
         st.step += 1;
+        st.substeps += substeps;
         st.dt_prev = dt;
+        st.substep_log2 = k;
+        st.fine.copy_from_slice(&self.fine_now);
 
         // 3-5, then h-adaptivity: new patches need forces and a stable step at once.
-        self.compute_forces(dt)?;
+        self.compute_forces_over(dt, h)?;
         let changed = self.adapt()? + self.grow_cracks()?;
         if changed > 0 {
             self.compute_forces(0.0)?;
         }
         Ok(())
+    }
+
+    /// Kicks and drifts the nodes from time `t`; with `fine_only` the fine ones
+    /// alone. `steps` are the `[coarse, fine]` nodes' next steps, `prev` their
+    /// last ones (a node's last is fine if it was fine in the last step,
+    /// `State::fine`; within a step every fine node's is `steps[1]`). Prescribed
+    /// components take their velocity at the middle of their step. Returns the
+    /// external work of the prescribed components; the kinetic energy of the
+    /// drifted nodes goes to `partial`, by chunks.
+    fn kick_drift(&mut self, t: f64, steps: [f64; 2], prev: [f64; 2], fine_only: bool) -> f64 {
+        let (model, st) = (&self.model, &mut self.state);
+        let (fine, fine_before) = (&self.fine_now, &st.fine);
+        let step_of = |n: usize| steps[usize::from(fine[n])];
+        // The central-difference interval before node n's next step. Without
+        // subcycling (k = 0 now and in the last step) it is 0.5 (dt_prev + dt).
+        let dt_c_of = |n: usize| {
+            let before = if fine_only { steps[1] } else { prev[usize::from(fine_before[n])] };
+            0.5 * (before + step_of(n))
+        };
+        let due = |n: usize| !fine_only || fine[n];
+        let (inv_mass, force) = (&st.inv_mass, &st.force);
+        st.v.par_chunks_mut(NODE_CHUNK).enumerate().for_each(|(c, vc)| {
+            let base = c * NODE_CHUNK;
+            for (i, vi) in vc.iter_mut().enumerate() {
+                let n = base + i;
+                if due(n) {
+                    let dt_c = dt_c_of(n);
+                    for k in 0..3 {
+                        vi[k] -= dt_c * inv_mass[n] * force[n][k];
+                    }
+                }
+            }
+        });
+        let mut w_ext = 0.0;
+        for p in &model.prescribed {
+            let (n, k) = (p.node as usize, p.axis as usize);
+            if !due(n) {
+                continue;
+            }
+            let (m, dt_c) = (st.mass[n], dt_c_of(n));
+            // Undo the free update to recover the last velocity, then prescribe.
+            let v_old = st.v[n][k] + dt_c * st.inv_mass[n] * st.force[n][k];
+            let v_new = model.boundaries[p.boundary as usize].velocity_at(t + 0.5 * step_of(n));
+            st.v[n][k] = v_new;
+            // Reaction R = m (v_new - v_old) / dt_c + f; work R * mean velocity * dt_c.
+            w_ext += 0.5 * m * (v_new * v_new - v_old * v_old) + st.force[n][k] * 0.5 * (v_new + v_old) * dt_c;
+        }
+        let (v, mass) = (&st.v, &st.mass);
+        st.u.par_chunks_mut(NODE_CHUNK).zip(self.partial.par_iter_mut()).enumerate().for_each(|(c, (uc, ke))| {
+            let base = c * NODE_CHUNK;
+            let mut sum = 0.0;
+            for (i, ui) in uc.iter_mut().enumerate() {
+                let n = base + i;
+                if due(n) {
+                    let (step, m) = (step_of(n), mass[n]);
+                    for k in 0..3 {
+                        ui[k] += step * v[n][k];
+                        sum += 0.5 * m * v[n][k] * v[n][k];
+                    }
+                }
+            }
+            *ke = sum;
+        });
+        w_ext
     }
 
     /// Steps still to take to the scenario's end time at the current stable step
@@ -143,76 +203,18 @@ impl Simulation {
     /// Runs the element kernels with the current displacements and velocities over a
     /// step of `dt`, assembles forces, and sets the next stable step.
     pub(crate) fn compute_forces(&mut self, dt: f64) -> Result<(), SolverError> {
+        self.compute_forces_over(dt, dt)
+    }
+
+    /// [`Self::compute_forces`] at the end of a step of `dt` whose fine part
+    /// (the patches and the hexahedra at their nodes) took substeps of `h`.
+    pub(crate) fn compute_forces_over(&mut self, dt: f64, h: f64) -> Result<(), SolverError> {
+        self.hex_kernels(dt, h, None);
+        let stab = self.patch_kernels(h)?;
+        self.assemble(false);
+        let lag = if h < dt { 0.5 * (dt - h) * self.interface_power() } else { 0.0 };
         let (model, params) = (&self.model, &self.params);
         let st = &mut self.state;
-        let (u, v) = (&st.u, &st.v);
-        let patch_of = &st.patch_of;
-        let kernel = |gauss: &mut [GaussState], out: &mut [KernelOut]| {
-            gauss.par_iter_mut().zip(out.par_iter_mut()).enumerate().with_min_len(64).for_each_init(
-                KernelScratch::default,
-                |scratch, (e, (gs, o))| {
-                    if patch_of[e] != NO_PATCH {
-                        *o = KernelOut { char_length: f64::INFINITY, min_jacobian: 1.0, ..Default::default() };
-                        return;
-                    }
-                    let conn = &model.mesh.elements[e];
-                    let mut xe = [[0.0; 3]; 8];
-                    let mut ue = [[0.0; 3]; 8];
-                    let mut ve = [[0.0; 3]; 8];
-                    for a in 0..8 {
-                        let n = conn[a] as usize;
-                        ue[a] = u[n];
-                        ve[a] = v[n];
-                        let x0 = model.mesh.nodes[n];
-                        xe[a] = [x0[0] + ue[a][0], x0[1] + ue[a][1], x0[2] + ue[a][2]];
-                    }
-                    *o = hex8_step(
-                        &model.ref_elements[e],
-                        &xe,
-                        &ue,
-                        &ve,
-                        gs,
-                        &model.material,
-                        dt,
-                        model.volumetric,
-                        scratch,
-                    );
-                },
-            );
-        };
-        let elem_out = &mut self.elem_out;
-        let fe_slots = 8 * model.mesh.elements.len();
-        let (offsets, entries) = (&st.node_offsets, &st.node_entries);
-        let assemble = |force: &mut [Vec3], elem_out: &[KernelOut], patch_force: &[Vec3]| {
-            force.par_iter_mut().enumerate().with_min_len(256).for_each(|(n, f)| {
-                let mut s = [0.0; 3];
-                let (a, b) = (offsets[n] as usize, offsets[n + 1] as usize);
-                for &entry in &entries[a..b] {
-                    let entry = entry as usize;
-                    let fe = if entry < fe_slots {
-                        &elem_out[entry / 8].force[entry % 8]
-                    } else {
-                        &patch_force[entry - fe_slots]
-                    };
-                    s[0] += fe[0];
-                    s[1] += fe[1];
-                    s[2] += fe[2];
-                }
-                *f = s;
-            });
-        };
-        kernel(&mut st.gauss, elem_out);
-        let slots = model.patch_slots();
-        let mat = &model.material;
-        let mean_dilatation = model.volumetric == crate::element::Volumetric::MeanDilatation;
-        st.patches
-            .par_iter_mut()
-            .zip(self.patch_force.par_chunks_mut(slots))
-            .zip(self.patch_out.par_iter_mut())
-            .for_each_init(KernelScratch::default, |scratch, ((p, f), o)| {
-                *o = patch_step(p, u, v, mat, dt, mean_dilatation, scratch, f)
-            });
-        assemble(&mut st.force, elem_out, &self.patch_force);
         // Per-chunk reductions in parallel, combined in chunk order: the same sums
         // on any number of threads.
         self.elem_partial.par_iter_mut().zip(self.elem_out.par_chunks(ELEM_CHUNK)).enumerate().for_each(
@@ -237,28 +239,206 @@ impl Simulation {
                 return Err(SolverError::InvertedElement { element: e + 1, time: st.time, jacobian });
             }
         }
-        let wave = model.material.wave_speed();
-        let mut dt_next = params.cfl * len / wave;
-        let mut stab = 0.0;
-        for (i, o) in self.patch_out.iter().enumerate() {
+        let mut dt_fine = f64::INFINITY;
+        for o in &self.patch_out {
             work += o.work;
-            stab += o.stab_energy;
-            dt_next = dt_next.min(params.enrichment.particle_cfl * o.dt_critical);
-            if !(o.min_jacobian > 0.0) {
-                let element = st.patches[i].element as usize + 1;
-                return Err(SolverError::InvertedElement { element, time: st.time, jacobian: o.min_jacobian });
-            }
+            dt_fine = dt_fine.min(params.enrichment.particle_cfl * o.dt_critical);
         }
+        let dt_hex = params.cfl * len / model.material.wave_speed();
+        st.dt_fine = dt_fine;
+        st.dt = if params.subcycling && dt_hex.is_finite() && dt_fine < dt_hex {
+            // Subcycling: the largest `2^k dt_fine` within the hexahedra's step,
+            // so the patches, the costly part, take their whole stable step.
+            let k = (1..=MAX_SUBSTEP_LOG2).take_while(|&k| dt_fine * (1u64 << k) as f64 <= dt_hex).last().unwrap_or(0);
+            dt_fine * (1u64 << k) as f64
+        } else {
+            dt_hex.min(dt_fine)
+        };
         st.stress_work += work;
+        if dt > 0.0 {
+            st.last_work = work;
+            st.interface_lag = lag;
+        }
         st.stab_energy = stab;
-        st.energy.internal = st.stress_work + st.stab_energy;
+        st.energy.internal = st.internal_energy();
         for (what, value) in [("internal energy", st.energy.internal), ("kinetic energy", st.energy.kinetic)] {
             if !value.is_finite() {
                 return Err(SolverError::NonFinite { what, value, time: st.time, step: st.step });
             }
         }
-        st.dt = dt_next;
         Ok(())
+    }
+
+    /// The power (W) the interface hexahedra take from their coarse nodes now,
+    /// `sum f . v` over those corners, summed by chunks of nodes in order.
+    fn interface_power(&mut self) -> f64 {
+        let fe_slots = 8 * self.model.mesh.elements.len();
+        let st = &self.state;
+        let (offsets, entries, v) = (&st.node_offsets, &st.node_entries, &st.v);
+        let (elem_out, fine, interface) = (&self.elem_out, &self.fine_now, &self.interface);
+        self.partial.par_iter_mut().enumerate().for_each(|(c, p)| {
+            let end = ((c + 1) * NODE_CHUNK).min(v.len());
+            let mut sum = 0.0;
+            for n in (c * NODE_CHUNK..end).filter(|&n| !fine[n]) {
+                for &entry in &entries[offsets[n] as usize..offsets[n + 1] as usize] {
+                    let entry = entry as usize;
+                    if entry < fe_slots && interface[entry / 8] {
+                        let f = &elem_out[entry / 8].force[entry % 8];
+                        sum += f[0] * v[n][0] + f[1] * v[n][1] + f[2] * v[n][2];
+                    }
+                }
+            }
+            *p = sum;
+        });
+        self.partial.iter().sum()
+    }
+
+    /// One substep of `h` of the fine part, `back` (s) before the step's end:
+    /// the patches' and the interface hexahedra's kernels (the coarse nodes of
+    /// those at `u - back v`, on their straight path), their work, and the fine
+    /// nodes' forces.
+    fn fine_forces(&mut self, back: f64, h: f64) -> Result<(), SolverError> {
+        self.hex_kernels(h, h, Some(back));
+        let stab = self.patch_kernels(h)?;
+        self.assemble(true);
+        let interface = &self.interface;
+        self.elem_partial.par_iter_mut().zip(self.elem_out.par_chunks(ELEM_CHUNK)).enumerate().for_each(
+            |(c, (p, chunk))| {
+                let mut r = ElemPartial { work: 0.0, len: f64::INFINITY, bad: None };
+                for (i, o) in chunk.iter().enumerate() {
+                    if interface[c * ELEM_CHUNK + i] {
+                        r.work += o.energy;
+                        if !(o.min_jacobian > 0.0) && r.bad.is_none() {
+                            r.bad = Some((c * ELEM_CHUNK + i, o.min_jacobian));
+                        }
+                    }
+                }
+                *p = r;
+            },
+        );
+        let st = &mut self.state;
+        let mut work = 0.0;
+        for p in &self.elem_partial {
+            work += p.work;
+            if let Some((e, jacobian)) = p.bad {
+                return Err(SolverError::InvertedElement { element: e + 1, time: st.time, jacobian });
+            }
+        }
+        for o in &self.patch_out {
+            work += o.work;
+        }
+        st.stress_work += work;
+        st.stab_energy = stab;
+        st.energy.internal = st.internal_energy();
+        if !st.energy.internal.is_finite() {
+            let value = st.energy.internal;
+            return Err(SolverError::NonFinite { what: "internal energy", value, time: st.time, step: st.step });
+        }
+        Ok(())
+    }
+
+    /// The hexahedra's kernels into `elem_out`: over `dt`, the interface ones
+    /// over `h`. With `Some(back)` the interface ones alone, their coarse nodes
+    /// at `u - back v` (where they were `back` before the step's end).
+    fn hex_kernels(&mut self, dt: f64, h: f64, back: Option<f64>) {
+        let model = &self.model;
+        let st = &mut self.state;
+        let (u, v) = (&st.u, &st.v);
+        let (patch_of, interface, fine) = (&st.patch_of, &self.interface, &self.fine_now);
+        st.gauss.par_iter_mut().zip(self.elem_out.par_iter_mut()).enumerate().with_min_len(64).for_each_init(
+            KernelScratch::default,
+            |scratch, (e, (gs, o))| {
+                if back.is_some() && !interface[e] {
+                    return;
+                }
+                if patch_of[e] != NO_PATCH {
+                    *o = KernelOut { char_length: f64::INFINITY, min_jacobian: 1.0, ..Default::default() };
+                    return;
+                }
+                let conn = &model.mesh.elements[e];
+                let mut xe = [[0.0; 3]; 8];
+                let mut ue = [[0.0; 3]; 8];
+                let mut ve = [[0.0; 3]; 8];
+                for a in 0..8 {
+                    let n = conn[a] as usize;
+                    ue[a] = match back {
+                        Some(b) if !fine[n] => [0, 1, 2].map(|k| u[n][k] - b * v[n][k]),
+                        _ => u[n],
+                    };
+                    ve[a] = v[n];
+                    let x0 = model.mesh.nodes[n];
+                    xe[a] = [x0[0] + ue[a][0], x0[1] + ue[a][1], x0[2] + ue[a][2]];
+                }
+                let dt_e = if interface[e] { h } else { dt };
+                *o = hex8_step(
+                    &model.ref_elements[e],
+                    &xe,
+                    &ue,
+                    &ve,
+                    gs,
+                    &model.material,
+                    dt_e,
+                    model.volumetric,
+                    scratch,
+                );
+            },
+        );
+    }
+
+    /// The patches' kernels over a step of `dt` (their work and steps in
+    /// `patch_out`, their forces in `patch_force`): the stored stabilization
+    /// energy, summed in patch order.
+    fn patch_kernels(&mut self, dt: f64) -> Result<f64, SolverError> {
+        let (model, st) = (&self.model, &mut self.state);
+        let (u, v) = (&st.u, &st.v);
+        let slots = model.patch_slots();
+        let mat = &model.material;
+        let mean_dilatation = model.volumetric == crate::element::Volumetric::MeanDilatation;
+        st.patches
+            .par_iter_mut()
+            .zip(self.patch_force.par_chunks_mut(slots))
+            .zip(self.patch_out.par_iter_mut())
+            .for_each_init(KernelScratch::default, |scratch, ((p, f), o)| {
+                *o = patch_step(p, u, v, mat, dt, mean_dilatation, scratch, f)
+            });
+        let mut stab = 0.0;
+        for (i, o) in self.patch_out.iter().enumerate() {
+            stab += o.stab_energy;
+            if !(o.min_jacobian > 0.0) {
+                let element = st.patches[i].element as usize + 1;
+                return Err(SolverError::InvertedElement { element, time: st.time, jacobian: o.min_jacobian });
+            }
+        }
+        Ok(stab)
+    }
+
+    /// Sums each node's force over its slots in a fixed order (bitwise the same
+    /// on any thread count); with `fine_only`, the fine nodes' alone (all their
+    /// slots are fine: patches and interface hexahedra).
+    fn assemble(&mut self, fine_only: bool) {
+        let fe_slots = 8 * self.model.mesh.elements.len();
+        let st = &mut self.state;
+        let (offsets, entries) = (&st.node_offsets, &st.node_entries);
+        let (elem_out, patch_force, fine) = (&self.elem_out, &self.patch_force, &self.fine_now);
+        st.force.par_iter_mut().enumerate().with_min_len(256).for_each(|(n, f)| {
+            if fine_only && !fine[n] {
+                return;
+            }
+            let mut s = [0.0; 3];
+            let (a, b) = (offsets[n] as usize, offsets[n + 1] as usize);
+            for &entry in &entries[a..b] {
+                let entry = entry as usize;
+                let fe = if entry < fe_slots {
+                    &elem_out[entry / 8].force[entry % 8]
+                } else {
+                    &patch_force[entry - fe_slots]
+                };
+                s[0] += fe[0];
+                s[1] += fe[1];
+                s[2] += fe[2];
+            }
+            *f = s;
+        });
     }
 
     /// Sets displacements and velocities directly and runs the element kernels over
@@ -271,4 +451,20 @@ impl Simulation {
         self.state.step += 1;
         self.in_pool(|s| s.compute_forces(dt))
     }
+}
+
+/// The kinetic energy `sum m |v|^2 / 2` (J), summed by chunks of nodes (into
+/// `partial`) and the chunks in order.
+fn kinetic_energy(v: &[Vec3], mass: &[f64], partial: &mut [f64]) -> f64 {
+    partial.par_iter_mut().enumerate().for_each(|(c, ke)| {
+        let end = ((c + 1) * NODE_CHUNK).min(v.len());
+        let mut sum = 0.0;
+        for n in c * NODE_CHUNK..end {
+            for k in 0..3 {
+                sum += 0.5 * mass[n] * v[n][k] * v[n][k];
+            }
+        }
+        *ke = sum;
+    });
+    partial.iter().sum()
 }
