@@ -5,8 +5,13 @@ use solver::{Simulation, history_values};
 use tests::simulation;
 
 fn run(threads: usize) -> (Vec<Vec<u64>>, Vec<u64>) {
+    run_with(threads, false)
+}
+
+fn run_with(threads: usize, subcycling: bool) -> (Vec<Vec<u64>>, Vec<u64>) {
     // To 35 ms: past the first enrichment (28 ms), so patches are in the check.
-    let loaded = solver::scenario::load("notched_plate", &["time.end_time=0.035".into()]).expect("built-in");
+    let sets = ["time.end_time=0.035".into(), format!("time.subcycling={subcycling}")];
+    let loaded = solver::scenario::load("notched_plate", &sets).expect("built-in");
     let mut sim: Simulation = simulation(&loaded, Some(threads));
     let mut rows = Vec::new();
     for k in 1..=35 {
@@ -14,6 +19,9 @@ fn run(threads: usize) -> (Vec<Vec<u64>>, Vec<u64>) {
         rows.push(history_values(&sim).iter().map(|v| v.to_bits()).collect());
     }
     assert!(sim.particle_count() > 0, "the plate should have particles by 35 ms");
+    if subcycling {
+        assert!(sim.state.substeps > 4 * sim.state.step, "{} substeps in {} steps", sim.state.substeps, sim.state.step);
+    }
     let u = sim.state.u.iter().flatten().map(|v| v.to_bits()).collect();
     (rows, u)
 }
@@ -39,4 +47,16 @@ fn one_and_two_threads_give_bitwise_identical_results() {
     // And the run did something: the plate is loaded.
     let reaction = f64::from_bits(h1.last().expect("rows")[7]);
     assert!(reaction.abs() > 1e9, "reaction_top_y = {reaction}");
+}
+
+#[test]
+fn subcycled_runs_are_bitwise_identical_on_one_and_two_threads() {
+    let (h1, u1) = run_with(1, true);
+    let (h2, u2) = run_with(2, true);
+    for (k, (a, b)) in h1.iter().zip(&h2).enumerate() {
+        assert_eq!(a, b, "history row {k} differs between 1 and 2 threads");
+    }
+    assert_eq!(u1, u2, "final displacements differ between 1 and 2 threads");
+    // Subcycling changes the run: it is not the single-step one.
+    assert_ne!(u1, run(2).1, "subcycled and single-step displacements");
 }

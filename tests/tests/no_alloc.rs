@@ -27,12 +27,12 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn stepping_allocates_nothing() {
-    for threads in [1, 2] {
+    for (threads, subcycling) in [(1, false), (2, false), (1, true), (2, true)] {
         // Adaptivity is checked every step, but no element reaches the threshold
         // in this window; a few elements are enriched up front so the patch
-        // kernel runs too.
-        let loaded =
-            solver::scenario::load("jointed_bars", &["enrichment.adapt_threshold=0.004".into()]).expect("built-in");
+        // kernel runs too (and, subcycled, the substeps).
+        let sets = ["enrichment.adapt_threshold=0.004".into(), format!("time.subcycling={subcycling}")];
+        let loaded = solver::scenario::load("jointed_bars", &sets).expect("built-in");
         let mut sim = tests::simulation(&loaded, Some(threads));
         for e in [900, 901, 1000] {
             sim.enrich_element(e).expect("enrich");
@@ -46,7 +46,15 @@ fn stepping_allocates_nothing() {
         let during = ALLOCATIONS.load(Ordering::Relaxed) - before;
         // One entry into the pool per call: rayon's job queue allocates a block per
         // 63 entries, so at most one allocation can be rayon's, never the solver's.
-        assert!(steps > 200, "{steps} steps");
-        assert!(during <= 1, "{during} allocations in {steps} steps on {threads} threads");
+        assert!(steps > 100, "{steps} steps");
+        if subcycling {
+            assert!(
+                sim.state.substeps > 4 * sim.state.step,
+                "{} substeps in {} steps",
+                sim.state.substeps,
+                sim.state.step
+            );
+        }
+        assert!(during <= 1, "{during} allocations in {steps} steps on {threads} threads (subcycling {subcycling})");
     }
 }

@@ -264,9 +264,12 @@ impl Simulation {
         let (fine, patch_of) = (&self.fine_now, &self.state.patch_of);
         self.interface.clear();
         self.interface.extend(
-            self.model.mesh.elements.iter().enumerate().map(|(e, conn)| {
-                patch_of[e] == NO_PATCH && conn.iter().any(|&n| fine[n as usize])
-            }),
+            self.model
+                .mesh
+                .elements
+                .iter()
+                .enumerate()
+                .map(|(e, conn)| patch_of[e] == NO_PATCH && conn.iter().any(|&n| fine[n as usize])),
         );
     }
 }

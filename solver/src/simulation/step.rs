@@ -75,11 +75,8 @@ impl Simulation {
             self.state.energy.external += w;
         }
         let st = &mut self.state;
-        st.energy.kinetic = if substeps == 1 {
-            self.partial.iter().sum()
-        } else {
-            kinetic_energy(&st.v, &st.mass, &mut self.partial)
-        };
+        st.energy.kinetic =
+            if substeps == 1 { self.partial.iter().sum() } else { kinetic_energy(&st.v, &st.mass, &mut self.partial) };
         // Landing on the end time: exactly it, whatever the rounding of the sum.
         st.time = if lands { self.params.end_time } else { st.time + dt };
         st.step += 1;

@@ -1,0 +1,185 @@
+//! Subcycling (ARCHITECTURE.md "Subcycling"): the patches' nodes and the
+//! hexahedra at them take `2^k` substeps within each step of the others. Checked
+//! against the single-step run (`time.subcycling = false`) on both benchmarks,
+//! and for stability on a bar whose middle band is enriched.
+
+use solver::Simulation;
+use tests::{material_toml, simulation};
+
+/// `time.subcycling` set to `on` for a built-in scenario.
+fn benchmark(name: &str, on: bool, end_time: f64) -> Simulation {
+    let sets = [format!("time.subcycling={on}"), format!("time.end_time={end_time:e}")];
+    let loaded = solver::scenario::load(name, &sets).expect("built-in");
+    simulation(&loaded, Some(2))
+}
+
+/// Steps to `end`, recording `(time, left reaction x)` after every step.
+fn reaction_history(sim: &mut Simulation, end: f64) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    sim.advance_to(end, |s| out.push((s.state.time, s.reaction("left_end").expect("left_end")[0]))).expect("run");
+    out
+}
+
+/// `history` linearly interpolated at `t`.
+fn at(history: &[(f64, f64)], t: f64) -> f64 {
+    let i = history.partition_point(|&(ti, _)| ti < t).clamp(1, history.len() - 1);
+    let ((t0, f0), (t1, f1)) = (history[i - 1], history[i]);
+    f0 + (f1 - f0) * (t - t0) / (t1 - t0)
+}
+
+/// `KE + IE - W` relative to `W`.
+fn balance(sim: &Simulation) -> f64 {
+    let e = sim.state.energy;
+    (e.kinetic + e.internal - e.external) / e.external
+}
+
+#[test]
+fn subcycled_bars_follow_the_single_step_reaction_through_the_first_cracks() {
+    // The issue asks for the first crack (1.68 ms, 0.1 ms after the first
+    // enrichment); to 3 ms both cracks have started and run.
+    let end = 3e-3;
+    let mut single = benchmark("jointed_bars", false, end);
+    let mut sub = benchmark("jointed_bars", true, end);
+    let (a, b) = (reaction_history(&mut single, end), reaction_history(&mut sub, end));
+    let first_crack = |s: &Simulation| s.state.cracks.first().map(|c| c.initiation_time);
+    let (ta, tb) = (first_crack(&single).expect("a crack"), first_crack(&sub).expect("a crack"));
+    assert!(
+        sub.state.substeps >= 4 * sub.state.step / 2,
+        "{} substeps in {} steps",
+        sub.state.substeps,
+        sub.state.step
+    );
+    assert!(single.state.step > 3 * sub.state.step, "{} single steps, {} subcycled", single.state.step, sub.state.step);
+    // Sampled every 10 us, the subcycled history interpolated at the single one's times.
+    let rms_to = |t_end: f64| {
+        let times: Vec<f64> = (1..).map(|k| k as f64 * 1e-5).take_while(|&t| t <= t_end).collect();
+        let peak = times.iter().fold(0.0f64, |m, &t| m.max(at(&a, t).abs()));
+        let sum: f64 = times.iter().map(|&t| (at(&a, t) - at(&b, t)).powi(2)).sum();
+        (sum / times.len() as f64).sqrt() / peak
+    };
+    let (to_crack, to_end) = (rms_to(ta), rms_to(end));
+    eprintln!(
+        "bars: first crack at {:.4} / {:.4} ms; reaction rms {:.3} % of the peak to it, {:.3} % to 3 ms; {} steps and {} substeps against {} steps",
+        ta * 1e3,
+        tb * 1e3,
+        100.0 * to_crack,
+        100.0 * to_end,
+        sub.state.step,
+        sub.state.substeps,
+        single.state.step
+    );
+    assert!(to_crack <= 0.01, "rms to the first crack {to_crack}");
+    assert!(to_end <= 0.01, "rms to 3 ms {to_end}");
+    assert!((ta - tb).abs() <= 1e-4, "first crack at {ta} and {tb} s");
+}
+
+#[test]
+fn subcycled_benchmarks_keep_the_energy_balance_and_the_plate_its_events() {
+    // Bars to 10 ms and the plate to 70 ms, both ways.
+    for (name, end, interval) in [("jointed_bars", 1e-2, 1e-4), ("notched_plate", 7e-2, 5e-4)] {
+        let mut runs = Vec::new();
+        for on in [false, true] {
+            let mut sim = benchmark(name, on, end);
+            sim.advance_to(end, |_| {}).expect("run");
+            runs.push(sim);
+        }
+        let (single, sub) = (&runs[0], &runs[1]);
+        let (b0, b1) = (balance(single), balance(sub));
+        eprintln!(
+            "{name}: energy balance {:.3} % single step ({} steps), {:.3} % subcycled ({} steps, {} substeps)",
+            100.0 * b0,
+            single.state.step,
+            100.0 * b1,
+            sub.state.step,
+            sub.state.substeps
+        );
+        assert!(
+            sub.state.substeps > 4 * sub.state.step,
+            "{name}: {} substeps in {} steps",
+            sub.state.substeps,
+            sub.state.step
+        );
+        assert!(b0.abs() <= 0.005, "{name}: single-step balance {b0}");
+        // Subcycling adds at most 0.3 % of the external work (bars 0.02 %,
+        // plate 0.22 %; ARCHITECTURE.md "Subcycling").
+        assert!((b1 - b0).abs() <= 0.003, "{name}: subcycled balance {b1}, single step {b0}");
+        if name == "notched_plate" {
+            let first = |s: &Simulation| {
+                let crack = s.state.cracks.iter().map(|c| c.initiation_time).fold(f64::INFINITY, f64::min);
+                (s.state.enrichment.first_time.expect("enriched"), crack)
+            };
+            let ((e0, c0), (e1, c1)) = (first(single), first(sub));
+            eprintln!(
+                "plate: first enrichment {:.3} / {:.3} ms, first crack {:.3} / {:.3} ms",
+                e0 * 1e3,
+                e1 * 1e3,
+                c0 * 1e3,
+                c1 * 1e3
+            );
+            assert!((e0 - e1).abs() <= interval, "first enrichment at {e0} and {e1} s");
+            assert!((c0 - c1).abs() <= interval, "first crack at {c0} and {c1} s");
+        }
+    }
+}
+
+#[test]
+fn a_band_of_patches_carries_a_sharp_wave_for_200_transits() {
+    // A free steel bar, 1 m of 40 hexahedra, elastic, the middle two enriched
+    // (undamped stabilization, so nothing dissipates). A step of velocity over the
+    // left fifth runs back and forth; its energy must stay and no mode may grow
+    // where the levels meet.
+    let (length, cells) = (1.0, 40);
+    let text = format!(
+        "name = \"band\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = [{length}, 0.05, 0.05]\ncells = [{cells}, 1, 1]\n{}\n[time]\nend_time = 1.0\nsubcycling = true\n[enrichment]\nenabled = false\nstabilization_damping = 0.0\n[crack]\nenabled = false\n",
+        material_toml(0.3, 0.0).replace("yield_stress = 250e6", "yield_stress = 1e15")
+    );
+    let loaded = solver::scenario::from_text(&text, "band".into(), None, &[]).expect("valid");
+    let mut sim = simulation(&loaded, Some(2));
+    for e in [cells / 2 - 1, cells / 2] {
+        sim.enrich_element(e).expect("enrich");
+    }
+    let v0 = 1.0;
+    let nodes = sim.model.mesh.nodes.clone();
+    for (n, x) in nodes.iter().enumerate() {
+        if x[0] <= 0.2 * length + 1e-9 {
+            sim.state.v[n] = [v0, 0.0, 0.0];
+        }
+    }
+    let e0 = sim.state.v.iter().zip(&sim.state.mass).map(|(v, m)| 0.5 * m * v[0] * v[0]).sum::<f64>();
+    // The fine nodes: the patches' (their corners and particles).
+    let band: Vec<usize> =
+        (0..sim.state.u.len()).filter(|&n| n >= nodes.len() || (nodes[n][0] - 0.5).abs() <= 0.026).collect();
+    let bar_speed = (200e9f64 / 7800.0).sqrt();
+    let transit = length / bar_speed;
+    // The energy after the first transit is the reference: the measure (kinetic
+    // energy of the half-step velocities, internal energy at the half step) is
+    // off by the front's start-up, of order dt^2 (+0.61 % at the coarse step,
+    // +0.04 % at a quarter of it), and that offset must then stay.
+    let (mut first, mut worst, mut v_late) = (0.0f64, 0.0f64, 0.0f64);
+    for k in 1..=200 {
+        sim.advance_to(k as f64 * transit, |_| {}).expect("run");
+        let e = sim.state.energy;
+        let total = (e.kinetic + e.internal) / e0 - 1.0;
+        if k == 1 {
+            first = total;
+        }
+        worst = worst.max((total - first).abs());
+        if k > 190 {
+            v_late = band.iter().fold(v_late, |m, &n| m.max(solver::math::norm(sim.state.v[n])));
+        }
+    }
+    eprintln!(
+        "band: {} steps, {} substeps; energy {:+.4} % of its start after one transit, then within {:.4} % of that for 200; band speed up to {v_late:.3} m/s in the last 10",
+        sim.state.step,
+        sim.state.substeps,
+        100.0 * first,
+        100.0 * worst
+    );
+    assert!(first.abs() <= 0.01, "energy off by {first} after the first transit");
+    assert!(sim.state.substeps >= 4 * sim.state.step, "{} substeps in {} steps", sim.state.substeps, sim.state.step);
+    assert!(worst <= 0.005, "energy off by {worst}");
+    // A step of v0 reflects from a free end as at most 2 v0; a mode growing at
+    // the interface would have outrun that long before.
+    assert!(v_late < 2.5 * v0, "the band moves at {v_late} m/s");
+    assert!(v_late > 0.1 * v0, "the wave passes the band ({v_late} m/s)");
+}
