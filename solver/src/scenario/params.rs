@@ -170,7 +170,7 @@ pub struct TimeParams {
     /// bounds the mesh's.
     #[serde(default = "default_cfl")]
     pub cfl: f64,
-    /// Subcycling (default false for now): the nodes of the SPG patches take
+    /// Subcycling (default true): the nodes of the SPG patches take
     /// `2^k` substeps of their own stable step within each step of the
     /// hexahedra, and so do the hexahedra that touch them (Belytschko, Yen and
     /// Mullen's nodal partition; ARCHITECTURE.md "Subcycling"). False: the whole
@@ -184,7 +184,7 @@ fn default_cfl() -> f64 {
 }
 
 fn default_subcycling() -> bool {
-    false
+    true
 }
 
 /// Output frames: one `history.csv` row per frame, VTK every `--vtk-every` frames.
