@@ -14,8 +14,9 @@ fn plate() -> Session {
 /// Runs to the scenario's end (or to `until`, s).
 fn run(s: &mut Session, until: f64) {
     s.apply(Command::Run);
+    // A few steps at a time: subcycled, the plate's steps are 0.25 to 0.56 ms.
     while s.is_running() && s.simulation().state.time < until {
-        s.advance(Budget::Steps(40));
+        s.advance(Budget::Steps(2));
     }
     s.apply(Command::Pause);
 }
@@ -39,8 +40,9 @@ fn a_branch_that_changes_nothing_is_its_parent_and_one_that_does_is_a_resume_of_
     let u = s.update();
     let b = u.branched.expect("the update says where the branch starts");
     let at = b.at;
-    assert!((0.030..0.0302).contains(&at), "branch at {at}");
-    assert_eq!(b.name, "unchanged @ 30.0 ms");
+    // The snapshot is the first step at or past 30 ms.
+    assert!((0.030..0.0306).contains(&at), "branch at {at}");
+    assert_eq!(b.name, format!("unchanged @ {:.1} ms", at * 1e3));
     assert_eq!(u.rows.len(), 1, "one row: the branch point");
     assert_eq!(u.rows[0][0], at);
     let ckpt = dir.join("branch.ckpt");
@@ -52,7 +54,7 @@ fn a_branch_that_changes_nothing_is_its_parent_and_one_that_does_is_a_resume_of_
     // the same one `spgcrack resume --set crack.max_kink_deg=90` takes.
     let kink90 = Thresholds { kink_deg: 90.0, ..Thresholds::of(&s.simulation().params) };
     s.apply(Command::Branch { at: 0.0305, thresholds: Some(kink90) });
-    assert_eq!(s.update().branched.map(|b| b.name), Some("kink 90 @ 30.0 ms".into()));
+    assert_eq!(s.update().branched.map(|b| b.name), Some(format!("kink 90 @ {:.1} ms", at * 1e3)));
     run(&mut s, f64::INFINITY);
     let kinked = s.simulation().state_digest();
     assert_ne!(kinked, parent_digest);
@@ -115,7 +117,7 @@ fn the_explorer_scrubs_back_branches_and_switches_between_branches() {
     let mut session = Session::new(&source, &[], Some(2)).expect("plate");
     session.set_timeline(Some(0.01), 512 << 20);
     session.apply(Command::Run);
-    let mut harness = tests::explorer_harness(source, session, 40);
+    let mut harness = tests::explorer_harness(source, session, 3);
     let time = |h: &egui_kittest::Harness<Explorer>| h.state().frame().map_or(0.0, |f| f.time);
     while time(&harness) < 0.040 {
         harness.step();
@@ -126,7 +128,7 @@ fn the_explorer_scrubs_back_branches_and_switches_between_branches() {
     let (live_step, paused_at) = harness.state().frame().map(|f| (f.step, f.time)).expect("frame");
 
     // Scrub back to 31 ms: an earlier frame is shown at once (the newest kept
-    // at or before it: one came every 40 steps, about 1.5 ms), the run stays.
+    // at or before it: one came every 3 steps, about 1.5 ms), the run stays.
     let slider = egui_kittest::kittest::By::new().label("shown (ms)").role(egui::accesskit::Role::Slider);
     harness.get(slider).set_value_accesskit(31.0);
     harness.step();
@@ -141,15 +143,16 @@ fn the_explorer_scrubs_back_branches_and_switches_between_branches() {
     // Kink limit 90, branch from the newest snapshot before 31 ms: 30 ms.
     harness.state_mut().params.max_kink_deg = 90.0;
     harness.step();
-    harness.get_by_label_contains("Branch from 30.0").click();
+    // The snapshot at the first step at or past 30 ms.
+    harness.get_by_label_contains("Branch from 30.").click();
     harness.step();
     harness.step();
     let h = &harness.state().history;
     let names: Vec<&str> = h.branches.iter().map(|b| b.name.as_str()).collect();
-    assert_eq!(names, ["main", "kink 90 @ 30.0 ms"]);
-    assert_eq!((h.live, h.viewed), (1, 1));
     let at = h.rows().last().expect("rows")[0];
-    assert!((0.030..0.0302).contains(&at), "the branch starts at the 30 ms snapshot: {at}");
+    assert_eq!(names, ["main".to_string(), format!("kink 90 @ {:.1} ms", at * 1e3)]);
+    assert_eq!((h.live, h.viewed), (1, 1));
+    assert!((0.030..0.0306).contains(&at), "the branch starts at the 30 ms snapshot: {at}");
     assert!(
         h.parent_rows().len() > 10 && h.rows().len() + h.parent_rows().len() >= parent_rows,
         "the parent's rows are kept"

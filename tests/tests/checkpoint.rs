@@ -36,7 +36,9 @@ fn the_plate_resumed_at_35_ms_ends_as_the_run_in_one_go() {
     // The 35 ms checkpoint (the one at 70 ms is not written: the run ends there).
     let ckpt = only_checkpoint(&whole);
     let at = checkpoint::read(&ckpt).expect("reads").snapshot.time();
-    assert!((0.035..0.0352).contains(&at), "checkpoint at {at} s");
+    // At the first step at or past 35 ms (subcycled, the plate's steps are up
+    // to 0.5 ms long then).
+    assert!((0.035..0.0356).contains(&at), "checkpoint at {at} s");
     let r = resumed.to_str().expect("utf8");
     cli(&["resume", ckpt.to_str().expect("utf8"), "--vtk-every", "0", "--quiet", "--out", r]).expect("resumes");
     let (a, b) = (summary(&whole), summary(&resumed));

@@ -381,7 +381,7 @@ fn turning_the_kink_limit_while_running_changes_the_crack_path() {
     // kink limit from 20 to 90 degrees in one of two otherwise equal sessions.
     let run_to = |s: &mut Session, t: f64| {
         while s.simulation().state.time < t {
-            s.advance(Budget::Steps(200));
+            s.advance(Budget::Steps(5));
         }
     };
     let thresholds =

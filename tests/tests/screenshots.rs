@@ -76,7 +76,8 @@ fn the_plate_at_rest() {
 
 #[test]
 fn the_plate_after_enrichment() {
-    let (frame, img) = plate_at(0.0282, ViewPreset::Front, ViewOptions::default());
+    // The step that enriches (27.996 ms; subcycled, the next one cracks).
+    let (frame, img) = plate_at(0.0279, ViewPreset::Front, ViewOptions::default());
     assert!(frame.enriched_elements() > 0 && frame.cracks.is_empty(), "enriched, not yet cracked");
     egui_kittest::image_snapshot_options(&img, "plate_enriched", &options());
 }
