@@ -143,6 +143,26 @@ fn bench_reports_element_cycles() {
 }
 
 #[test]
+fn bench_reports_a_subcycled_case_against_the_single_step() {
+    // Past the first enrichment (1.6 ms) and the first cracks.
+    cli(&["bench", "--subcycling", "4", "--end-time", "2e-3", "--threads", "2", "--json"]).expect("bench");
+    let [one, sub] = spgcrack::commands::bench_subcycling::subcycling_pair(4, Some(2e-3), 2).expect("runs");
+    assert!(!one.subcycling && sub.subcycling);
+    assert_eq!(one.steps, one.substeps, "one step: every node every step");
+    // The same enrichment, up to an element or two that the steps' timing decides.
+    let (a, b) = (one.enriched as f64, sub.enriched as f64);
+    assert!(a > 0.0 && (a - b).abs() <= 0.1 * a, "{a} and {b} enriched");
+    // The patches take (about) the single run's steps as substeps; the rest far fewer.
+    assert!(sub.steps * 2 < one.steps, "{} coarse steps against {}", sub.steps, one.steps);
+    assert!(sub.substeps as f64 >= 0.8 * one.steps as f64, "{} substeps against {} steps", sub.substeps, one.steps);
+    for r in [one, sub] {
+        assert!(r.energy_balance.abs() < 0.005, "{r:?}");
+    }
+    assert!(cli(&["bench", "--subcycling", "4", "--end-time", "0"]).is_err(), "an end time of 0 is refused");
+    assert!(cli(&["bench", "--subcycling", "--particles"]).is_err(), "one case at a time");
+}
+
+#[test]
 fn shape_functions_command_reproduces_the_reference_values() {
     let dir = temp_dir("cli-shape");
     let nodes = dir.join("square.csv");

@@ -28,6 +28,22 @@ pub struct BenchArgs {
     /// Time SPG particles instead: every element enriched with N^3 particles (2, 3 or 4).
     #[arg(long, value_name = "N", num_args = 0..=1, default_missing_value = "4", value_parser = clap::value_parser!(u8).range(2..=4))]
     pub particles: Option<u8>,
+    /// Time subcycling instead: the jointed bars with `mesh.k = K` (1 to 100,
+    /// default 4) to their end, with `time.subcycling` false and then true.
+    /// Takes a while: k = 6 is a minute or two.
+    #[arg(long, value_name = "K", num_args = 0..=1, default_missing_value = "4", value_parser = clap::value_parser!(u8).range(1..=100), conflicts_with = "particles")]
+    pub subcycling: Option<u8>,
+    /// End time of the `--subcycling` runs (s) [default: the scenario's, 10 ms].
+    #[arg(long, requires = "subcycling", value_parser = positive_seconds)]
+    pub end_time: Option<f64>,
+}
+
+/// A finite time above 0 (s).
+fn positive_seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(t) if t.is_finite() && t > 0.0 => Ok(t),
+        _ => Err(format!("{s}: expected a time in seconds above 0")),
+    }
 }
 
 /// One measurement.
@@ -150,6 +166,10 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         .threads
         .map(usize::from)
         .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    if let Some(k) = args.subcycling {
+        let pair = super::bench_subcycling::subcycling_pair(k, args.end_time, threads)?;
+        return super::bench_subcycling::report(k, threads, &pair, args.json);
+    }
     let p = args.particles;
     // 512 patches of 4^3 particles are 32768 particles, as many points as 4096
     // hexahedra, and far more than the caches hold.

@@ -3,6 +3,7 @@
 
 pub mod args;
 pub mod bench;
+pub mod bench_subcycling;
 pub mod resume;
 pub mod run;
 pub mod scenarios;
