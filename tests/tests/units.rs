@@ -148,9 +148,10 @@ fn assert_twins_agree(name: &str, from: &str, end: &str, to: UnitSystem, every: 
 
 /// The plate over its whole run: first enrichment (28.0 ms), both cracks'
 /// initiation (28.35 ms), their merge (46.8 ms) and on to 70 ms. Single steps:
-/// subcycled, a crack's cut at 41.4 ms leaves the cut patch's stabilization
-/// energy 0.35 % apart in m and mm (a visibility or shape-function decision
-/// that round-off takes), and the runs part by 3.6e-3 by 70 ms
+/// subcycled, a crack's cut at 41.4 ms leaves one particle next to it with
+/// max-ent functions in m and Shepard functions in mm (GMF's Newton converges
+/// in 29 steps in one and runs out in the other), and the runs part by 3.6e-3
+/// by 70 ms
 /// (ARCHITECTURE.md "Subcycling"); the bars below are subcycled.
 #[test]
 fn the_plate_in_mm_t_s_is_the_plate_in_si() {
