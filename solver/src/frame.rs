@@ -115,6 +115,8 @@ pub struct Frame {
     pub step: u64,
     /// The last step's size (s).
     pub dt: f64,
+    /// Substeps the patches' nodes took in the last step (1 without subcycling).
+    pub substeps: u32,
     /// Nodal displacements (m).
     pub displacement: Vec<[f32; 3]>,
     /// Effective plastic strain of each element (-): its Gauss points' mean, or
@@ -228,6 +230,7 @@ impl FrameBuilder {
             time: st.time,
             step: st.step,
             dt: st.dt_prev,
+            substeps: 1 << st.substep_log2,
             displacement: st.u.iter().map(|&u| f32x3(u)).collect(),
             element_strain: (0..ne).map(|e| sim.element_damage(e) as f32).collect(),
             enriched: (0..ne).map(|e| sim.is_enriched(e)).collect(),

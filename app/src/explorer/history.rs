@@ -286,6 +286,7 @@ mod tests {
             time,
             step: 0,
             dt: 0.0,
+            substeps: 1,
             displacement: Vec::new(),
             element_strain: Vec::new(),
             enriched: Vec::new(),

@@ -541,7 +541,11 @@ impl Explorer {
                     ui.label(RichText::new(format!("(the run: {run} at t = {:.3} ms)", live.time * ms)).weak());
                 }
                 ui.separator();
-                ui.label(format!("dt = {:.3e} {}", f.dt, units.time.symbol));
+                ui.label(match f.substeps {
+                    1 => format!("dt = {:.3e} {}", f.dt, units.time.symbol),
+                    n => format!("dt = {:.3e} {} (patches: {n} substeps)", f.dt, units.time.symbol),
+                })
+                .on_hover_text("The step of the hexahedra; with subcycling the SPG patches and the elements at them take that many substeps within it");
                 ui.separator();
                 ui.label(match &self.driver {
                     Driver::Inline { budget: Budget::Steps(n), .. } => format!("{n} steps/frame"),
@@ -552,10 +556,11 @@ impl Explorer {
                 ui.separator();
                 ui.label(format!("{} enriched, {} particles", f.enriched_elements(), f.particles.reference.len()));
                 ui.separator();
+                let (cracks, triangles) = (f.cracks.len(), f.crack_triangles());
                 ui.label(format!(
-                    "{} cracks, {} triangles, {} {}",
-                    f.cracks.len(),
-                    f.crack_triangles(),
+                    "{cracks} crack{}, {triangles} triangle{}, {} {}",
+                    if cracks == 1 { "" } else { "s" },
+                    if triangles == 1 { "" } else { "s" },
                     three_digits(f.crack_area),
                     units.area.symbol
                 ));
