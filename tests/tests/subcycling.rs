@@ -183,3 +183,36 @@ fn a_band_of_patches_carries_a_sharp_wave_for_200_transits() {
     assert!(v_late < 2.5 * v0, "the band moves at {v_late} m/s");
     assert!(v_late > 0.1 * v0, "the wave passes the band ({v_late} m/s)");
 }
+
+#[test]
+fn levels_follow_enrichment_and_cuts_and_every_substep_is_within_the_patches_step() {
+    // The plate subcycled to 70 ms: no substeps before the first enrichment, then
+    // the patches' nodes take 2^k of at most the stable step the patches had at
+    // the step's start, as enrichment and cuts change it.
+    let mut sim = benchmark("notched_plate", true, 0.07);
+    let (mut fine_before, mut first_fine) = (sim.state.dt_fine, None);
+    let mut worst = 0.0f64;
+    let mut levels = std::collections::BTreeSet::new();
+    let mut substeps_before_enrichment = 0;
+    sim.advance_to(0.07, |s| {
+        let (k, dt) = (s.state.substep_log2, s.state.dt_prev);
+        if fine_before.is_finite() {
+            worst = worst.max(dt / (1u64 << k) as f64 / fine_before);
+            levels.insert(k);
+            first_fine.get_or_insert(fine_before);
+        } else if k > 0 {
+            substeps_before_enrichment += 1;
+        }
+        fine_before = s.state.dt_fine;
+    })
+    .expect("run");
+    let first = first_fine.expect("enriched");
+    eprintln!(
+        "plate: levels k {levels:?}; substep at most {worst:.4} of the patches' step; their step {:.3e} s at the first enrichment, {:.3e} s at the end",
+        first, sim.state.dt_fine
+    );
+    assert_eq!(substeps_before_enrichment, 0, "substeps without patches");
+    assert!(worst <= 1.0 + 1e-12, "a substep of {worst} times the patches' stable step");
+    assert!(levels.len() >= 2, "the level changes as patches come and get cut: {levels:?}");
+    assert!(sim.state.dt_fine < 0.9 * first, "cuts shorten the patches' step: {} from {first}", sim.state.dt_fine);
+}
