@@ -88,8 +88,8 @@ fn plate_crack_tips_stay_below_the_rayleigh_speed_and_did_not_before_the_limit()
         "unlimited: fastest reach growth beyond the slack {fastest:.0} m/s, reported tip speed {reported:.0} m/s"
     );
     // One element per crack check: with subcycling a check comes every coarse
-    // step (0.56 ms on the plate, 11 times the single step), so the jump is
-    // "only" several times c_R (12.2 km/s; 35 km/s without subcycling).
+    // step (about 0.5 ms on the plate, some 15 times the single step), so the jump is
+    // "only" several times c_R (12.2 km/s; 229 km/s without subcycling).
     assert!(reported > 3.0 * c_r, "without the limit the fronts jump: {reported} m/s");
 }
 
