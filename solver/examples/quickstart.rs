@@ -25,8 +25,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             reaction * 1e-3
         );
     }
-    let e = sim.state.energy;
-    let balance = (e.kinetic + e.internal - e.external) / e.external;
+    let balance = sim.state.energy.balance_error();
     println!("energy balance (KE + IE - W_ext) / W_ext = {balance:.1e}");
     Ok(())
 }

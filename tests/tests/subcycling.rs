@@ -27,12 +27,6 @@ fn at(history: &[(f64, f64)], t: f64) -> f64 {
     f0 + (f1 - f0) * (t - t0) / (t1 - t0)
 }
 
-/// `KE + IE - W` relative to `W`.
-fn balance(sim: &Simulation) -> f64 {
-    let e = sim.state.energy;
-    (e.kinetic + e.internal - e.external) / e.external
-}
-
 #[test]
 fn subcycled_bars_follow_the_single_step_reaction_through_the_first_cracks() {
     // The issue asks for the first crack (1.68 ms, 0.1 ms after the first
@@ -84,7 +78,7 @@ fn subcycled_benchmarks_keep_the_energy_balance_and_the_plate_its_events() {
             runs.push(sim);
         }
         let (single, sub) = (&runs[0], &runs[1]);
-        let (b0, b1) = (balance(single), balance(sub));
+        let (b0, b1) = (single.state.energy.balance_error(), sub.state.energy.balance_error());
         eprintln!(
             "{name}: energy balance {:.3} % single step ({} steps), {:.3} % subcycled ({} steps, {} substeps)",
             100.0 * b0,

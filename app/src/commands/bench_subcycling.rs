@@ -42,7 +42,7 @@ pub fn subcycling_pair(k: u8, end_time: Option<f64>, threads: usize) -> anyhow::
             steps: sim.state.step,
             substeps: sim.state.substeps,
             wall_s,
-            energy_balance: (e.kinetic + e.internal - e.external) / e.external.abs().max(f64::MIN_POSITIVE),
+            energy_balance: e.balance_error(),
             enriched: sim.enriched_elements(),
         })
     };

@@ -51,7 +51,7 @@ pub(crate) fn write(
             "kinetic_energy": e.kinetic,
             "internal_energy": e.internal,
             "external_work": e.external,
-            "energy_balance_error": (e.kinetic + e.internal - e.external) / e.external.abs().max(f64::MIN_POSITIVE),
+            "energy_balance_error": e.balance_error(),
             "reactions": reactions,
             "max_element_plastic_strain": max_eps,
         },

@@ -16,6 +16,14 @@ pub struct Energies {
     pub external: f64,
 }
 
+impl Energies {
+    /// The energy balance error `(KE + IE - W) / |W|` (-); `W` of 0 counts as
+    /// the smallest positive number, so it is finite.
+    pub fn balance_error(&self) -> f64 {
+        (self.kinetic + self.internal - self.external) / self.external.abs().max(f64::MIN_POSITIVE)
+    }
+}
+
 /// What the solver advances.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct State {

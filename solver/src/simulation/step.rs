@@ -99,8 +99,8 @@ impl Simulation {
     /// last ones (a node's last is fine if it was fine in the last step,
     /// `State::fine`; within a step every fine node's is `steps[1]`). Prescribed
     /// components take their velocity at the middle of their step. Returns the
-    /// external work of the prescribed components; the kinetic energy of the
-    /// drifted nodes goes to `partial`, by chunks.
+    /// external work of the prescribed components. Without `fine_only` the
+    /// kinetic energy of the new velocities goes to `partial`, by chunks.
     fn kick_drift(&mut self, t: f64, steps: [f64; 2], prev: [f64; 2], fine_only: bool) -> f64 {
         let (model, st) = (&self.model, &mut self.state);
         let (fine, fine_before) = (&self.fine_now, &st.fine);
@@ -146,14 +146,20 @@ impl Simulation {
             for (i, ui) in uc.iter_mut().enumerate() {
                 let n = base + i;
                 if due(n) {
-                    let (step, m) = (step_of(n), mass[n]);
+                    let step = step_of(n);
                     for k in 0..3 {
                         ui[k] += step * v[n][k];
-                        sum += 0.5 * m * v[n][k] * v[n][k];
+                    }
+                    if !fine_only {
+                        for k in 0..3 {
+                            sum += 0.5 * mass[n] * v[n][k] * v[n][k];
+                        }
                     }
                 }
             }
-            *ke = sum;
+            if !fine_only {
+                *ke = sum;
+            }
         });
         w_ext
     }
@@ -210,38 +216,15 @@ impl Simulation {
         let stab = self.patch_kernels(h)?;
         self.assemble(false);
         let lag = if h < dt { 0.5 * (dt - h) * self.interface_power() } else { 0.0 };
-        let (model, params) = (&self.model, &self.params);
-        let st = &mut self.state;
-        // Per-chunk reductions in parallel, combined in chunk order: the same sums
-        // on any number of threads.
-        self.elem_partial.par_iter_mut().zip(self.elem_out.par_chunks(ELEM_CHUNK)).enumerate().for_each(
-            |(c, (p, chunk))| {
-                let mut r = ElemPartial { work: 0.0, len: f64::INFINITY, bad: None };
-                for (i, o) in chunk.iter().enumerate() {
-                    r.work += o.energy;
-                    r.len = r.len.min(o.char_length * model.step_factor[c * ELEM_CHUNK + i]);
-                    if !(o.min_jacobian > 0.0) && r.bad.is_none() {
-                        r.bad = Some((c * ELEM_CHUNK + i, o.min_jacobian));
-                    }
-                }
-                *p = r;
-            },
-        );
-        let mut work = 0.0;
-        let mut len = f64::INFINITY;
-        for p in &self.elem_partial {
-            work += p.work;
-            len = len.min(p.len);
-            if let Some((e, jacobian)) = p.bad {
-                return Err(SolverError::InvertedElement { element: e + 1, time: st.time, jacobian });
-            }
-        }
+        let (mut work, len) = self.element_sums(false)?;
+        let params = &self.params;
         let mut dt_fine = f64::INFINITY;
         for o in &self.patch_out {
             work += o.work;
             dt_fine = dt_fine.min(params.enrichment.particle_cfl * o.dt_critical);
         }
-        let dt_hex = params.cfl * len / model.material.wave_speed();
+        let dt_hex = params.cfl * len / self.model.material.wave_speed();
+        let st = &mut self.state;
         st.dt_fine = dt_fine;
         st.dt = if params.subcycling && dt_hex.is_finite() && dt_fine < dt_hex {
             // Subcycling: the largest `2^k dt_fine` within the hexahedra's step,
@@ -251,11 +234,53 @@ impl Simulation {
         } else {
             dt_hex.min(dt_fine)
         };
-        st.stress_work += work;
         if dt > 0.0 {
             st.last_work = work;
             st.interface_lag = lag;
         }
+        self.book_work(work, stab)
+    }
+
+    /// The elements' stress work in `elem_out` (all, or with `interface_only`
+    /// the interface hexahedra's) and their smallest `factor_e L_e` (m): per
+    /// chunk in parallel, the chunks combined in order, so the same sums on any
+    /// number of threads. An inverted element is an error.
+    fn element_sums(&mut self, interface_only: bool) -> Result<(f64, f64), SolverError> {
+        let (step_factor, interface) = (&self.model.step_factor, &self.interface);
+        self.elem_partial.par_iter_mut().zip(self.elem_out.par_chunks(ELEM_CHUNK)).enumerate().for_each(
+            |(c, (p, chunk))| {
+                let mut r = ElemPartial { work: 0.0, len: f64::INFINITY, bad: None };
+                for (i, o) in chunk.iter().enumerate() {
+                    let e = c * ELEM_CHUNK + i;
+                    if interface_only && !interface[e] {
+                        continue;
+                    }
+                    r.work += o.energy;
+                    r.len = r.len.min(o.char_length * step_factor[e]);
+                    if !(o.min_jacobian > 0.0) && r.bad.is_none() {
+                        r.bad = Some((e, o.min_jacobian));
+                    }
+                }
+                *p = r;
+            },
+        );
+        let (mut work, mut len) = (0.0, f64::INFINITY);
+        for p in &self.elem_partial {
+            work += p.work;
+            len = len.min(p.len);
+            if let Some((e, jacobian)) = p.bad {
+                return Err(SolverError::InvertedElement { element: e + 1, time: self.state.time, jacobian });
+            }
+        }
+        Ok((work, len))
+    }
+
+    /// Adds `work` (J) to the stress work, takes `stab` (J) as the stored
+    /// stabilization energy, and sets the internal energy; a non-finite energy is
+    /// an error.
+    fn book_work(&mut self, work: f64, stab: f64) -> Result<(), SolverError> {
+        let st = &mut self.state;
+        st.stress_work += work;
         st.stab_energy = stab;
         st.energy.internal = st.internal_energy();
         for (what, value) in [("internal energy", st.energy.internal), ("kinetic energy", st.energy.kinetic)] {
@@ -298,40 +323,11 @@ impl Simulation {
         self.hex_kernels(h, h, Some(back));
         let stab = self.patch_kernels(h)?;
         self.assemble(true);
-        let interface = &self.interface;
-        self.elem_partial.par_iter_mut().zip(self.elem_out.par_chunks(ELEM_CHUNK)).enumerate().for_each(
-            |(c, (p, chunk))| {
-                let mut r = ElemPartial { work: 0.0, len: f64::INFINITY, bad: None };
-                for (i, o) in chunk.iter().enumerate() {
-                    if interface[c * ELEM_CHUNK + i] {
-                        r.work += o.energy;
-                        if !(o.min_jacobian > 0.0) && r.bad.is_none() {
-                            r.bad = Some((c * ELEM_CHUNK + i, o.min_jacobian));
-                        }
-                    }
-                }
-                *p = r;
-            },
-        );
-        let st = &mut self.state;
-        let mut work = 0.0;
-        for p in &self.elem_partial {
-            work += p.work;
-            if let Some((e, jacobian)) = p.bad {
-                return Err(SolverError::InvertedElement { element: e + 1, time: st.time, jacobian });
-            }
-        }
+        let (mut work, _) = self.element_sums(true)?;
         for o in &self.patch_out {
             work += o.work;
         }
-        st.stress_work += work;
-        st.stab_energy = stab;
-        st.energy.internal = st.internal_energy();
-        if !st.energy.internal.is_finite() {
-            let value = st.energy.internal;
-            return Err(SolverError::NonFinite { what: "internal energy", value, time: st.time, step: st.step });
-        }
-        Ok(())
+        self.book_work(work, stab)
     }
 
     /// The hexahedra's kernels into `elem_out`: over `dt`, the interface ones
