@@ -407,6 +407,43 @@ fn elongated_elements_enrich_without_shepard_fallbacks() {
     assert!(bad.is_empty(), "Shepard fallbacks in {bad:?}");
 }
 
+/// A cut rebuilds a patch's shape functions, so each particle's stabilization
+/// defect `u_N - sum Psi_J u_J` changes with no motion. The stabilization
+/// takes that change as its rest defect (METHOD.md 8.2): the cut stores no
+/// energy of its own. Before, every cut of the notched plate stored about 1e7 J
+/// out of nothing, 0.7 % of the external work over the run.
+#[test]
+fn a_cut_stores_no_stabilization_energy() {
+    let loaded = block_scenario([1.0; 3], [1, 1, 1], &material_toml(0.3, 0.0), "", 1.0);
+    let mut sim = simulation(&loaded, Some(1));
+    sim.enrich_element(0).expect("enrich");
+    // A quadratic field at rest: GMF reproduces linear fields only, so the
+    // particles' defects are not zero.
+    let x: Vec<[f64; 3]> = sim.model.mesh.nodes.iter().copied().chain(sim.particles().iter().map(|p| p.0)).collect();
+    let u: Vec<[f64; 3]> =
+        x.iter().map(|p| [1e-3 * (p[0] * p[0] + p[1] * p[1]), 1e-3 * p[0] * p[2], 1e-3 * p[1] * p[1]]).collect();
+    let v = vec![[0.0; 3]; u.len()];
+    sim.drive(&u, &v, 1e-9).expect("drive");
+    let before = sim.state.energy.internal;
+    // Stored in the stabilization alone: the particles are at rest, so no stress
+    // work; 0.5 k |d|^2 with k = 10 (lambda + 2 mu) V / s^2 and |d| ~ 1e-3 s^2.
+    assert!(before > 1e2, "the quadratic field stores {before} J");
+    let x0 = 0.45;
+    let cracks =
+        vec![[[x0, -0.1, -0.1], [x0, 1.1, -0.1], [x0, 1.1, 1.1]], [[x0, -0.1, -0.1], [x0, 1.1, 1.1], [x0, -0.1, 1.1]]];
+    sim.set_patch_cracks(0, cracks.clone()).expect("cut");
+    let after = sim.state.energy.internal;
+    assert!(((after - before) / before).abs() < 1e-9, "internal energy {before} J before the cut, {after} J after");
+    // Cut again with the same triangles: still the same energy, and moving the
+    // body on as a whole (a rigid translation) stores none either.
+    sim.set_patch_cracks(0, cracks).expect("cut again");
+    assert!(((sim.state.energy.internal - before) / before).abs() < 1e-9);
+    let shifted: Vec<[f64; 3]> = u.iter().map(|p| [p[0] + 0.01, p[1] - 0.02, p[2] + 0.03]).collect();
+    sim.drive(&shifted, &v, 1e-9).expect("drive");
+    let moved = sim.state.energy.internal;
+    assert!(((moved - before) / before).abs() < 1e-9, "a translation moved the energy from {before} J to {moved} J");
+}
+
 #[test]
 fn a_crack_through_a_patch_cuts_its_shape_functions_and_keeps_the_mass() {
     let loaded = block_scenario([1.0; 3], [1, 1, 1], &material_toml(0.3, 0.0), "", 1.0);

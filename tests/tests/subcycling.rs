@@ -93,9 +93,11 @@ fn subcycled_benchmarks_keep_the_energy_balance_and_the_plate_its_events() {
             sub.state.substeps,
             sub.state.step
         );
+        // KE + IE = W_ext to 0.5 % of the external work both ways (bars -0.06
+        // and -0.04 %, plate -0.41 and -0.27 %), and subcycling moves it by at
+        // most 0.3 % (ARCHITECTURE.md "Subcycling").
         assert!(b0.abs() <= 0.005, "{name}: single-step balance {b0}");
-        // Subcycling adds at most 0.3 % of the external work (bars 0.02 %,
-        // plate 0.22 %; ARCHITECTURE.md "Subcycling").
+        assert!(b1.abs() <= 0.005, "{name}: subcycled balance {b1}");
         assert!((b1 - b0).abs() <= 0.003, "{name}: subcycled balance {b1}, single step {b0}");
         if name == "notched_plate" {
             let first = |s: &Simulation| {

@@ -147,25 +147,19 @@ fn assert_twins_agree(name: &str, from: &str, end: &str, to: UnitSystem, every: 
 }
 
 /// The plate over its whole run: first enrichment (28.0 ms), both cracks'
-/// initiation (28.35 ms), their merge (46.8 ms) and on to 70 ms. Single steps:
-/// subcycled, a crack's cut at 41.4 ms leaves one particle next to it with
-/// max-ent functions in m and Shepard functions in mm (GMF's Newton converges
-/// in 29 steps in one and runs out in the other), and the runs part by 3.6e-3
-/// by 70 ms
-/// (ARCHITECTURE.md "Subcycling"); the bars below are subcycled.
+/// initiation (28.5 ms), their merge (47.4 ms) and on to 70 ms, subcycled (the
+/// default) and in single steps. Subcycled, before cuts kept their
+/// stabilization energy (METHOD.md 8.2), a cut at 41.4 ms left one particle
+/// with max-ent functions in m and Shepard functions in mm (ARCHITECTURE.md
+/// "Subcycling"); the runs now take other paths, and the race in GMF's Newton
+/// that decided it is still there.
 #[test]
 fn the_plate_in_mm_t_s_is_the_plate_in_si() {
     let mm = twin(solver::scenario::builtin_text("notched_plate").expect("built-in"), UnitSystem::MmTS);
     assert!(mm.contains("youngs_modulus = 190000.0") && mm.contains("width = 135000.0"), "{mm}");
-    assert_twins_agree(
-        "notched_plate",
-        "end_time = 0.07",
-        "end_time = 0.07\nsubcycling = false",
-        UnitSystem::MmTS,
-        20,
-        "crack_area",
-        200.0,
-    );
+    for (end, every) in [("end_time = 0.07", 2), ("end_time = 0.07\nsubcycling = false", 20)] {
+        assert_twins_agree("notched_plate", "end_time = 0.07", end, UnitSystem::MmTS, every, "crack_area", 200.0);
+    }
 }
 
 /// The bars over their whole run, 10 ms: both cracked through by 4 ms

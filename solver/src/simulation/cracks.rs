@@ -12,6 +12,7 @@ use crate::crack::damage::{Cone, NonLocal, damage_centre, nonlocal, order_near_t
 use crate::crack::{Crack, CrackFaceStencil, FrontSegment, NO_CRACK, point_segment_distance, stencil_displacement};
 use crate::element::{GAUSS_POINTS, shape_functions};
 use crate::math::{self, Vec3};
+use crate::spg::kernel::patch_defects;
 
 /// Face-neighbour steps from an existing crack within which no new crack starts.
 const INITIATION_SPACING: usize = 3;
@@ -263,10 +264,21 @@ impl Simulation {
         for (k, &node) in patch.nodes.iter().enumerate() {
             st.mass[node as usize] -= patch.basis.mass[k];
         }
+        // The defects the stabilization acts on stay what they were: the new
+        // shape functions' change of them becomes rest defect (METHOD.md 8.2).
+        let before = patch_defects(patch, &st.u);
         patch.cracks = cracks;
         patch
             .build_shape_functions(&self.params.enrichment, self.model.material.density)
             .map_err(|reason| SolverError::Approximation { reason, time: st.time })?;
+        let after = patch_defects(patch, &st.u);
+        let old_rest = std::mem::take(&mut patch.rest_defect);
+        patch.rest_defect = (after.iter().zip(&before).enumerate())
+            .map(|(g, (a, b))| {
+                let r = old_rest.get(g).copied().unwrap_or_default();
+                std::array::from_fn(|i| std::array::from_fn(|q| a[i][q] - b[i][q] + r[i][q]))
+            })
+            .collect();
         for (k, &node) in patch.nodes.iter().enumerate() {
             st.mass[node as usize] += patch.basis.mass[k];
         }

@@ -154,7 +154,14 @@ fn patch_step_body(
         nominal_stress(&mut scratch.pw, &kin[g].cof, &patch.dv0[g], &patch.state[g], p_avg);
         let mut t = [[0.0; 8]; 3];
         if k_s > 0.0 || c_s > 0.0 {
-            let (d, dd) = group_defects(psi, ul, vl, g, np);
+            let (mut d, dd) = group_defects(psi, ul, vl, g, np);
+            if let Some(rest) = patch.rest_defect.get(g) {
+                for i in 0..3 {
+                    for q in 0..8 {
+                        d[i][q] -= rest[i][q];
+                    }
+                }
+            }
             let mut energy = [0.0; 8];
             let mut dissipation = [0.0; 8];
             for q in 0..8 {
@@ -185,6 +192,17 @@ fn patch_step_body(
 
     force[..nn].copy_from_slice(&fl[..nn]);
     out
+}
+
+/// The stabilization defects `d = u_N - sum_J Psi_J(X_N) u_J` of the patch's
+/// particles (m) with its current shape functions, per group (lanes), from the
+/// global nodal displacements `u`; the rest defect is not taken off.
+pub(crate) fn patch_defects(patch: &Patch, u: &[Vec3]) -> Vec<[Lanes; 3]> {
+    let nn = patch.nodes.len();
+    let ul: Vec<Vec3> = patch.nodes.iter().map(|&n| u[n as usize]).collect();
+    (0..patch.state.len())
+        .map(|g| group_defects(&patch.basis.psi[g * nn..(g + 1) * nn], &ul, &ul, g, patch.particle_count()).0)
+        .collect()
 }
 
 /// The displacement gradient `H` and its rate `Hdot` at the 8 particles of a

@@ -47,6 +47,11 @@ pub(crate) struct Patch {
     pub basis: Basis,
     /// Crack triangles cutting the element (reference coordinates).
     pub cracks: Vec<[Vec3; 3]>,
+    /// The stabilization's rest defect (m), per group (lanes, 3 components): the
+    /// part of each particle's defect that a crack's new shape functions made
+    /// at the cut, which the stabilization leaves alone (METHOD.md 8.2), so a
+    /// cut stores no stabilization energy. Empty (zero) for an uncut patch.
+    pub rest_defect: Vec<[Lanes; 3]>,
     /// `State::structure_version` when the shape functions were last built: what
     /// depends on them (crack-face stencils) is current while it stays.
     pub revision: u64,
@@ -230,6 +235,7 @@ impl Patch {
                 ..Basis::default()
             },
             cracks: Vec::new(),
+            rest_defect: Vec::new(),
             revision: 0,
         }
     }
