@@ -57,6 +57,18 @@ pub(crate) struct Patch {
     pub revision: u64,
 }
 
+/// A quadrature point on a particle's cell face.
+struct FacePoint {
+    /// Its reference position (m).
+    xf: Vec3,
+    /// Its share of the face's outward area vector (m^2).
+    da: Vec3,
+    /// The element's trilinear shape functions there.
+    sf: [f64; 8],
+    /// Whether it lies on the element's own boundary.
+    on_boundary: bool,
+}
+
 /// One particle's part of [`Patch::build_shape_functions`].
 struct ParticleCell {
     /// Shape functions of the patch's nodes at the particle.
@@ -274,16 +286,8 @@ impl Patch {
         self.basis.shepard_points = 0;
         self.basis.cell_volume.clear();
         self.basis.mass.iter_mut().for_each(|m| *m = 0.0);
-        // Every particle on its own (in parallel: a cut patch is rebuilt inside the
-        // step), then gathered in particle order, so the sums do not depend on it.
-        let particles: Vec<usize> = (0..self.particle_count()).collect();
-        let this = &*self;
-        let cells: Vec<Result<ParticleCell, String>> = {
-            use crate::par::*;
-            particles.par_iter().map(|&p| this.particle_cell(p, n, prior)).collect()
-        };
+        let cells = self.particle_cells(n, prior)?;
         for (p, cell) in cells.into_iter().enumerate() {
-            let cell = cell?;
             if cell.shepard {
                 self.basis.shepard_points += 1;
             }
@@ -308,24 +312,106 @@ impl Patch {
         Ok(())
     }
 
-    /// Particle `p`'s shape functions at its position, and the flux
+    /// Every particle's shape functions at its position, and the flux
     /// `int_{dOmega_N} Psi_J n dA` and volume of its cell (see
-    /// [`Self::build_shape_functions`]); `n` particles per axis.
-    fn particle_cell(&self, p: usize, n: usize, prior: Prior) -> Result<ParticleCell, String> {
+    /// [`Self::build_shape_functions`]); `n` particles per axis. In parallel
+    /// (a cut patch is rebuilt inside the step), gathered in particle order, so
+    /// the sums do not depend on the thread count.
+    ///
+    /// Each GMF solve is made once: a face point inside the element is shared by
+    /// the two cells on either side of it, and when both particles see the same
+    /// nodes (always, unless a crack hides some from one of them) its functions
+    /// are the same, bit for bit (the same point and node set), so they are
+    /// solved for once. That halves the solves of an uncut patch (n = 4: 640
+    /// instead of 1216); each particle's visibility is tested once, not per point.
+    fn particle_cells(&self, n: usize, prior: Prior) -> Result<Vec<ParticleCell>, String> {
+        use crate::par::*;
         let nn = self.nodes.len();
-        let corners: [Vec3; 8] = std::array::from_fn(|a| self.x0[a]);
-        let mut psi_at = vec![0.0; nn];
-        let mut flux = vec![[0.0; 3]; nn];
+        let np = self.particle_count();
+        let particles: Vec<usize> = (0..np).collect();
+        // The nodes each particle sees, and one id per distinct set.
+        let masks: Vec<Vec<bool>> = particles
+            .par_iter()
+            .map(|&p| self.x0.iter().map(|xk| visible(self.x0[8 + p], *xk, &self.cracks)).collect())
+            .collect();
+        let mut mask_id = vec![0; np];
+        for p in 1..np {
+            mask_id[p] = (0..p).find(|&o| mask_id[o] == o && masks[o] == masks[p]).unwrap_or(p);
+        }
+        let faces: Vec<Vec<FacePoint>> = particles.par_iter().map(|&p| self.face_points(p, n)).collect();
+        // The solves: each particle's own point, then its cell's inner face
+        // points, a point with the same position and node set as an earlier
+        // one taking that one's solve.
+        let mut solves: Vec<(Vec3, usize, bool)> = Vec::new();
+        let mut own = Vec::with_capacity(np);
+        let mut at_face: Vec<Vec<usize>> = Vec::with_capacity(np);
+        let mut index = std::collections::HashMap::new();
+        for p in 0..np {
+            own.push(solves.len());
+            solves.push((self.x0[8 + p], p, false));
+            at_face.push(
+                faces[p]
+                    .iter()
+                    .map(|f| {
+                        if f.on_boundary {
+                            return usize::MAX;
+                        }
+                        *index.entry((f.xf.map(f64::to_bits), mask_id[p])).or_insert_with(|| {
+                            solves.push((f.xf, p, true));
+                            solves.len() - 1
+                        })
+                    })
+                    .collect(),
+            );
+        }
+        let solved: Vec<Result<(Vec<f64>, bool), String>> = solves
+            .par_iter()
+            .map(|&(x, p, face)| {
+                let mut psi = vec![0.0; nn];
+                let mut shepard = 0;
+                self.eval_seen(x, &masks[p], None, prior, &mut psi, &mut shepard).map_err(|e| {
+                    let what = if face { " cell face" } else { "" };
+                    format!("element {}: particle {p}{what}: {e}", self.element + 1)
+                })?;
+                Ok((psi, shepard > 0))
+            })
+            .collect();
         let mut psi_face = vec![0.0; nn];
-        let mut shepard = 0;
+        let mut cells = Vec::with_capacity(np);
+        for p in 0..np {
+            let (psi_at, mut shepard) = solved[own[p]].clone()?;
+            let mut flux = vec![[0.0; 3]; nn];
+            let mut volume = 0.0;
+            for (f, &s) in faces[p].iter().zip(&at_face[p]) {
+                let psi = if s == usize::MAX {
+                    let mut none = 0;
+                    self.eval_seen(f.xf, &masks[p], Some(&f.sf), prior, &mut psi_face, &mut none)?;
+                    &psi_face
+                } else {
+                    let (psi, fell_back) = solved[s].as_ref().map_err(|e| e.clone())?;
+                    shepard |= *fell_back;
+                    psi
+                };
+                for k in 0..nn {
+                    if psi[k] != 0.0 {
+                        flux[k] = math::add(flux[k], math::scale(f.da, psi[k]));
+                    }
+                }
+                volume += math::dot(f.xf, f.da) / 3.0;
+            }
+            cells.push(ParticleCell { psi: psi_at, flux, volume, shepard });
+        }
+        Ok(cells)
+    }
+
+    /// The 24 quadrature points of particle `p`'s cell faces (`n` particles per
+    /// axis): 2x2 Gauss points on each face, faces by axis and side.
+    fn face_points(&self, p: usize, n: usize) -> Vec<FacePoint> {
+        let corners: [Vec3; 8] = std::array::from_fn(|a| self.x0[a]);
         let g = 0.577_350_269_189_625_8;
-        let xp = self.x0[8 + p];
-        // Point values at the particle (masses, stabilization).
-        self.eval(xp, xp, None, prior, &mut psi_at, &mut shepard)
-            .map_err(|e| format!("element {}: particle {p}: {e}", self.element + 1))?;
-        let mut volume = 0.0;
         let c = self.xi[p];
         let h = 1.0 / n as f64;
+        let mut out = Vec::with_capacity(24);
         for axis in 0..3 {
             for side in [-1.0, 1.0] {
                 let (t1, t2) = ((axis + 1) % 3, (axis + 2) % 3);
@@ -345,25 +431,16 @@ impl Patch {
                         xf = math::add(xf, math::scale(corners[a], sf[a]));
                     }
                     let on_boundary = (xi[axis].abs() - 1.0).abs() < 1e-12;
-                    self.eval(xf, xp, on_boundary.then_some(&sf), prior, &mut psi_face, &mut shepard)
-                        .map_err(|e| format!("element {}: particle {p} cell face: {e}", self.element + 1))?;
-                    for k in 0..nn {
-                        if psi_face[k] != 0.0 {
-                            flux[k] = math::add(flux[k], math::scale(da, psi_face[k]));
-                        }
-                    }
-                    volume += math::dot(xf, da) / 3.0;
+                    out.push(FacePoint { xf, da, sf, on_boundary });
                 }
             }
         }
-        Ok(ParticleCell { psi: psi_at, flux, volume, shepard: shepard > 0 })
+        out
     }
 
     /// Shape functions of the patch's nodes at `x`, over the nodes visible from
-    /// `from` (the particle whose cell `x` bounds, so that no gradient reaches across
-    /// a crack that cuts the cell): the trilinear ones when `x` is on the element's
-    /// boundary (`boundary` holds them; invisible corners dropped and the rest
-    /// renormalised), GMF otherwise. `shepard` counts fallbacks.
+    /// `from` (the particle whose cell `x` bounds, so that no gradient reaches
+    /// across a crack that cuts the cell): see [`Self::eval_seen`].
     fn eval(
         &self,
         x: Vec3,
@@ -373,11 +450,28 @@ impl Patch {
         out: &mut [f64],
         shepard: &mut usize,
     ) -> Result<(), String> {
+        let seen: Vec<bool> = self.x0.iter().map(|xk| visible(from, *xk, &self.cracks)).collect();
+        self.eval_seen(x, &seen, boundary, prior, out, shepard)
+    }
+
+    /// Shape functions of the patch's nodes at `x` over the nodes `seen` marks:
+    /// the trilinear ones when `x` is on the element's boundary (`boundary` holds
+    /// them; unseen corners dropped and the rest renormalised), GMF otherwise.
+    /// `shepard` counts fallbacks.
+    fn eval_seen(
+        &self,
+        x: Vec3,
+        seen: &[bool],
+        boundary: Option<&[f64; 8]>,
+        prior: Prior,
+        out: &mut [f64],
+        shepard: &mut usize,
+    ) -> Result<(), String> {
         out.iter_mut().for_each(|v| *v = 0.0);
         if let Some(sf) = boundary {
             let mut sum = 0.0;
             for a in 0..8 {
-                if visible(from, self.x0[a], &self.cracks) {
+                if seen[a] {
                     out[a] = sf[a];
                     sum += sf[a];
                 }
@@ -387,11 +481,11 @@ impl Patch {
             }
             return Ok(());
         }
-        let mut seen = Vec::with_capacity(self.nodes.len());
+        let mut nodes = Vec::with_capacity(self.nodes.len());
         let mut pos = Vec::with_capacity(self.nodes.len());
         for (k, xk) in self.x0.iter().enumerate() {
-            if visible(from, *xk, &self.cracks) {
-                seen.push(k);
+            if seen[k] {
+                nodes.push(k);
                 pos.push(*xk);
             }
         }
@@ -399,7 +493,7 @@ impl Patch {
         if s.shepard {
             *shepard += 1;
         }
-        for (i, &k) in seen.iter().enumerate() {
+        for (i, &k) in nodes.iter().enumerate() {
             out[k] = s.psi[i];
         }
         Ok(())
