@@ -74,6 +74,10 @@ pub enum Study {
 
 /// Runs the program with the process's arguments.
 pub fn main() -> std::process::ExitCode {
+    if let Err(e) = check_mpi_launch(|name| std::env::var(name).ok()) {
+        eprintln!("error: {e:#}");
+        return std::process::ExitCode::from(2);
+    }
     match run_cli(Cli::parse()) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
@@ -108,5 +112,25 @@ pub fn run_cli(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Study(Study::Robustness(args))) => crate::commands::study::robustness(&args).map(|_| ()),
         Some(Command::ShapeFunctions(args)) => crate::commands::shape_functions::shape_functions(&args),
         Some(Command::Scenarios) => crate::commands::scenarios::list(),
+    }
+}
+
+/// How many MPI ranks a launcher (`mpirun`, `mpiexec`) started this process
+/// among, from the variables it sets (`var` reads one): Open MPI's
+/// `OMPI_COMM_WORLD_SIZE`, MPICH's and Intel MPI's `PMI_SIZE`. `None` when no
+/// launcher started it.
+pub fn launched_ranks(var: impl Fn(&str) -> Option<String>) -> Option<usize> {
+    ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE"].iter().find_map(|name| var(name)?.trim().parse().ok())
+}
+
+/// Refuses to start as one of several MPI ranks: this build has no domain
+/// decomposition, so every rank would run the whole scenario and write the
+/// same files over each other. One rank (`mpirun -np 1`) runs as usual.
+pub fn check_mpi_launch(var: impl Fn(&str) -> Option<String>) -> anyhow::Result<()> {
+    match launched_ranks(var) {
+        Some(n) if n > 1 => anyhow::bail!(
+            "started as one of {n} MPI ranks, but this spgcrack has no MPI domain decomposition: every rank would run the whole scenario and write the same files. Start one process without mpirun (it uses every core; --threads N sets how many)"
+        ),
+        _ => Ok(()),
     }
 }

@@ -43,6 +43,7 @@ pub mod meshfree;
 mod model;
 mod output;
 mod par;
+pub mod partition;
 pub mod scenario;
 pub mod simd;
 mod simulation;
@@ -54,7 +55,7 @@ pub use frame::{Frame, FrameBuilder, FrameCrack, FrameParticles, FrameTopology};
 pub use model::Model;
 pub use output::{history_header, history_values, next_frame_time};
 pub use simulation::{
-    DEFAULT_MAX_STEPS, Energies, EnrichmentRecord, RunParams, Simulation, Snapshot, SolverError, State,
+    DEFAULT_MAX_STEPS, Energies, EnrichmentRecord, PARTICLE_COST, RunParams, Simulation, Snapshot, SolverError, State,
 };
 
 /// A number as a message shows it: plain for ordinary magnitudes, in exponent

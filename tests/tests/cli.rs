@@ -465,3 +465,21 @@ fn shot_writes_an_animation_as_numbered_pngs_and_a_gif() {
     };
     assert_ne!(pixels(&[]), pixels(&["--range", "0:1"]), "a fixed range colours the body otherwise");
 }
+
+/// Started by mpirun as one of several ranks, this build (no domain
+/// decomposition yet) refuses with the rank count and what to do; one rank, or
+/// no launcher, runs as usual.
+#[test]
+fn several_mpi_ranks_are_refused_and_one_runs() {
+    let env = |pairs: &'static [(&'static str, &'static str)]| {
+        move |name: &str| pairs.iter().find(|(k, _)| *k == name).map(|(_, v)| v.to_string())
+    };
+    let e = spgcrack::cli::check_mpi_launch(env(&[("OMPI_COMM_WORLD_SIZE", "3")])).expect_err("3 ranks");
+    assert!(e.to_string().starts_with("started as one of 3 MPI ranks"), "{e}");
+    assert!(e.to_string().contains("without mpirun"), "{e}");
+    let e = spgcrack::cli::check_mpi_launch(env(&[("PMI_SIZE", "2")])).expect_err("MPICH, 2 ranks");
+    assert!(e.to_string().contains("one of 2 MPI ranks"), "{e}");
+    assert!(spgcrack::cli::check_mpi_launch(env(&[("OMPI_COMM_WORLD_SIZE", "1")])).is_ok());
+    assert!(spgcrack::cli::check_mpi_launch(env(&[])).is_ok());
+    assert_eq!(spgcrack::cli::launched_ranks(env(&[("OMPI_COMM_WORLD_SIZE", " 4\n")])), Some(4));
+}

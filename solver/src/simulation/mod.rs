@@ -35,6 +35,12 @@ pub(crate) const NODE_CHUNK: usize = 2048;
 /// Chunk of elements for deterministic partial reductions.
 const ELEM_CHUNK: usize = 1024;
 
+/// What one SPG particle's step costs against one hexahedron's (B-bar, 8 Gauss
+/// points): `spgcrack bench --threads 1` 573 ns per element-cycle, `bench
+/// --particles 4 --threads 1` 244 ns per particle-cycle (2026-12-15, this
+/// project's 2-core machine, AVX-512).
+pub const PARTICLE_COST: f64 = 0.43;
+
 /// One chunk's share of the element reductions.
 #[derive(Clone, Copy, Debug, Default)]
 struct ElemPartial {
@@ -248,6 +254,20 @@ impl Simulation {
     /// Whether a crack cuts element `e`.
     pub fn is_cracked(&self, e: usize) -> bool {
         self.state.crack_of[e] != crate::crack::NO_CRACK
+    }
+
+    /// What every element costs per step, in hexahedron evaluations, the
+    /// weights of [`crate::partition::rcb`]: 1 for a hexahedron, its particle
+    /// count times [`PARTICLE_COST`] for an SPG patch; the patches and the
+    /// hexahedra at them (the fine level) times the last step's substeps.
+    pub fn element_costs(&self) -> Vec<f64> {
+        let substeps = (1u64 << self.state.substep_log2) as f64;
+        let mut w: Vec<f64> =
+            (0..self.model.mesh.elements.len()).map(|e| if self.interface[e] { substeps } else { 1.0 }).collect();
+        for p in &self.state.patches {
+            w[p.element as usize] = p.particle_count() as f64 * PARTICLE_COST * substeps;
+        }
+        w
     }
 
     /// Number of SPG particles.
