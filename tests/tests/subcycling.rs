@@ -37,12 +37,7 @@ fn subcycled_bars_follow_the_single_step_reaction_through_the_first_cracks() {
     let (a, b) = (reaction_history(&mut single, end), reaction_history(&mut sub, end));
     let first_crack = |s: &Simulation| s.state.cracks.first().map(|c| c.initiation_time);
     let (ta, tb) = (first_crack(&single).expect("a crack"), first_crack(&sub).expect("a crack"));
-    assert!(
-        sub.state.substeps >= 4 * sub.state.step / 2,
-        "{} substeps in {} steps",
-        sub.state.substeps,
-        sub.state.step
-    );
+    assert!(sub.state.substeps >= 2 * sub.state.step, "{} substeps in {} steps", sub.state.substeps, sub.state.step);
     assert!(single.state.step > 3 * sub.state.step, "{} single steps, {} subcycled", single.state.step, sub.state.step);
     // Sampled every 10 us, the subcycled history interpolated at the single one's times.
     let rms_to = |t_end: f64| {

@@ -34,16 +34,8 @@ pub struct BenchArgs {
     #[arg(long, value_name = "K", num_args = 0..=1, default_missing_value = "4", value_parser = clap::value_parser!(u8).range(1..=100), conflicts_with = "particles")]
     pub subcycling: Option<u8>,
     /// End time of the `--subcycling` runs (s) [default: the scenario's, 10 ms].
-    #[arg(long, requires = "subcycling", value_parser = positive_seconds)]
+    #[arg(long, requires = "subcycling", value_parser = super::args::positive_seconds)]
     pub end_time: Option<f64>,
-}
-
-/// A finite time above 0 (s).
-fn positive_seconds(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(t) if t.is_finite() && t > 0.0 => Ok(t),
-        _ => Err(format!("{s}: expected a time in seconds above 0")),
-    }
 }
 
 /// One measurement.

@@ -330,10 +330,7 @@ impl Patch {
         let np = self.particle_count();
         let particles: Vec<usize> = (0..np).collect();
         // The nodes each particle sees, and one id per distinct set.
-        let masks: Vec<Vec<bool>> = particles
-            .par_iter()
-            .map(|&p| self.x0.iter().map(|xk| visible(self.x0[8 + p], *xk, &self.cracks)).collect())
-            .collect();
+        let masks: Vec<Vec<bool>> = particles.par_iter().map(|&p| self.seen_from(self.x0[8 + p])).collect();
         let mut mask_id = vec![0; np];
         for p in 1..np {
             mask_id[p] = (0..p).find(|&o| mask_id[o] == o && masks[o] == masks[p]).unwrap_or(p);
@@ -438,20 +435,9 @@ impl Patch {
         out
     }
 
-    /// Shape functions of the patch's nodes at `x`, over the nodes visible from
-    /// `from` (the particle whose cell `x` bounds, so that no gradient reaches
-    /// across a crack that cuts the cell): see [`Self::eval_seen`].
-    fn eval(
-        &self,
-        x: Vec3,
-        from: Vec3,
-        boundary: Option<&[f64; 8]>,
-        prior: Prior,
-        out: &mut [f64],
-        shepard: &mut usize,
-    ) -> Result<(), String> {
-        let seen: Vec<bool> = self.x0.iter().map(|xk| visible(from, *xk, &self.cracks)).collect();
-        self.eval_seen(x, &seen, boundary, prior, out, shepard)
+    /// Which of the patch's nodes `from` sees past its crack triangles.
+    fn seen_from(&self, from: Vec3) -> Vec<bool> {
+        self.x0.iter().map(|xk| visible(from, *xk, &self.cracks)).collect()
     }
 
     /// Shape functions of the patch's nodes at `x` over the nodes `seen` marks:
@@ -504,7 +490,7 @@ impl Patch {
     pub fn weights_at(&self, x: Vec3, params: &EnrichmentParams) -> Vec<(u32, f64)> {
         let mut psi = vec![0.0; self.nodes.len()];
         let mut shepard = 0;
-        if self.eval(x, x, None, self.prior(params), &mut psi, &mut shepard).is_err() {
+        if self.eval_seen(x, &self.seen_from(x), None, self.prior(params), &mut psi, &mut shepard).is_err() {
             return Vec::new();
         }
         self.nodes.iter().zip(&psi).filter(|(_, p)| **p != 0.0).map(|(&n, &p)| (n, p)).collect()
