@@ -294,14 +294,15 @@ pub(crate) fn update_stress(
     dil_avg: Option<f64>,
 ) -> f64 {
     let mut work = [0.0; 8];
+    let (mean, avg) = (dil_avg.is_some(), dil_avg.unwrap_or(0.0));
     for q in 0..8 {
         let mut d = [de[0][q], de[1][q], de[2][q], de[3][q], de[4][q], de[5][q]];
-        // Padding lanes (dv0 = 0, no particle) keep their zero increment.
-        if let Some(avg) = dil_avg.filter(|_| dv0[q] > 0.0) {
-            let corr = (avg - (d[0] + d[1] + d[2])) * (1.0 / 3.0);
-            d[0] += corr;
-            d[1] += corr;
-            d[2] += corr;
+        // Padding lanes (dv0 = 0, no particle) keep their zero increment. A
+        // select, not a branch, so the loop over the lanes vectorises.
+        let corr = (avg - (d[0] + d[1] + d[2])) * (1.0 / 3.0);
+        let take = mean && dv0[q] > 0.0;
+        for dc in &mut d[..3] {
+            *dc = if take { *dc + corr } else { *dc };
         }
         let s0 = [gs.stress[0][q], gs.stress[1][q], gs.stress[2][q], gs.stress[3][q], gs.stress[4][q], gs.stress[5][q]];
         let mut s = rotate_hughes_winget(&s0, [om[0][q], om[1][q], om[2][q]]);

@@ -264,21 +264,18 @@ impl Simulation {
         for (k, &node) in patch.nodes.iter().enumerate() {
             st.mass[node as usize] -= patch.basis.mass[k];
         }
-        // The defects the stabilization acts on stay what they were: the new
-        // shape functions' change of them becomes rest defect (METHOD.md 8.2).
-        let before = patch_defects(patch, &st.u);
+        // The defects the stabilization acts on stay what they were (METHOD.md
+        // 8.2): the kernel advances them by their rate, which the new shape
+        // functions give from now on. Set from the displacements first if no
+        // step has yet.
+        if !patch.defect_valid {
+            patch.defect = patch_defects(patch, &st.u);
+            patch.defect_valid = true;
+        }
         patch.cracks = cracks;
         patch
             .build_shape_functions(&self.params.enrichment, self.model.material.density)
             .map_err(|reason| SolverError::Approximation { reason, time: st.time })?;
-        let after = patch_defects(patch, &st.u);
-        let old_rest = std::mem::take(&mut patch.rest_defect);
-        patch.rest_defect = (after.iter().zip(&before).enumerate())
-            .map(|(g, (a, b))| {
-                let r = old_rest.get(g).copied().unwrap_or_default();
-                std::array::from_fn(|i| std::array::from_fn(|q| a[i][q] - b[i][q] + r[i][q]))
-            })
-            .collect();
         for (k, &node) in patch.nodes.iter().enumerate() {
             st.mass[node as usize] += patch.basis.mass[k];
         }

@@ -15,7 +15,7 @@ use super::{ELEM_CHUNK, ElemPartial, NO_PATCH, NODE_CHUNK, Simulation, SolverErr
 use crate::element::kernel::{KernelOut, KernelScratch, hex8_step};
 use crate::math::Vec3;
 use crate::par::*;
-use crate::spg::kernel::patch_step;
+use crate::spg::kernel::{patch_defects, patch_step};
 
 /// The most levels a step is split into: at most `2^20` substeps.
 const MAX_SUBSTEP_LOG2: u32 = 20;
@@ -437,7 +437,25 @@ impl Simulation {
     /// Sets displacements and velocities directly and runs the element kernels over
     /// a step of `dt`, as if the body had moved that way: for tests that drive the
     /// kinematics (patch tests, objectivity). Time advances by `dt`.
+    /// The patches' incremental state follows the jump: `H` is summed afresh and
+    /// each stabilization defect moves by the change the jump makes to it (not
+    /// by `dt` times its rate, as in a step).
     pub fn drive(&mut self, u: &[Vec3], v: &[Vec3], dt: f64) -> Result<(), SolverError> {
+        for patch in &mut self.state.patches {
+            patch.h_valid = false;
+            if patch.defect_valid {
+                // The kernel adds `dt d_dot` of `v` on top: taken off here.
+                let (old, new, rate) =
+                    (patch_defects(patch, &self.state.u), patch_defects(patch, u), patch_defects(patch, v));
+                for (((e, o), n), r) in patch.defect.iter_mut().zip(&old).zip(&new).zip(&rate) {
+                    for i in 0..3 {
+                        for q in 0..8 {
+                            e[i][q] += n[i][q] - o[i][q] - dt * r[i][q];
+                        }
+                    }
+                }
+            }
+        }
         self.state.u.copy_from_slice(u);
         self.state.v.copy_from_slice(v);
         self.state.time += dt;

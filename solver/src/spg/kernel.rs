@@ -124,16 +124,32 @@ fn patch_step_body(
     let mut kin = [Kinematics::default(); MAX_GROUPS];
     let (mut vol_m, mut dil) = (0.0, 0.0);
     for g in 0..groups {
+        let psi = &patch.basis.psi[g * nn..(g + 1) * nn];
         let grad = &patch.basis.grad[g * nn * 3..(g + 1) * nn * 3];
-        group_gradients(grad, &ul[..nn], &vl[..nn], h_valid.then_some(&patch.h[g]), dt, scratch);
+        let psi_v = group_gradients(grad, psi, &ul[..nn], &vl[..nn], h_valid.then_some(&patch.h[g]), dt, scratch);
         patch.h[g] = scratch.h;
+        // The defect's rate `d_dot = v_N - sum Psi_J v_J`; the defect advances
+        // by `dt d_dot` (it is set from the displacements once, METHOD.md 8.2).
+        let own_v = own_lanes(&vl[..nn], g, np);
+        let dd: [Lanes; 3] = std::array::from_fn(|i| std::array::from_fn(|q| own_v[i][q] - psi_v[i][q]));
+        let e = &mut patch.defect[g];
+        if patch.defect_valid {
+            for i in 0..3 {
+                for q in 0..8 {
+                    e[i][q] = madd(dt, dd[i][q], e[i][q]);
+                }
+            }
+        } else {
+            *e = group_defect(psi, &ul[..nn], g, np);
+        }
         let jacobians = kinematics(scratch, dt);
         let (vm, di) = dilatation_sums(&scratch.de, &patch.dv0[g], &jacobians.jm);
         vol_m += vm;
         dil += di;
         out.min_jacobian = out.min_jacobian.min(jacobians.min_jacobian());
-        kin[g] = Kinematics { de: scratch.de, om: scratch.om, cof: scratch.cof, jacobians };
+        kin[g] = Kinematics { de: scratch.de, om: scratch.om, cof: scratch.cof, dd, jacobians };
     }
+    patch.defect_valid = true;
     // Pass 2: the stress update of every group; the patch's average pressure.
     let dil_avg = mean_dilatation.then(|| dil / vol_m);
     let (mut vol, mut pres) = (0.0, 0.0);
@@ -147,21 +163,13 @@ fn patch_step_body(
     }
     let p_avg = mean_dilatation.then(|| pres / (3.0 * vol));
     // Pass 3, per group: nominal stress, stabilization, forces.
-    let (ul, vl) = (&ul[..nn], &vl[..nn]);
     for g in 0..groups {
         let psi = &patch.basis.psi[g * nn..(g + 1) * nn];
         let grad = &patch.basis.grad[g * nn * 3..(g + 1) * nn * 3];
         nominal_stress(&mut scratch.pw, &kin[g].cof, &patch.dv0[g], &patch.state[g], p_avg);
         let mut t = [[0.0; 8]; 3];
         if k_s > 0.0 || c_s > 0.0 {
-            let (mut d, dd) = group_defects(psi, ul, vl, g, np);
-            if let Some(rest) = patch.rest_defect.get(g) {
-                for i in 0..3 {
-                    for q in 0..8 {
-                        d[i][q] -= rest[i][q];
-                    }
-                }
-            }
+            let (d, dd) = (&patch.defect[g], &kin[g].dd);
             let mut energy = [0.0; 8];
             let mut dissipation = [0.0; 8];
             for q in 0..8 {
@@ -196,46 +204,51 @@ fn patch_step_body(
 
 /// The stabilization defects `d = u_N - sum_J Psi_J(X_N) u_J` of the patch's
 /// particles (m) with its current shape functions, per group (lanes), from the
-/// global nodal displacements `u`; the rest defect is not taken off.
+/// global nodal displacements `u`.
 pub(crate) fn patch_defects(patch: &Patch, u: &[Vec3]) -> Vec<[Lanes; 3]> {
     let nn = patch.nodes.len();
     let ul: Vec<Vec3> = patch.nodes.iter().map(|&n| u[n as usize]).collect();
     (0..patch.state.len())
-        .map(|g| group_defects(&patch.basis.psi[g * nn..(g + 1) * nn], &ul, &ul, g, patch.particle_count()).0)
+        .map(|g| group_defect(&patch.basis.psi[g * nn..(g + 1) * nn], &ul, g, patch.particle_count()))
         .collect()
 }
 
 /// The displacement gradient `H` and its rate `Hdot` at the 8 particles of a
 /// group (lanes) into `scratch.h` and `scratch.hd`, from the group's gradient
-/// rows `grad` and the patch's nodal displacements `ul` and velocities `vl`.
-/// For one direction j all three components accumulate in registers. With the
-/// group's `H` of the last step (`h_prev`), `H_{n+1} = H_n + dt Hdot` (as
-/// `u^{n+1} = u^n + dt v`) halves the work; otherwise both are summed from the
-/// nodes. Inlined into both builds of the kernel (portable and AVX-512).
+/// rows `grad` and the patch's nodal displacements `ul` and velocities `vl`;
+/// returns `sum_J Psi_J v_J` at the particles (rows `psi`), for the defect's
+/// rate. All components accumulate in registers at once: twelve independent
+/// chains keep the floating-point units busy. With the group's `H` of the last
+/// step (`h_prev`), `H_{n+1} = H_n + dt Hdot` (as `u^{n+1} = u^n + dt v`) halves
+/// the work; otherwise it is summed from the nodes. Inlined into both builds of
+/// the kernel (portable and AVX-512).
 #[inline(always)]
 fn group_gradients(
     grad: &[Lanes],
+    psi: &[Lanes],
     ul: &[Vec3],
     vl: &[Vec3],
     h_prev: Option<&[[Lanes; 3]; 3]>,
     dt: f64,
     scratch: &mut KernelScratch,
-) {
+) -> [Lanes; 3] {
     if let Some(h_prev) = h_prev {
-        for j in 0..3 {
-            let mut sd = [[0.0; 8]; 3];
-            for (gk, vk) in grad.chunks_exact(3).zip(vl) {
+        let mut sd = [[[0.0; 8]; 3]; 3];
+        for (gk, vk) in grad.chunks_exact(3).zip(vl) {
+            for j in 0..3 {
                 let gr = &gk[j];
                 for i in 0..3 {
                     for q in 0..8 {
-                        sd[i][q] = madd(vk[i], gr[q], sd[i][q]);
+                        sd[i][j][q] = madd(vk[i], gr[q], sd[i][j][q]);
                     }
                 }
             }
-            for i in 0..3 {
+        }
+        for i in 0..3 {
+            for j in 0..3 {
                 let hn = &h_prev[i][j];
-                scratch.h[i][j] = std::array::from_fn(|q| madd(dt, sd[i][q], hn[q]));
-                scratch.hd[i][j] = sd[i];
+                scratch.h[i][j] = std::array::from_fn(|q| madd(dt, sd[i][j][q], hn[q]));
+                scratch.hd[i][j] = sd[i][j];
             }
         }
     } else {
@@ -257,34 +270,39 @@ fn group_gradients(
             }
         }
     }
-}
-
-/// The stabilization defects `d = u_N - sum_J Psi_J(X_N) u_J` and their rates
-/// of group `g`'s particles (lanes; padding lanes are zero because their Psi
-/// and parameters are), `np` particles in the patch. Accumulators stay in
-/// registers across the nodes, as for the gradients.
-#[inline(always)]
-fn group_defects(psi: &[Lanes], ul: &[Vec3], vl: &[Vec3], g: usize, np: usize) -> ([Lanes; 3], [Lanes; 3]) {
-    let mut d = [[0.0; 8]; 3];
-    let mut dd = [[0.0; 8]; 3];
-    for q in 0..8 {
-        let p = 8 * g + q;
-        if p < np {
-            for i in 0..3 {
-                d[i][q] = ul[8 + p][i];
-                dd[i][q] = vl[8 + p][i];
-            }
-        }
-    }
-    for ((pk, uk), vk) in psi.iter().zip(ul).zip(vl) {
+    let mut sv = [[0.0; 8]; 3];
+    for (pk, vk) in psi.iter().zip(vl) {
         for i in 0..3 {
             for q in 0..8 {
-                d[i][q] = madd(-pk[q], uk[i], d[i][q]);
-                dd[i][q] = madd(-pk[q], vk[i], dd[i][q]);
+                sv[i][q] = madd(vk[i], pk[q], sv[i][q]);
             }
         }
     }
-    (d, dd)
+    sv
+}
+
+/// The values `x_N` of a nodal field at group `g`'s particles (lanes; padding
+/// lanes 0), `np` particles in the patch, `x` over the patch's nodes.
+#[inline(always)]
+fn own_lanes(x: &[Vec3], g: usize, np: usize) -> [Lanes; 3] {
+    std::array::from_fn(|i| std::array::from_fn(|q| if 8 * g + q < np { x[8 + 8 * g + q][i] } else { 0.0 }))
+}
+
+/// The stabilization defects `d = x_N - sum_J Psi_J(X_N) x_J` of group `g`'s
+/// particles (lanes; padding lanes are zero because their Psi and parameters
+/// are) for a nodal field `x`, `np` particles in the patch.
+#[inline(always)]
+fn group_defect(psi: &[Lanes], x: &[Vec3], g: usize, np: usize) -> [Lanes; 3] {
+    let mut s = [[0.0; 8]; 3];
+    for (pk, xk) in psi.iter().zip(x) {
+        for i in 0..3 {
+            for q in 0..8 {
+                s[i][q] = madd(xk[i], pk[q], s[i][q]);
+            }
+        }
+    }
+    let own = own_lanes(x, g, np);
+    std::array::from_fn(|i| std::array::from_fn(|q| own[i][q] - s[i][q]))
 }
 
 /// Adds one group's nodal forces `f_k = sum_q (pw_q grad_k,q - Psi_k,q t_q)` to
@@ -319,5 +337,7 @@ struct Kinematics {
     de: [Lanes; 6],
     om: [Lanes; 3],
     cof: [[Lanes; 3]; 3],
+    /// The stabilization defect's rate `d_dot` (m/s).
+    dd: [Lanes; 3],
     jacobians: PointJacobians,
 }

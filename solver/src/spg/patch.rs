@@ -47,11 +47,15 @@ pub(crate) struct Patch {
     pub basis: Basis,
     /// Crack triangles cutting the element (reference coordinates).
     pub cracks: Vec<[Vec3; 3]>,
-    /// The stabilization's rest defect (m), per group (lanes, 3 components): the
-    /// part of each particle's defect that a crack's new shape functions made
-    /// at the cut, which the stabilization leaves alone (METHOD.md 8.2), so a
-    /// cut stores no stabilization energy. Empty (zero) for an uncut patch.
-    pub rest_defect: Vec<[Lanes; 3]>,
+    /// The defect the stabilization acts on (m), per group (lanes, 3
+    /// components): `d_N = u_N - sum_J Psi_J(X_N) u_J` when the patch is made,
+    /// then advanced by `dt d_dot` each step (as `u^{n+1} = u^n + dt v`), so a
+    /// crack's new shape functions do not change it and a cut stores no
+    /// stabilization energy (METHOD.md 8.2). Valid only while `defect_valid`.
+    pub defect: Vec<[Lanes; 3]>,
+    /// Whether `defect` has been set (false until the kernel or a cut first
+    /// computes it from the displacements).
+    pub defect_valid: bool,
     /// `State::structure_version` when the shape functions were last built: what
     /// depends on them (crack-face stencils) is current while it stays.
     pub revision: u64,
@@ -247,7 +251,8 @@ impl Patch {
                 ..Basis::default()
             },
             cracks: Vec::new(),
-            rest_defect: Vec::new(),
+            defect: vec![[[0.0; 8]; 3]; groups],
+            defect_valid: false,
             revision: 0,
         }
     }
