@@ -156,7 +156,7 @@ fn patch_step_body(
     for g in 0..groups {
         let k = &kin[g];
         let (dv0, gs) = (&patch.dv0[g], &mut patch.state[g]);
-        out.work += update_stress(&k.de, &k.om, dv0, &k.jacobians.jm, gs, mat, dil_avg);
+        out.work += update_stress::<true>(&k.de, &k.om, dv0, &k.jacobians.jm, gs, mat, dil_avg);
         let (v, p) = pressure_sums(gs, dv0, &k.jacobians.jac);
         vol += v;
         pres += p;
