@@ -50,7 +50,7 @@ fn enriched_elements_weigh_their_particles_and_substeps_and_the_domains_balance(
     let costs = sim.element_costs();
     let substeps = costs.iter().copied().filter(|&c| c > 1.0).fold(f64::INFINITY, f64::min);
     let heavy = costs.iter().copied().fold(0.0, f64::max);
-    // A patch of 4^3 particles, each 0.43 of a hexahedron, at every substep;
+    // A patch of 4^3 particles, each PARTICLE_COST of a hexahedron, at every substep;
     // the hexahedra at the patches at every substep too.
     assert_eq!(heavy, 64.0 * PARTICLE_COST * substeps, "patch weight");
     assert!(substeps.log2().fract() == 0.0 && substeps >= 2.0, "interface weight {substeps}");

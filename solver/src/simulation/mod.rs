@@ -36,10 +36,11 @@ pub(crate) const NODE_CHUNK: usize = 2048;
 const ELEM_CHUNK: usize = 1024;
 
 /// What one SPG particle's step costs against one hexahedron's (B-bar, 8 Gauss
-/// points): `spgcrack bench --threads 1` 573 ns per element-cycle, `bench
-/// --particles 4 --threads 1` 244 ns per particle-cycle (2026-12-15, this
-/// project's 2-core machine, AVX-512).
-pub const PARTICLE_COST: f64 = 0.43;
+/// points): `spgcrack bench --threads 1` 680 ns per element-cycle, `bench
+/// --particles 4 --threads 1` 175 ns per particle-cycle, fastest of 5 each,
+/// run back to back (2026-12-15, this project's 2-core machine, AVX-512, the
+/// fused patch kernel; before it 573 and 244 ns, 0.43).
+pub const PARTICLE_COST: f64 = 0.26;
 
 /// One chunk's share of the element reductions.
 #[derive(Clone, Copy, Debug, Default)]

@@ -126,12 +126,11 @@ fn patch_step_body(
     for g in 0..groups {
         let psi = &patch.basis.psi[g * nn..(g + 1) * nn];
         let grad = &patch.basis.grad[g * nn * 3..(g + 1) * nn * 3];
-        let psi_v = group_gradients(grad, psi, &ul[..nn], &vl[..nn], h_valid.then_some(&patch.h[g]), dt, scratch);
+        group_gradients(grad, &ul[..nn], &vl[..nn], h_valid.then_some(&patch.h[g]), dt, scratch);
         patch.h[g] = scratch.h;
         // The defect's rate `d_dot = v_N - sum Psi_J v_J`; the defect advances
         // by `dt d_dot` (it is set from the displacements once, METHOD.md 8.2).
-        let own_v = own_lanes(&vl[..nn], g, np);
-        let dd: [Lanes; 3] = std::array::from_fn(|i| std::array::from_fn(|q| own_v[i][q] - psi_v[i][q]));
+        let dd = group_defect(psi, &vl[..nn], g, np);
         let e = &mut patch.defect[g];
         if patch.defect_valid {
             for i in 0..3 {
@@ -215,23 +214,22 @@ pub(crate) fn patch_defects(patch: &Patch, u: &[Vec3]) -> Vec<[Lanes; 3]> {
 
 /// The displacement gradient `H` and its rate `Hdot` at the 8 particles of a
 /// group (lanes) into `scratch.h` and `scratch.hd`, from the group's gradient
-/// rows `grad` and the patch's nodal displacements `ul` and velocities `vl`;
-/// returns `sum_J Psi_J v_J` at the particles (rows `psi`), for the defect's
-/// rate. All components accumulate in registers at once: twelve independent
-/// chains keep the floating-point units busy. With the group's `H` of the last
-/// step (`h_prev`), `H_{n+1} = H_n + dt Hdot` (as `u^{n+1} = u^n + dt v`) halves
-/// the work; otherwise it is summed from the nodes. Inlined into both builds of
-/// the kernel (portable and AVX-512).
+/// rows `grad` and the patch's nodal displacements `ul` and velocities `vl`.
+/// With the group's `H` of the last step (`h_prev`), `H_{n+1} = H_n + dt Hdot`
+/// (as `u^{n+1} = u^n + dt v`) halves the work, and the nine components of
+/// `Hdot` accumulate at once (nine independent chains keep the floating-point
+/// units busy; one direction at a time waited on latency); otherwise both are
+/// summed from the nodes. Inlined into both builds of the kernel (portable and
+/// AVX-512).
 #[inline(always)]
 fn group_gradients(
     grad: &[Lanes],
-    psi: &[Lanes],
     ul: &[Vec3],
     vl: &[Vec3],
     h_prev: Option<&[[Lanes; 3]; 3]>,
     dt: f64,
     scratch: &mut KernelScratch,
-) -> [Lanes; 3] {
+) {
     if let Some(h_prev) = h_prev {
         let mut sd = [[[0.0; 8]; 3]; 3];
         for (gk, vk) in grad.chunks_exact(3).zip(vl) {
@@ -270,27 +268,12 @@ fn group_gradients(
             }
         }
     }
-    let mut sv = [[0.0; 8]; 3];
-    for (pk, vk) in psi.iter().zip(vl) {
-        for i in 0..3 {
-            for q in 0..8 {
-                sv[i][q] = madd(vk[i], pk[q], sv[i][q]);
-            }
-        }
-    }
-    sv
 }
 
-/// The values `x_N` of a nodal field at group `g`'s particles (lanes; padding
-/// lanes 0), `np` particles in the patch, `x` over the patch's nodes.
-#[inline(always)]
-fn own_lanes(x: &[Vec3], g: usize, np: usize) -> [Lanes; 3] {
-    std::array::from_fn(|i| std::array::from_fn(|q| if 8 * g + q < np { x[8 + 8 * g + q][i] } else { 0.0 }))
-}
-
-/// The stabilization defects `d = x_N - sum_J Psi_J(X_N) x_J` of group `g`'s
-/// particles (lanes; padding lanes are zero because their Psi and parameters
-/// are) for a nodal field `x`, `np` particles in the patch.
+/// `x_N - sum_J Psi_J(X_N) x_J` at group `g`'s particles (lanes; padding lanes
+/// 0) for a nodal field `x` over the patch's nodes, `np` particles in the
+/// patch: the stabilization defect for the displacements, its rate for the
+/// velocities.
 #[inline(always)]
 fn group_defect(psi: &[Lanes], x: &[Vec3], g: usize, np: usize) -> [Lanes; 3] {
     let mut s = [[0.0; 8]; 3];
@@ -301,7 +284,8 @@ fn group_defect(psi: &[Lanes], x: &[Vec3], g: usize, np: usize) -> [Lanes; 3] {
             }
         }
     }
-    let own = own_lanes(x, g, np);
+    let own: [Lanes; 3] =
+        std::array::from_fn(|i| std::array::from_fn(|q| if 8 * g + q < np { x[8 + 8 * g + q][i] } else { 0.0 }));
     std::array::from_fn(|i| std::array::from_fn(|q| own[i][q] - s[i][q]))
 }
 
