@@ -74,11 +74,31 @@ pub enum Study {
 
 /// Runs the program with the process's arguments.
 pub fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let distributable = matches!(cli.command, Some(Command::Run(_) | Command::Bench(_)));
+    #[cfg(feature = "mpi")]
+    let _universe = match launched_ranks(|name| std::env::var(name).ok()) {
+        Some(n) if n > 1 && !distributable => {
+            eprintln!(
+                "error: started as one of {n} MPI ranks: only `spgcrack run` and `spgcrack bench` run over several ranks"
+            );
+            return std::process::ExitCode::from(2);
+        }
+        launched => match crate::distributed::start(launched) {
+            Ok(u) => u,
+            Err(e) => {
+                eprintln!("error: starting MPI: {e:#}");
+                return std::process::ExitCode::from(2);
+            }
+        },
+    };
+    #[cfg(not(feature = "mpi"))]
     if let Err(e) = check_mpi_launch(|name| std::env::var(name).ok()) {
+        let _ = distributable;
         eprintln!("error: {e:#}");
         return std::process::ExitCode::from(2);
     }
-    match run_cli(Cli::parse()) {
+    match run_cli(cli) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
@@ -123,13 +143,13 @@ pub fn launched_ranks(var: impl Fn(&str) -> Option<String>) -> Option<usize> {
     ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE"].iter().find_map(|name| var(name)?.trim().parse().ok())
 }
 
-/// Refuses to start as one of several MPI ranks: this build has no domain
-/// decomposition, so every rank would run the whole scenario and write the
-/// same files over each other. One rank (`mpirun -np 1`) runs as usual.
+/// Refuses to start as one of several MPI ranks in a build without the `mpi`
+/// feature: every rank would run the whole scenario and write the same files
+/// over each other. One rank (`mpirun -np 1`) runs as usual.
 pub fn check_mpi_launch(var: impl Fn(&str) -> Option<String>) -> anyhow::Result<()> {
     match launched_ranks(var) {
         Some(n) if n > 1 => anyhow::bail!(
-            "started as one of {n} MPI ranks, but this spgcrack has no MPI domain decomposition: every rank would run the whole scenario and write the same files. Start one process without mpirun (it uses every core; --threads N sets how many)"
+            "started as one of {n} MPI ranks, but this spgcrack was built without the `mpi` feature: every rank would run the whole scenario and write the same files. Build with `--features mpi`, or start one process without mpirun (it uses every core; --threads N sets how many)"
         ),
         _ => Ok(()),
     }

@@ -18,5 +18,7 @@ pub mod web;
 pub mod cli;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod commands;
+#[cfg(all(feature = "mpi", not(target_arch = "wasm32")))]
+pub mod distributed;
 #[cfg(not(target_arch = "wasm32"))]
 mod headless;

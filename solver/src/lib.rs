@@ -30,7 +30,9 @@
 //! (`cargo run --release -p solver --example quickstart`).
 
 pub mod crack;
+pub mod domain;
 pub mod element;
+pub mod exact;
 pub mod field;
 mod frame;
 pub mod fuzz;

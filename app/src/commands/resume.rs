@@ -72,6 +72,7 @@ pub fn resume(args: &ResumeArgs) -> anyhow::Result<RunReport> {
         vtk_every: args.control.vtk_every,
         quiet: args.control.quiet,
         threads,
+        ranks: 1,
         checkpoints: args.checkpoints,
         rerun: &args.rerun,
     };

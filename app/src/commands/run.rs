@@ -6,7 +6,7 @@ use crate::headless::progress::Progress;
 use crate::outputs::recording_args::RerunArgs;
 use anyhow::Context;
 use solver::scenario::LoadedScenario;
-use solver::{Simulation, history_header, history_values};
+use solver::{Simulation, SolverError, history_header, history_values};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -128,6 +128,10 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
         let stem = std::path::Path::new(&args.input.scenario).file_stem().map(|s| s.to_string_lossy().into_owned());
         PathBuf::from("out").join(stem.unwrap_or_else(|| "run".into()))
     });
+    #[cfg(feature = "mpi")]
+    if let Some(world) = crate::distributed::world().filter(|w| w.size > 1) {
+        return run_distributed(args, &loaded, out, world);
+    }
     let threads = args.control.threads.count();
     let max_memory = args.max_memory.unwrap_or_else(solver::memory::default_limit);
     let mut sim = Simulation::new_within(&loaded, threads, max_memory)?;
@@ -137,10 +141,84 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
         vtk_every: args.control.vtk_every,
         quiet: args.control.quiet,
         threads,
+        ranks: 1,
         checkpoints: args.checkpoints,
         rerun: &args.rerun,
     };
     drive(&mut sim, &loaded, &leg)
+}
+
+/// `run` as one of several MPI ranks: the same outputs, from rank 0.
+#[cfg(feature = "mpi")]
+fn run_distributed(
+    args: &RunArgs,
+    loaded: &LoadedScenario,
+    out: PathBuf,
+    world: crate::distributed::World,
+) -> anyhow::Result<RunReport> {
+    if args.checkpoints.checkpoint_every.is_some() {
+        anyhow::bail!(
+            "--checkpoint-every: checkpoints of a run over {} MPI ranks are not built yet (run on one rank)",
+            world.size
+        );
+    }
+    let threads = args.control.threads.count();
+    let max_memory = args.max_memory.unwrap_or_else(solver::memory::default_limit);
+    let whole = solver::Model::new_within(loaded, max_memory)?;
+    let params = solver::RunParams::new(&loaded.scenario);
+    let local = crate::distributed::domain(&whole, params.clone(), threads)
+        .map_err(|e| anyhow::anyhow!("{}: {e:#}", loaded.origin))?;
+    if world.rank != 0 {
+        crate::distributed::follow(local, loaded.scenario.frame_interval())?;
+        return Ok(RunReport {
+            out,
+            steps: 0,
+            frames: 0,
+            wall_secs: 0.0,
+            header: Vec::new(),
+            history: Vec::new(),
+            first_crack: None,
+        });
+    }
+    let whole = Simulation::from_model(whole, params, threads)?;
+    whole.check_steps(args.max_steps).map_err(|e| anyhow::anyhow!("{}: {e}", loaded.origin))?;
+    let mut root = crate::distributed::Root::new(local, whole)?;
+    let leg = Leg {
+        out,
+        vtk_every: args.control.vtk_every,
+        quiet: args.control.quiet,
+        threads,
+        ranks: world.size,
+        checkpoints: args.checkpoints,
+        rerun: &args.rerun,
+    };
+    drive(&mut root, loaded, &leg)
+}
+
+/// What `drive` steps: a simulation of the whole model, or rank 0's domain of
+/// a distributed run with the whole gathered into it at every frame.
+pub(crate) trait Stepper {
+    /// The whole simulation, as the outputs read it.
+    fn whole(&self) -> &Simulation;
+    /// Steps to `time` (as [`Simulation::advance_to`]), calling `each_step`
+    /// with the time and step count after every step.
+    fn advance_to(&mut self, time: f64, each_step: &mut (dyn FnMut(f64, u64) + Send)) -> Result<(), SolverError>;
+    /// Whether to stop now for Ctrl-C (every rank alike).
+    fn interrupted(&mut self) -> bool;
+}
+
+impl Stepper for Simulation {
+    fn whole(&self) -> &Simulation {
+        self
+    }
+
+    fn advance_to(&mut self, time: f64, each_step: &mut (dyn FnMut(f64, u64) + Send)) -> Result<(), SolverError> {
+        Simulation::advance_to(self, time, |s| each_step(s.state.time, s.state.step))
+    }
+
+    fn interrupted(&mut self) -> bool {
+        crate::headless::interrupt::requested()
+    }
 }
 
 /// How a run (or a resumed one) writes its outputs.
@@ -153,6 +231,8 @@ pub(crate) struct Leg<'a> {
     pub quiet: bool,
     /// Worker threads asked for (for `summary.json`).
     pub threads: Option<usize>,
+    /// MPI ranks the run is split over (1 without MPI; for `summary.json`).
+    pub ranks: usize,
     /// Checkpoints.
     pub checkpoints: CheckpointArgs,
     /// Rerun output.
@@ -162,8 +242,9 @@ pub(crate) struct Leg<'a> {
 /// Steps `sim` from where it is to the scenario's end time, writing the
 /// outputs into `leg.out`: `history.csv` (a row now and at every frame),
 /// `summary.json`, VTK frames, crack surfaces, checkpoints and a recording.
-pub(crate) fn drive(sim: &mut Simulation, loaded: &LoadedScenario, leg: &Leg) -> anyhow::Result<RunReport> {
+pub(crate) fn drive(stepper: &mut dyn Stepper, loaded: &LoadedScenario, leg: &Leg) -> anyhow::Result<RunReport> {
     let (out, args) = (&leg.out, leg);
+    let sim = stepper.whole();
     let threads = leg.threads;
     let mut checkpoints = Checkpoints::new(out, leg.checkpoints, sim.state.time);
     // Only now that the inputs are good: no empty output folder for a bad scenario.
@@ -212,18 +293,19 @@ pub(crate) fn drive(sim: &mut Simulation, loaded: &LoadedScenario, leg: &Leg) ->
     // interval (one frame when a step passes several), and at the end; the frame
     // times never shorten a step (METHOD.md section 6).
     let mut next_frame = solver::next_frame_time(sim.state.time, interval);
-    while sim.state.time < end {
-        if crate::headless::interrupt::requested() {
+    while stepper.whole().state.time < end {
+        if stepper.interrupted() {
             interrupted = true;
             if let Some(c) = checkpoints.as_mut() {
-                c.write(sim, loaded, args.quiet)?;
+                c.write(stepper.whole(), loaded, args.quiet)?;
             }
             break;
         }
-        if let Err(e) = sim.advance_to(next_frame.min(end), |s| progress.update(s.state.time, s.state.step)) {
+        if let Err(e) = stepper.advance_to(next_frame.min(end), &mut |t, step| progress.update(t, step)) {
             result = Err(e);
             break;
         }
+        let sim = stepper.whole();
         rows.push(history_values(sim));
         history.row(&rows[rows.len() - 1])?;
         vtk.frame(sim)?;
@@ -235,6 +317,7 @@ pub(crate) fn drive(sim: &mut Simulation, loaded: &LoadedScenario, leg: &Leg) ->
         }
     }
     progress.finish();
+    let sim = stepper.whole();
     let wall_secs = start.elapsed().as_secs_f64();
     history.finish()?;
     vtk.finish(sim)?;
@@ -244,7 +327,16 @@ pub(crate) fn drive(sim: &mut Simulation, loaded: &LoadedScenario, leg: &Leg) ->
         Ok(()) => "completed".to_string(),
         Err(e) => format!("failed: {e}"),
     };
-    crate::outputs::summary::write(&out.join("summary.json"), loaded, sim, frames, wall_secs, threads, &status)?;
+    crate::outputs::summary::write(
+        &out.join("summary.json"),
+        loaded,
+        sim,
+        frames,
+        wall_secs,
+        threads,
+        leg.ranks,
+        &status,
+    )?;
     if let Some(r) = recorder {
         r.finish()?;
         if !args.quiet

@@ -12,6 +12,7 @@ pub(crate) fn write(
     frames: usize,
     wall_secs: f64,
     threads: Option<usize>,
+    ranks: usize,
     status: &str,
 ) -> anyhow::Result<()> {
     let e = sim.state.energy;
@@ -44,6 +45,7 @@ pub(crate) fn write(
             "wall_time_s": wall_secs,
             "steps_per_second": sim.state.step as f64 / wall_secs.max(1e-9),
             "threads": threads.unwrap_or_else(rayon_threads),
+            "mpi_ranks": ranks,
             "state_digest": format!("{:016x}", sim.state_digest()),
             "program": crate::VERSION,
         },

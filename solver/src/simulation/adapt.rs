@@ -17,6 +17,10 @@ impl Simulation {
         if !p.enabled || !self.state.step.is_multiple_of(p.check_interval as u64) {
             return Ok(0);
         }
+        if self.link.is_some() {
+            // Every domain has the same parameters: all stop here together.
+            return Err(SolverError::Distributed { reason: super::NOT_DISTRIBUTED.into() });
+        }
         let threshold = p.adapt_threshold;
         // A buffer kept between calls: checking allocates nothing.
         let mut due = std::mem::take(&mut self.adapt_due);
@@ -250,7 +254,7 @@ impl Simulation {
         let slots = self.model.patch_slots();
         self.patch_force.resize(self.state.patches.len() * slots, [0.0; 3]);
         self.patch_out.resize(self.state.patches.len(), Default::default());
-        self.partial.resize(self.state.u.len().div_ceil(super::NODE_CHUNK), 0.0);
+        self.partial.resize(self.state.u.len().div_ceil(super::NODE_CHUNK), crate::exact::ExactSum::new());
         // The levels: the patches' nodes are fine, and so is every hexahedron
         // with a fine node (it advances with the smallest step of its nodes).
         let nn = self.state.u.len();

@@ -49,6 +49,12 @@ pub enum SolverError {
         /// What does not fit.
         reason: String,
     },
+    /// A distributed run (one domain per MPI rank) cannot do this.
+    #[error("{reason}")]
+    Distributed {
+        /// What, and what to do instead.
+        reason: String,
+    },
     /// The thread pool could not be built.
     #[error("cannot start {threads} worker threads: {reason}")]
     Threads {

@@ -22,6 +22,7 @@ pub(crate) use state::NO_PATCH;
 pub use state::{Energies, EnrichmentRecord, State};
 
 use crate::element::kernel::{GaussState, KernelOut};
+use crate::exact::ExactSum;
 use crate::math::{self, Vec3};
 use crate::model::Model;
 use crate::scenario::{LoadedScenario, ScenarioError};
@@ -29,6 +30,9 @@ use crate::spg::kernel::PatchOut;
 
 /// Default of `--max-steps`: 1e8 steps, about three days at the plate's 400 steps/s.
 pub const DEFAULT_MAX_STEPS: u64 = 100_000_000;
+
+/// Why a distributed run stops where enrichment would begin.
+const NOT_DISTRIBUTED: &str = "SPG enrichment (and so cracks) is not distributed across MPI ranks yet: run this scenario on one rank, or set enrichment.enabled = false";
 
 /// Chunk of nodes for deterministic partial sums: fixed, not tied to thread count.
 pub(crate) const NODE_CHUNK: usize = 2048;
@@ -45,8 +49,8 @@ pub const PARTICLE_COST: f64 = 0.26;
 /// One chunk's share of the element reductions.
 #[derive(Clone, Copy, Debug, Default)]
 struct ElemPartial {
-    /// Stress work of the chunk's elements over the step (J).
-    work: f64,
+    /// Stress work of the chunk's elements over the step (J), exactly.
+    work: ExactSum,
     /// Smallest `factor_e L_e` (m).
     len: f64,
     /// The first inverted element and its Jacobian.
@@ -63,7 +67,9 @@ pub struct Simulation {
     pub state: State,
     pub(crate) elem_out: Vec<KernelOut>,
     elem_partial: Vec<ElemPartial>,
-    pub(crate) partial: Vec<f64>,
+    /// Per chunk of `NODE_CHUNK` nodes, a share of a nodal sum (exact, so
+    /// the total has the same bits however the nodes are split).
+    pub(crate) partial: Vec<ExactSum>,
     /// Force slots of the patches, `8 + n^3` per patch in patch order.
     pub(crate) patch_force: Vec<Vec3>,
     pub(crate) patch_out: Vec<PatchOut>,
@@ -81,6 +87,9 @@ pub struct Simulation {
     /// The uncut bases built so far, by element shape (a generated mesh has one or
     /// a handful of shapes; an irregular mesh one per enriched element).
     pub(crate) bases: std::collections::HashMap<crate::spg::patch::BasisKey, crate::spg::patch::Basis>,
+    /// This simulation's tie to the other domains when it is one domain of a
+    /// distributed run ([`Self::distributed`]); `None` for a whole model.
+    pub(crate) link: Option<crate::domain::Link>,
     /// Always `Some` between calls; an `Option` so `in_pool` can lend it out.
     #[cfg(feature = "parallel")]
     pool: Option<rayon::ThreadPool>,
@@ -107,6 +116,47 @@ impl Simulation {
 
     /// Builds a simulation around a model, at rest and stress-free.
     pub fn from_model(model: Model, params: RunParams, threads: Option<usize>) -> Result<Self, SolverError> {
+        Self::from_model_linked(model, params, threads, None)
+    }
+
+    /// One domain of a distributed run of `whole` (every domain calls it
+    /// together, with the same arguments but its own `comm`): the part of the
+    /// model `partition` gives domain `comm.rank()`, stepped with its halo's
+    /// forces traded through `comm` every step (`crate::domain`). Its state
+    /// gathered with [`Self::gather`] is a one-domain run's, bit for bit.
+    /// SPG enrichment (and so cracks) is not distributed yet: refused.
+    pub fn distributed(
+        whole: &Model,
+        params: RunParams,
+        threads: Option<usize>,
+        partition: &crate::partition::Partition,
+        comm: Box<dyn crate::domain::Comm>,
+    ) -> Result<Self, SolverError> {
+        if params.enrichment.enabled {
+            return Err(SolverError::Distributed { reason: NOT_DISTRIBUTED.into() });
+        }
+        if partition.part.len() != whole.mesh.elements.len() || partition.parts != comm.size() {
+            return Err(SolverError::Distributed {
+                reason: format!(
+                    "the partition has {} elements in {} domains; the model has {} elements and the run {} domains",
+                    partition.part.len(),
+                    partition.parts,
+                    whole.mesh.elements.len(),
+                    comm.size()
+                ),
+            });
+        }
+        let plan = crate::domain::Plan::new(&whole.mesh, partition, comm.rank());
+        let model = whole.restrict(&plan);
+        Self::from_model_linked(model, params, threads, Some(crate::domain::Link::new(plan, comm)))
+    }
+
+    fn from_model_linked(
+        model: Model,
+        params: RunParams,
+        threads: Option<usize>,
+        link: Option<crate::domain::Link>,
+    ) -> Result<Self, SolverError> {
         let nn = model.mesh.nodes.len();
         let ne = model.mesh.elements.len();
         #[cfg(feature = "parallel")]
@@ -164,7 +214,8 @@ impl Simulation {
             interface: vec![false; ne],
             max_memory: u64::MAX,
             bases: Default::default(),
-            partial: vec![0.0; nn.div_ceil(NODE_CHUNK)],
+            partial: vec![ExactSum::new(); nn.div_ceil(NODE_CHUNK)],
+            link,
             #[cfg(feature = "parallel")]
             pool,
         };

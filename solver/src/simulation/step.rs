@@ -13,6 +13,7 @@
 
 use super::{ELEM_CHUNK, ElemPartial, NO_PATCH, NODE_CHUNK, Simulation, SolverError};
 use crate::element::kernel::{KernelOut, KernelScratch, hex8_step};
+use crate::exact::ExactSum;
 use crate::math::Vec3;
 use crate::par::*;
 use crate::spg::kernel::{patch_defects, patch_step};
@@ -63,8 +64,7 @@ impl Simulation {
         // own steps (its last and its next), the prescribed components, a drift
         // over its next step. The coarse nodes are then where they are at the
         // step's end; the fine nodes after their first substep.
-        let w_ext = self.kick_drift(t0, [dt, h], [self.state.dt_prev, h_prev], false);
-        self.state.energy.external += w_ext;
+        let mut w_ext = self.kick_drift(t0, [dt, h], [self.state.dt_prev, h_prev], false);
         // The fine nodes' further substeps (Belytschko, Yen and Mullen 1979): the
         // patches and the hexahedra at them afresh each substep, the coarse nodes
         // of those hexahedra interpolated linearly along their step.
@@ -72,11 +72,20 @@ impl Simulation {
             let tau = j as f64 * h;
             self.fine_forces(dt - tau, h)?;
             let w = self.kick_drift(t0 + tau, [h, h], [h, h], true);
-            self.state.energy.external += w;
+            w_ext.merge(&w);
+        }
+        let mut kinetic = if substeps == 1 {
+            sum_chunks(&self.partial)
+        } else {
+            let owned = self.link.as_ref().map(|l| &l.plan.owned[..]);
+            kinetic_energy(&self.state.v, &self.state.mass, owned, &mut self.partial)
+        };
+        if let Some(link) = &mut self.link {
+            link.comm().sum_exact(&mut [&mut kinetic, &mut w_ext]);
         }
         let st = &mut self.state;
-        st.energy.kinetic =
-            if substeps == 1 { self.partial.iter().sum() } else { kinetic_energy(&st.v, &st.mass, &mut self.partial) };
+        st.energy.kinetic = kinetic.value();
+        st.energy.external += w_ext.value();
         // Landing on the end time: exactly it, whatever the rounding of the sum.
         st.time = if lands { self.params.end_time } else { st.time + dt };
         st.step += 1;
@@ -101,7 +110,10 @@ impl Simulation {
     /// components take their velocity at the middle of their step. Returns the
     /// external work of the prescribed components. Without `fine_only` the
     /// kinetic energy of the new velocities goes to `partial`, by chunks.
-    fn kick_drift(&mut self, t: f64, steps: [f64; 2], prev: [f64; 2], fine_only: bool) -> f64 {
+    /// Both count the nodes this domain owns ([`Self::owned`]) alone.
+    fn kick_drift(&mut self, t: f64, steps: [f64; 2], prev: [f64; 2], fine_only: bool) -> ExactSum {
+        let owned = self.link.as_ref().map(|l| &l.plan.owned[..]);
+        let owns = |n: usize| owned.is_none_or(|o| o[n]);
         let (model, st) = (&self.model, &mut self.state);
         let (fine, fine_before) = (&self.fine_now, &st.fine);
         let step_of = |n: usize| steps[usize::from(fine[n])];
@@ -125,7 +137,7 @@ impl Simulation {
                 }
             }
         });
-        let mut w_ext = 0.0;
+        let mut w_ext = ExactSum::new();
         for p in &model.prescribed {
             let (n, k) = (p.node as usize, p.axis as usize);
             if !due(n) {
@@ -137,12 +149,14 @@ impl Simulation {
             let v_new = model.boundaries[p.boundary as usize].velocity_at(t + 0.5 * step_of(n));
             st.v[n][k] = v_new;
             // Reaction R = m (v_new - v_old) / dt_c + f; work R * mean velocity * dt_c.
-            w_ext += 0.5 * m * (v_new * v_new - v_old * v_old) + st.force[n][k] * 0.5 * (v_new + v_old) * dt_c;
+            if owns(n) {
+                w_ext.add(0.5 * m * (v_new * v_new - v_old * v_old) + st.force[n][k] * 0.5 * (v_new + v_old) * dt_c);
+            }
         }
         let (v, mass) = (&st.v, &st.mass);
         st.u.par_chunks_mut(NODE_CHUNK).zip(self.partial.par_iter_mut()).enumerate().for_each(|(c, (uc, ke))| {
             let base = c * NODE_CHUNK;
-            let mut sum = 0.0;
+            let mut sum = ExactSum::new();
             for (i, ui) in uc.iter_mut().enumerate() {
                 let n = base + i;
                 if due(n) {
@@ -150,10 +164,8 @@ impl Simulation {
                     for k in 0..3 {
                         ui[k] += step * v[n][k];
                     }
-                    if !fine_only {
-                        for k in 0..3 {
-                            sum += 0.5 * mass[n] * v[n][k] * v[n][k];
-                        }
+                    if !fine_only && owns(n) {
+                        sum.add(node_kinetic_energy(mass[n], &v[n]));
                     }
                 }
             }
@@ -216,11 +228,10 @@ impl Simulation {
         let stab = self.patch_kernels(h)?;
         self.assemble(false);
         let lag = if h < dt { 0.5 * (dt - h) * self.interface_power() } else { 0.0 };
-        let (mut work, len) = self.element_sums(false)?;
+        let (work, len) = self.element_sums(false)?;
         let params = &self.params;
         let mut dt_fine = f64::INFINITY;
         for o in &self.patch_out {
-            work += o.work;
             dt_fine = dt_fine.min(params.enrichment.particle_cfl * o.dt_critical);
         }
         let dt_hex = params.cfl * len / self.model.material.wave_speed();
@@ -242,20 +253,22 @@ impl Simulation {
     }
 
     /// The elements' stress work in `elem_out` (all, or with `interface_only`
-    /// the interface hexahedra's) and their smallest `factor_e L_e` (m): per
-    /// chunk in parallel, the chunks combined in order, so the same sums on any
-    /// number of threads. An inverted element is an error.
+    /// the interface hexahedra's) plus the patches' in `patch_out`, summed
+    /// exactly, and the elements' smallest `factor_e L_e` (m): per chunk in
+    /// parallel, so the same on any number of threads, and across the domains
+    /// of a distributed run. An inverted element is an error (on every domain
+    /// at once: the one with the lowest global index).
     fn element_sums(&mut self, interface_only: bool) -> Result<(f64, f64), SolverError> {
         let (step_factor, interface) = (&self.model.step_factor, &self.interface);
         self.elem_partial.par_iter_mut().zip(self.elem_out.par_chunks(ELEM_CHUNK)).enumerate().for_each(
             |(c, (p, chunk))| {
-                let mut r = ElemPartial { work: 0.0, len: f64::INFINITY, bad: None };
+                let mut r = ElemPartial { work: ExactSum::new(), len: f64::INFINITY, bad: None };
                 for (i, o) in chunk.iter().enumerate() {
                     let e = c * ELEM_CHUNK + i;
                     if interface_only && !interface[e] {
                         continue;
                     }
-                    r.work += o.energy;
+                    r.work.add(o.energy);
                     r.len = r.len.min(o.char_length * step_factor[e]);
                     if !(o.min_jacobian > 0.0) && r.bad.is_none() {
                         r.bad = Some((e, o.min_jacobian));
@@ -264,15 +277,32 @@ impl Simulation {
                 *p = r;
             },
         );
-        let (mut work, mut len) = (0.0, f64::INFINITY);
+        let (mut work, mut len, mut bad) = (ExactSum::new(), f64::INFINITY, None);
         for p in &self.elem_partial {
-            work += p.work;
+            work.merge(&p.work);
             len = len.min(p.len);
-            if let Some((e, jacobian)) = p.bad {
-                return Err(SolverError::InvertedElement { element: e + 1, time: self.state.time, jacobian });
-            }
+            bad = bad.or(p.bad);
         }
-        Ok((work, len))
+        for o in &self.patch_out {
+            work.add(o.work);
+        }
+        if let Some(link) = &mut self.link {
+            // The first bad element by global index, then its Jacobian.
+            let global = bad.map_or(f64::INFINITY, |(e, _)| link.plan.elements[e] as f64);
+            let mut mins = [len, global];
+            link.comm().min(&mut mins);
+            link.comm().sum_exact(&mut [&mut work]);
+            len = mins[0];
+            if mins[1].is_finite() {
+                let mut jacobian = [bad.filter(|_| global == mins[1]).map_or(f64::INFINITY, |(_, j)| j)];
+                link.comm().min(&mut jacobian);
+                let element = mins[1] as usize + 1;
+                return Err(SolverError::InvertedElement { element, time: self.state.time, jacobian: jacobian[0] });
+            }
+        } else if let Some((e, jacobian)) = bad {
+            return Err(SolverError::InvertedElement { element: e + 1, time: self.state.time, jacobian });
+        }
+        Ok((work.value(), len))
     }
 
     /// Adds `work` (J) to the stress work, takes `stab` (J) as the stored
@@ -292,7 +322,7 @@ impl Simulation {
     }
 
     /// The power (W) the interface hexahedra take from their coarse nodes now,
-    /// `sum f . v` over those corners, summed by chunks of nodes in order.
+    /// `sum f . v` over those corners, summed exactly.
     fn interface_power(&mut self) -> f64 {
         let fe_slots = 8 * self.model.mesh.elements.len();
         let st = &self.state;
@@ -300,19 +330,19 @@ impl Simulation {
         let (elem_out, fine, interface) = (&self.elem_out, &self.fine_now, &self.interface);
         self.partial.par_iter_mut().enumerate().for_each(|(c, p)| {
             let end = ((c + 1) * NODE_CHUNK).min(v.len());
-            let mut sum = 0.0;
+            let mut sum = ExactSum::new();
             for n in (c * NODE_CHUNK..end).filter(|&n| !fine[n]) {
                 for &entry in &entries[offsets[n] as usize..offsets[n + 1] as usize] {
                     let entry = entry as usize;
                     if entry < fe_slots && interface[entry / 8] {
                         let f = &elem_out[entry / 8].force[entry % 8];
-                        sum += f[0] * v[n][0] + f[1] * v[n][1] + f[2] * v[n][2];
+                        sum.add(f[0] * v[n][0] + f[1] * v[n][1] + f[2] * v[n][2]);
                     }
                 }
             }
             *p = sum;
         });
-        self.partial.iter().sum()
+        sum_chunks(&self.partial).value()
     }
 
     /// One substep of `h` of the fine part, `back` (s) before the step's end:
@@ -323,10 +353,7 @@ impl Simulation {
         self.hex_kernels(h, h, Some(back));
         let stab = self.patch_kernels(h)?;
         self.assemble(true);
-        let (mut work, _) = self.element_sums(true)?;
-        for o in &self.patch_out {
-            work += o.work;
-        }
+        let (work, _) = self.element_sums(true)?;
         self.book_work(work, stab)
     }
 
@@ -432,6 +459,10 @@ impl Simulation {
             }
             *f = s;
         });
+        if let Some(link) = &mut self.link {
+            let elem_out = &self.elem_out;
+            link.halo_forces(|slot| &elem_out[slot / 8].force[slot % 8], &mut self.state.force);
+        }
     }
 
     /// Sets displacements and velocities directly and runs the element kernels over
@@ -464,18 +495,29 @@ impl Simulation {
     }
 }
 
-/// The kinetic energy `sum m |v|^2 / 2` (J), summed by chunks of nodes (into
-/// `partial`) and the chunks in order.
-fn kinetic_energy(v: &[Vec3], mass: &[f64], partial: &mut [f64]) -> f64 {
+/// The kinetic energy `sum m |v|^2 / 2` (J) of the nodes `owned` (all without
+/// a domain), summed exactly by chunks of nodes (into `partial`).
+fn kinetic_energy(v: &[Vec3], mass: &[f64], owned: Option<&[bool]>, partial: &mut [ExactSum]) -> ExactSum {
     partial.par_iter_mut().enumerate().for_each(|(c, ke)| {
         let end = ((c + 1) * NODE_CHUNK).min(v.len());
-        let mut sum = 0.0;
-        for n in c * NODE_CHUNK..end {
-            for k in 0..3 {
-                sum += 0.5 * mass[n] * v[n][k] * v[n][k];
-            }
+        let mut sum = ExactSum::new();
+        for n in (c * NODE_CHUNK..end).filter(|&n| owned.is_none_or(|o| o[n])) {
+            sum.add(node_kinetic_energy(mass[n], &v[n]));
         }
         *ke = sum;
     });
-    partial.iter().sum()
+    sum_chunks(partial)
+}
+
+/// `m |v|^2 / 2` of one node (J).
+#[inline]
+fn node_kinetic_energy(m: f64, v: &Vec3) -> f64 {
+    0.5 * m * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+}
+
+/// The chunks' partial sums together.
+fn sum_chunks(partial: &[ExactSum]) -> ExactSum {
+    let mut s = ExactSum::new();
+    partial.iter().for_each(|p| s.merge(p));
+    s
 }

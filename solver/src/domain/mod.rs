@@ -1,0 +1,197 @@
+//! Running one domain of a partitioned mesh, as one MPI rank does (issue 20):
+//! the same step on a part of the mesh, its halo's forces traded with the
+//! domains beside it every step, so the run has the same bits for any number
+//! of domains.
+//!
+//! - Each domain keeps its elements ([`crate::partition`] chooses them) and
+//!   every node they touch, in global order; the [`Model`] it steps is
+//!   [`Model::restrict`]ed to them.
+//! - A node that other domains' elements touch too (a halo node) takes its
+//!   force from every element at it, summed in global slot order as a
+//!   one-domain run sums it: the domains send each other the element force
+//!   slots at their shared nodes ([`Plan`]), and every domain at the node
+//!   then updates it with the same bits. No second exchange is needed.
+//! - Energies and works are summed exactly ([`crate::exact`]), the stable
+//!   step is a minimum: both the same whatever the split.
+//! - A rank gathers its owned nodes and its elements to rank 0, which keeps
+//!   the whole model ([`Simulation::gather`]) and writes the same outputs a
+//!   one-rank run writes.
+//!
+//! The communication is behind [`Comm`]: the app implements it with MPI,
+//! [`threads::ThreadComm`] with threads in one process (for tests). Not yet
+//! distributed: SPG enrichment and so cracks (refused with more than one
+//! domain), checkpoints, and the mesh itself (every rank builds the whole
+//! model before keeping its part).
+
+mod gather;
+mod plan;
+pub mod threads;
+
+pub use plan::Plan;
+pub(crate) use plan::REMOTE;
+
+use crate::exact::ExactSum;
+use crate::model::Model;
+
+/// What a domain needs from the others. Every domain calls the same
+/// methods in the same order (collectives), so an implementation may block
+/// until all have.
+pub trait Comm: Send {
+    /// This domain's index, `0 .. size`.
+    fn rank(&self) -> usize;
+    /// Domains in all.
+    fn size(&self) -> usize;
+    /// Sends `send[i]` to domain `peers[i]` and fills the `i`-th piece of
+    /// `recv` (`recv` is cut into pieces of `recv_lens[i]` values, one per
+    /// peer, in order; the lengths agreed beforehand) with what it sent here.
+    fn exchange(&mut self, peers: &[u32], send: &[Vec<f64>], recv: &mut [f64], recv_lens: &[usize]);
+    /// Each sum becomes the sum over all domains (exactly).
+    fn sum_exact(&mut self, sums: &mut [&mut ExactSum]);
+    /// Each value becomes its minimum over all domains.
+    fn min(&mut self, values: &mut [f64]);
+    /// Domain 0 gets every domain's bytes, in domain order (its own first);
+    /// the others get nothing.
+    fn gather(&mut self, bytes: Vec<u8>) -> Vec<Vec<u8>>;
+}
+
+/// A domain's tie to the others: its plan, its communicator, and buffers
+/// for the force exchange.
+pub(crate) struct Link {
+    pub plan: Plan,
+    /// In a mutex only so a `Simulation` is `Sync` (its parallel loops share
+    /// it); reached through `get_mut`, never locked.
+    comm: std::sync::Mutex<Box<dyn Comm>>,
+    send: Vec<Vec<f64>>,
+    /// What comes back, flat: triplets, the peers' in peer order.
+    recv: Vec<f64>,
+    recv_lens: Vec<usize>,
+}
+
+impl Link {
+    pub fn new(plan: Plan, comm: Box<dyn Comm>) -> Self {
+        let send = plan.send_slots.iter().map(|s| vec![0.0; 3 * s.len()]).collect();
+        let recv = vec![0.0; 3 * plan.received()];
+        let recv_lens = plan.recv_counts.iter().map(|&c| 3 * c).collect();
+        Link { plan, comm: std::sync::Mutex::new(comm), send, recv, recv_lens }
+    }
+
+    /// The communicator.
+    pub fn comm(&mut self) -> &mut dyn Comm {
+        // A poisoned mutex still holds a usable communicator.
+        match self.comm.get_mut() {
+            Ok(c) => c.as_mut(),
+            Err(p) => p.into_inner().as_mut(),
+        }
+    }
+
+    /// Sends the force slots of the shared nodes and sets each halo node's
+    /// force from all its slots in global order. `slot(i)` is local slot `i`'s
+    /// force.
+    pub fn halo_forces<'a>(&mut self, slot: impl Fn(usize) -> &'a [f64; 3], force: &mut [[f64; 3]]) {
+        for (buf, slots) in self.send.iter_mut().zip(&self.plan.send_slots) {
+            for (b, &s) in buf.chunks_exact_mut(3).zip(slots) {
+                b.copy_from_slice(slot(s as usize));
+            }
+        }
+        let comm = match self.comm.get_mut() {
+            Ok(c) => c,
+            Err(p) => p.into_inner(),
+        };
+        comm.exchange(&self.plan.peers, &self.send, &mut self.recv, &self.recv_lens);
+        let (plan, recv) = (&self.plan, &self.recv);
+        for (i, &n) in plan.halo_nodes.iter().enumerate() {
+            let mut s = [0.0; 3];
+            for &src in &plan.halo_sources[plan.halo_offsets[i] as usize..plan.halo_offsets[i + 1] as usize] {
+                let f: &[f64] = if src & REMOTE != 0 {
+                    let at = 3 * (src & !REMOTE) as usize;
+                    &recv[at..at + 3]
+                } else {
+                    slot(src as usize)
+                };
+                s[0] += f[0];
+                s[1] += f[1];
+                s[2] += f[2];
+            }
+            force[n as usize] = s;
+        }
+    }
+}
+
+impl Model {
+    /// This model cut down to one domain of `plan`: its elements and their
+    /// nodes, renumbered in global order. Masses are the whole mesh's (a node
+    /// on the domain's edge keeps its other elements' shares); node and element
+    /// sets keep their members in the domain; a face towards another domain
+    /// counts as free (only cracks read that, and they are not distributed).
+    pub fn restrict(&self, plan: &Plan) -> Model {
+        let mut local_node = vec![u32::MAX; self.mesh.nodes.len()];
+        for (i, &n) in plan.nodes.iter().enumerate() {
+            local_node[n as usize] = i as u32;
+        }
+        let mut local_element = vec![u32::MAX; self.mesh.elements.len()];
+        for (i, &e) in plan.elements.iter().enumerate() {
+            local_element[e as usize] = i as u32;
+        }
+        let keep = |list: &Vec<u32>, map: &[u32]| -> Vec<u32> {
+            list.iter().map(|&i| map[i as usize]).filter(|&i| i != u32::MAX).collect()
+        };
+        let mesh = crate::mesh::Mesh {
+            nodes: plan.nodes.iter().map(|&n| self.mesh.nodes[n as usize]).collect(),
+            elements: plan
+                .elements
+                .iter()
+                .map(|&e| self.mesh.elements[e as usize].map(|n| local_node[n as usize]))
+                .collect(),
+            node_sets: self.mesh.node_sets.iter().map(|(k, v)| (k.clone(), keep(v, &local_node))).collect(),
+            element_sets: self.mesh.element_sets.iter().map(|(k, v)| (k.clone(), keep(v, &local_element))).collect(),
+        };
+        let by_element = |e: &u32| *e as usize;
+        Model {
+            mesh,
+            material: self.material,
+            volumetric: self.volumetric,
+            particles_per_axis: self.particles_per_axis,
+            boundaries: self.boundaries.clone(),
+            reaction_sets: self.reaction_sets.clone(),
+            base_mass: plan.nodes.iter().map(|&n| self.base_mass[n as usize]).collect(),
+            ref_elements: plan.elements.iter().map(|e| self.ref_elements[by_element(e)].clone()).collect(),
+            step_factor: plan.elements.iter().map(|e| self.step_factor[by_element(e)]).collect(),
+            prescribed: self
+                .prescribed
+                .iter()
+                .filter(|p| local_node[p.node as usize] != u32::MAX)
+                .map(|p| crate::model::Prescribed { node: local_node[p.node as usize], ..*p })
+                .collect(),
+            face_neighbors: plan
+                .elements
+                .iter()
+                .map(|e| {
+                    self.face_neighbors[by_element(e)]
+                        .map(|o| if o == u32::MAX { o } else { local_element[o as usize] })
+                })
+                .collect(),
+            units: self.units,
+        }
+    }
+}
+
+impl crate::Simulation {
+    /// Whether any domain says `flag` (every domain calls it together); a
+    /// whole model's own `flag`. For decisions all domains must take alike,
+    /// such as stopping for Ctrl-C.
+    pub fn any_domain(&mut self, flag: bool) -> bool {
+        match &mut self.link {
+            Some(link) => {
+                let mut v = [if flag { 0.0 } else { 1.0 }];
+                link.comm().min(&mut v);
+                v[0] == 0.0
+            }
+            None => flag,
+        }
+    }
+
+    /// This simulation's domain when it is one of a distributed run.
+    pub fn domain_plan(&self) -> Option<&Plan> {
+        self.link.as_ref().map(|l| &l.plan)
+    }
+}

@@ -1,0 +1,151 @@
+//! The distributed step (issue 20): one domain per thread here, per MPI rank
+//! in a real run (`tests/tests/mpi.rs`). Gathered, the domains' states are the
+//! one-domain run's bit for bit, for any number of domains and any split,
+//! including one that makes every node a halo node.
+
+use solver::domain::threads::ThreadComm;
+use solver::partition::{Partition, centroids, rcb};
+use solver::scenario::LoadedScenario;
+use solver::{Model, RunParams, Simulation, SolverError, history_values};
+
+/// The jointed bars without enrichment (the distributed step has none yet),
+/// to 3 ms (210 steps): the loading wave has crossed the joint and every
+/// domain, and the bars yield.
+fn bars() -> LoadedScenario {
+    let sets = ["enrichment.enabled=false".to_string(), "time.end_time=3e-3".into()];
+    solver::scenario::load("jointed_bars", &sets).expect("built-in")
+}
+
+/// Bits of the history row and the state digest at each `every`-th step and
+/// at the end.
+type Trace = Vec<(Vec<u64>, u64)>;
+
+fn record(sim: &Simulation) -> (Vec<u64>, u64) {
+    (history_values(sim).iter().map(|v| v.to_bits()).collect(), sim.state_digest())
+}
+
+fn one_domain(loaded: &LoadedScenario, every: u64) -> Trace {
+    let mut sim = Simulation::new(loaded, Some(1)).expect("builds");
+    let mut trace = vec![record(&sim)];
+    while sim.state.time < sim.params.end_time {
+        sim.step().expect("steps");
+        if sim.state.step.is_multiple_of(every) || sim.state.time >= sim.params.end_time {
+            trace.push(record(&sim));
+        }
+    }
+    trace
+}
+
+/// Runs `partition`'s domains on threads, gathering into domain 0's whole
+/// model where [`one_domain`] records.
+fn domains(loaded: &LoadedScenario, partition: &Partition, every: u64) -> Trace {
+    let whole = Model::new(loaded).expect("model");
+    let params = RunParams::new(&loaded.scenario);
+    let comms = ThreadComm::group(partition.parts);
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = comms
+            .into_iter()
+            .map(|comm| {
+                let (whole, params) = (&whole, params.clone());
+                scope.spawn(move || {
+                    let rank = solver::domain::Comm::rank(&comm);
+                    let mut local = Simulation::distributed(whole, params.clone(), Some(1), partition, Box::new(comm))
+                        .expect("domain");
+                    let mut mirror = (rank == 0).then(|| {
+                        Simulation::from_model(Model::new(loaded).expect("model"), params, Some(1)).expect("whole")
+                    });
+                    let mut trace = Vec::new();
+                    local.gather(mirror.as_mut()).expect("gather");
+                    trace.extend(mirror.as_ref().map(record));
+                    while local.state.time < local.params.end_time {
+                        local.step().expect("steps");
+                        if local.state.step.is_multiple_of(every) || local.state.time >= local.params.end_time {
+                            local.gather(mirror.as_mut()).expect("gather");
+                            trace.extend(mirror.as_ref().map(record));
+                        }
+                    }
+                    trace
+                })
+            })
+            .collect();
+        let mut traces: Vec<Trace> = handles.into_iter().map(|h| h.join().expect("domain thread")).collect();
+        assert!(traces[1..].iter().all(Vec::is_empty), "only domain 0 gathers");
+        traces.swap_remove(0)
+    })
+}
+
+fn assert_same(reference: &Trace, trace: &Trace, what: &str) {
+    assert_eq!(reference.len(), trace.len(), "{what}: rows");
+    for (k, (a, b)) in reference.iter().zip(trace).enumerate() {
+        assert_eq!(a.0, b.0, "{what}: history row {k} differs from the one-domain run");
+        assert_eq!(a.1, b.1, "{what}: state digest at row {k} differs from the one-domain run");
+    }
+}
+
+#[test]
+fn any_number_of_domains_gives_the_one_domain_bits() {
+    let loaded = bars();
+    let reference = one_domain(&loaded, 10);
+    // The run did something: a wave crossed the bars, the reaction is large.
+    let last = &reference.last().expect("rows").0;
+    let reaction = f64::from_bits(last[3]).abs() + f64::from_bits(last[4]).abs() + f64::from_bits(last[5]).abs();
+    assert!(reaction > 1e3, "reaction {reaction} N");
+    let whole = Model::new(&loaded).expect("model");
+    let ne = whole.mesh.elements.len();
+    let weights = vec![1.0; ne];
+    for parts in [2, 3] {
+        let p = rcb(&centroids(&whole.mesh), &weights, parts).expect("partition");
+        let d = p.domains(&whole.mesh, &weights);
+        assert!(d.iter().all(|d| d.shared_nodes > 0), "{parts} domains: each shares nodes");
+        assert_same(&reference, &domains(&loaded, &p, 10), &format!("{parts} domains by RCB"));
+    }
+    // Elements dealt round-robin: every node is a halo node of up to 8 domains.
+    let striped = Partition { part: (0..ne).map(|e| (e % 3) as u32).collect(), parts: 3 };
+    let d = striped.domains(&whole.mesh, &weights);
+    assert!(d[0].shared_nodes * 10 > d[0].nodes * 9, "striped: {} of {} nodes shared", d[0].shared_nodes, d[0].nodes);
+    assert_same(&reference, &domains(&loaded, &striped, 10), "3 striped domains");
+}
+
+#[test]
+fn energy_sums_do_not_depend_on_the_order_of_the_elements() {
+    // The energies are exact sums, so the balance of the one-domain run is the
+    // distributed one's; check it is a real balance too (KE + IE = W to 1 %).
+    let loaded = bars();
+    let mut sim = Simulation::new(&loaded, Some(2)).expect("builds");
+    sim.advance_to(sim.params.end_time, |_| {}).expect("runs");
+    let e = sim.state.energy;
+    assert!(e.external > 0.0, "work {}", e.external);
+    assert!(e.balance_error().abs() < 1e-2, "balance {:e}", e.balance_error());
+}
+
+#[test]
+fn enrichment_across_domains_is_refused_with_a_clear_error() {
+    let loaded = solver::scenario::load("jointed_bars", &[]).expect("built-in");
+    let whole = Model::new(&loaded).expect("model");
+    let p = rcb(&centroids(&whole.mesh), &vec![1.0; whole.mesh.elements.len()], 2).expect("partition");
+    let mut comms = ThreadComm::group(2);
+    let comm = comms.swap_remove(0);
+    let err = Simulation::distributed(&whole, RunParams::new(&loaded.scenario), Some(1), &p, Box::new(comm))
+        .err()
+        .expect("refused");
+    assert!(matches!(err, SolverError::Distributed { .. }), "{err}");
+    assert!(err.to_string().contains("enrichment.enabled = false"), "{err}");
+    // A partition of another mesh is refused too.
+    let wrong = Partition { part: vec![0, 1], parts: 2 };
+    let loaded = bars();
+    let whole = Model::new(&loaded).expect("model");
+    let comm = ThreadComm::group(2).swap_remove(0);
+    let err = Simulation::distributed(&whole, RunParams::new(&loaded.scenario), Some(1), &wrong, Box::new(comm))
+        .err()
+        .expect("refused");
+    assert!(err.to_string().contains("2 elements in 2 domains"), "{err}");
+}
+
+#[test]
+fn fewer_elements_than_domains_is_a_clear_error() {
+    let loaded = solver::scenario::load("tension_bar", &[]).expect("built-in");
+    let whole = Model::new(&loaded).expect("model");
+    let ne = whole.mesh.elements.len();
+    let err = rcb(&centroids(&whole.mesh), &vec![1.0; ne], ne + 1).expect_err("too many parts");
+    assert!(err.to_string().contains(&format!("use at most {ne} ranks")), "{err}");
+}
