@@ -17,8 +17,9 @@ say() { echo "check.sh: $*"; }
 
 # Debian packages: Mesa's software Vulkan for the screenshot tests (no GPU or
 # display needed), Xvfb to look at the window by hand, Chromium for the browser
-# test (WebGL2 on SwiftShader).
-need=(mesa-vulkan-drivers libvulkan1 libegl1 libgl1-mesa-dri xvfb xauth libxkbcommon-x11-0 chromium)
+# test (WebGL2 on SwiftShader), Open MPI and libclang (the `mpi` feature's
+# bindings) for the MPI tests.
+need=(mesa-vulkan-drivers libvulkan1 libegl1 libgl1-mesa-dri xvfb xauth libxkbcommon-x11-0 chromium libopenmpi-dev openmpi-bin libclang-dev)
 if command -v dpkg-query >/dev/null; then
     missing=()
     for p in "${need[@]}"; do

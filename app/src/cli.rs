@@ -101,6 +101,11 @@ pub fn main() -> std::process::ExitCode {
     match run_cli(cli) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
+            #[cfg(feature = "mpi")]
+            if let Some(w) = crate::distributed::world().filter(|w| w.size > 1) {
+                // The other ranks may be waiting in a collective: stop them all.
+                crate::distributed::abort(w, &format!("{e:#}"));
+            }
             eprintln!("error: {e:#}");
             std::process::ExitCode::FAILURE
         }

@@ -46,6 +46,18 @@ pub fn start(launched: Option<usize>) -> anyhow::Result<Option<mpi::environment:
     Ok(Some(universe))
 }
 
+/// Prints `message` as this rank's error and stops every rank (MPI_Abort):
+/// the others may be waiting for this one in a collective, which a plain
+/// exit would leave hanging.
+pub fn abort(w: World, message: &str) -> ! {
+    if w.rank == 0 {
+        eprintln!("error: {message}");
+    } else {
+        eprintln!("error (rank {}): {message}", w.rank);
+    }
+    comm().abort(1)
+}
+
 /// [`solver::domain::Comm`] over MPI's world communicator.
 pub struct MpiComm {
     world: World,
@@ -144,22 +156,22 @@ pub fn domain(whole: &solver::Model, params: solver::RunParams, threads: Option<
 
 /// Rank 0 of a distributed run: its own domain, and the whole model the
 /// domains are gathered into at every frame, which the outputs read.
-pub struct Root {
+pub struct RootRank {
     /// This rank's domain.
     pub local: Simulation,
     /// The whole model, as of the last gather.
     pub whole: Simulation,
 }
 
-impl Root {
+impl RootRank {
     /// Gathers the initial state (every rank calls [`follow`] or this together).
     pub fn new(mut local: Simulation, mut whole: Simulation) -> Result<Self, SolverError> {
         local.gather(Some(&mut whole))?;
-        Ok(Root { local, whole })
+        Ok(RootRank { local, whole })
     }
 }
 
-impl crate::commands::run::Stepper for Root {
+impl crate::commands::run::Stepper for RootRank {
     fn whole(&self) -> &Simulation {
         &self.whole
     }
@@ -192,6 +204,128 @@ pub fn follow(mut local: Simulation, interval: f64) -> anyhow::Result<()> {
             break;
         }
         next = solver::next_frame_time(local.state.time, interval);
+    }
+    Ok(())
+}
+
+/// A barrier that sleeps while it waits: MPI's own spins, and a spinning rank
+/// would take the core a one-rank measurement runs beside (on this 2-core
+/// machine it made the one-rank step 1.7 times slower).
+fn idle_barrier() {
+    let mut request = comm().immediate_barrier();
+    loop {
+        match request.test() {
+            Ok(_) => break,
+            Err(r) => {
+                request = r;
+                std::thread::sleep(std::time::Duration::from_millis(2));
+            }
+        }
+    }
+}
+
+/// The largest of each rank's `x`.
+fn max_over_ranks(x: f64) -> f64 {
+    let mut out = x;
+    comm().all_reduce_into(&x, &mut out, SystemOperation::max());
+    out
+}
+
+/// Times `steps` steps `repeat` times (after one to warm up), each repetition
+/// started together on every rank and as long as its slowest rank; the
+/// fastest counts (s).
+fn time_steps(sim: &mut Simulation, steps: u64, repeat: u32, together: bool) -> anyhow::Result<f64> {
+    sim.step()?;
+    let mut best = f64::INFINITY;
+    for _ in 0..repeat {
+        if together {
+            comm().barrier();
+        }
+        let start = std::time::Instant::now();
+        for _ in 0..steps {
+            sim.step()?;
+        }
+        let secs = start.elapsed().as_secs_f64();
+        best = best.min(if together { max_over_ranks(secs) } else { secs });
+    }
+    Ok(best)
+}
+
+/// `spgcrack bench` (hexahedra) under mpirun: the block on rank 0 alone (the
+/// other ranks wait), then split over all ranks; the element-cycles per
+/// second of both, the parallel efficiency, the halo and one exchange's cost.
+pub fn bench(elements: u64, steps: u64, repeat: u32, threads: usize, json: bool) -> anyhow::Result<()> {
+    use crate::commands::bench::{block_scenario, set_plastic_flow};
+    let w = world().ok_or_else(|| anyhow::anyhow!("MPI is not started"))?;
+    let (loaded, rate) = block_scenario(elements, None)?;
+    let one = if w.rank == 0 {
+        let mut sim = Simulation::new(&loaded, Some(threads))?;
+        set_plastic_flow(&mut sim, rate);
+        time_steps(&mut sim, steps, repeat, false)?
+    } else {
+        0.0
+    };
+    idle_barrier();
+    let whole = solver::Model::new(&loaded)?;
+    let ne = whole.mesh.elements.len();
+    let mut local = domain(&whole, solver::RunParams::new(&loaded.scenario), Some(threads))?;
+    drop(whole);
+    set_plastic_flow(&mut local, rate);
+    let many = time_steps(&mut local, steps, repeat, true)?;
+    // One exchange alone, the slowest rank's, averaged over many.
+    let rounds = 200;
+    comm().barrier();
+    let start = std::time::Instant::now();
+    for _ in 0..rounds {
+        local.exchange_halo();
+    }
+    let exchange = max_over_ranks(start.elapsed().as_secs_f64() / rounds as f64);
+    let plan = local.domain_plan().ok_or_else(|| anyhow::anyhow!("no domain"))?;
+    let sent: usize = plan.send_slots.iter().map(Vec::len).sum();
+    let (halo, slots, own) = (
+        max_over_ranks(plan.halo_nodes.len() as f64),
+        max_over_ranks(sent as f64),
+        max_over_ranks(plan.elements.len() as f64),
+    );
+    if w.rank != 0 {
+        return Ok(());
+    }
+    let (rate1, rate_n) = (ne as f64 * steps as f64 / one, ne as f64 * steps as f64 / many);
+    let efficiency = rate_n / rate1 / w.size as f64;
+    let step_secs = many / steps as f64;
+    if json {
+        let v = serde_json::json!({
+            "kernel": "hex8 B-bar J2, 8 Gauss points, full explicit step",
+            "elements": ne,
+            "ranks": w.size,
+            "threads_per_rank": threads,
+            "steps": steps,
+            "repeat": repeat,
+            "one_rank": { "element_cycles_per_s": rate1 },
+            "all_ranks": { "element_cycles_per_s": rate_n, "step_s": step_secs },
+            "parallel_efficiency": efficiency,
+            "largest_domain_elements": own,
+            "largest_halo_nodes": halo,
+            "largest_slots_sent_per_step": slots,
+            "halo_exchange_s": exchange,
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        println!("hex8 B-bar J2 step, {ne} elements over {} MPI ranks x {threads} threads, {steps} steps", w.size);
+        println!("  1 rank  : {:8.3} M element-cycles/s", rate1 / 1e6);
+        println!(
+            "  {} ranks : {:8.3} M element-cycles/s  (speed-up {:.2}x, parallel efficiency {:.1} %)",
+            w.size,
+            rate_n / 1e6,
+            rate_n / rate1,
+            100.0 * efficiency
+        );
+        println!(
+            "  halo: at most {halo:.0} nodes and {slots:.0} force slots ({:.1} kB) sent per step by a rank of {own:.0} elements; one exchange {:.1} us, {:.2} % of a step",
+            slots * 24.0 / 1e3,
+            exchange * 1e6,
+            100.0 * exchange / step_secs
+        );
     }
     Ok(())
 }

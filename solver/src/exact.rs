@@ -97,7 +97,7 @@ impl ExactSum {
     /// Each is below `2^32` in magnitude, so up to `2^30` of them add without
     /// overflow. The infinities and NaNs are apart: [`Self::special`].
     pub fn limbs(&self) -> [i64; LIMBS] {
-        let mut s = self.clone();
+        let mut s = *self;
         s.carry();
         s.limbs
     }
@@ -120,7 +120,7 @@ impl ExactSum {
         if self.special != 0.0 {
             return self.special;
         }
-        let mut s = self.clone();
+        let mut s = *self;
         s.carry();
         let negative = s.limbs[LIMBS - 1] < 0;
         if negative {
@@ -261,7 +261,7 @@ mod tests {
         for (i, &x) in shuffled.iter().enumerate() {
             [&mut a, &mut b, &mut c][i % 7 % 3].add(x);
         }
-        let mut merged = c.clone();
+        let mut merged = c;
         merged.merge(&a);
         merged.merge(&b);
         assert_eq!(merged.value().to_bits(), whole.to_bits());

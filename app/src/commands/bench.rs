@@ -5,6 +5,7 @@
 
 use serde_json::json;
 use solver::Simulation;
+use solver::scenario::LoadedScenario;
 use std::time::Instant;
 
 /// Arguments of `spgcrack bench`.
@@ -57,6 +58,20 @@ pub fn plastic_block(elements: u64, threads: usize) -> anyhow::Result<Simulation
 
 /// [`plastic_block`] with an optional enrichment of every element.
 pub fn plastic_block_with(elements: u64, threads: usize, particles: Option<u8>) -> anyhow::Result<Simulation> {
+    let (loaded, rate) = block_scenario(elements, particles)?;
+    let mut sim = Simulation::new(&loaded, Some(threads))?;
+    set_plastic_flow(&mut sim, rate);
+    if particles.is_some() {
+        for e in 0..sim.model.mesh.elements.len() {
+            sim.enrich_element(e)?;
+        }
+    }
+    Ok(sim)
+}
+
+/// The scenario of [`plastic_block`] (a cube of about `elements` unit
+/// hexahedra, its far face pulled) and its stretching rate (1/s).
+pub(crate) fn block_scenario(elements: u64, particles: Option<u8>) -> anyhow::Result<(LoadedScenario, f64)> {
     let n = ((elements as f64).cbrt().round() as usize).max(1);
     // Stable step of unit cubes (0.9 of 0.73 L / c at nu = 0.3, the cube's own
     // critical step), and a stretching rate of 1e-5 strain per step, kept up by
@@ -95,19 +110,16 @@ particles_per_axis = {n_particles}
 "#,
         n_particles = particles.unwrap_or(4)
     );
-    let loaded = solver::scenario::from_text(&text, "bench".into(), None, &[])?;
-    let mut sim = Simulation::new(&loaded, Some(threads))?;
-    // Stress on the yield surface and a stretching velocity field: every point flows.
+    Ok((solver::scenario::from_text(&text, "bench".into(), None, &[])?, rate))
+}
+
+/// Stress on the yield surface and a stretching velocity field at `rate`
+/// (1/s): every Gauss point flows. On a whole block or on one domain of it.
+pub(crate) fn set_plastic_flow(sim: &mut Simulation, rate: f64) {
     sim.set_uniform_stress([250e6, 0.0, 0.0, 0.0, 0.0, 0.0]);
     for (v, x) in sim.state.v.iter_mut().zip(&sim.model.mesh.nodes) {
         *v = [rate * x[0], -0.5 * rate * x[1], -0.5 * rate * x[2]];
     }
-    if particles.is_some() {
-        for e in 0..sim.model.mesh.elements.len() {
-            sim.enrich_element(e)?;
-        }
-    }
-    Ok(sim)
 }
 
 /// Times `steps` steps `repeat` times and keeps the fastest (the least disturbed
@@ -158,6 +170,16 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         .threads
         .map(usize::from)
         .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    #[cfg(feature = "mpi")]
+    if let Some(w) = crate::distributed::world().filter(|w| w.size > 1) {
+        if args.particles.is_some() || args.subcycling.is_some() {
+            anyhow::bail!(
+                "--particles, --subcycling: SPG patches are not distributed across {} MPI ranks yet (bench them on one rank)",
+                w.size
+            );
+        }
+        return crate::distributed::bench(args.elements.unwrap_or(8000), args.steps, args.repeat, threads, args.json);
+    }
     if let Some(k) = args.subcycling {
         let pair = super::bench_subcycling::subcycling_pair(k, args.end_time, threads)?;
         return super::bench_subcycling::report(k, threads, &pair, args.json);

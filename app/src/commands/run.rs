@@ -181,8 +181,7 @@ fn run_distributed(
         });
     }
     let whole = Simulation::from_model(whole, params, threads)?;
-    whole.check_steps(args.max_steps).map_err(|e| anyhow::anyhow!("{}: {e}", loaded.origin))?;
-    let mut root = crate::distributed::Root::new(local, whole)?;
+    let mut root = crate::distributed::RootRank::new(local, whole)?;
     let leg = Leg {
         out,
         vtk_every: args.control.vtk_every,

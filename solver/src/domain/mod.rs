@@ -195,3 +195,15 @@ impl crate::Simulation {
         self.link.as_ref().map(|l| &l.plan)
     }
 }
+
+impl crate::Simulation {
+    /// Trades the halo's force slots once more and sums the halo nodes'
+    /// forces again (to the same values): for timing one exchange (`spgcrack
+    /// bench` under mpirun). Nothing without a domain link.
+    pub fn exchange_halo(&mut self) {
+        if let Some(link) = &mut self.link {
+            let elem_out = &self.elem_out;
+            link.halo_forces(|slot| &elem_out[slot / 8].force[slot % 8], &mut self.state.force);
+        }
+    }
+}
