@@ -79,5 +79,9 @@ say "cargo fmt --check"
 cargo fmt --all --check
 say "cargo clippy (warnings are errors)"
 cargo clippy --release --workspace --all-targets -- -D warnings
+# The tests turn on the app's `mpi` feature; the default build (no MPI) is the
+# one users run, so it is checked on its own too.
+say "cargo clippy of the default build, without the mpi feature"
+cargo clippy --release -p spgcrack --all-targets -- -D warnings
 say "cargo test"
 cargo test --release --workspace
