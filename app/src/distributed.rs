@@ -185,12 +185,22 @@ impl crate::commands::run::Stepper for RootRank {
     fn interrupted(&mut self) -> bool {
         self.local.any_domain(crate::headless::interrupt::requested())
     }
+
+    fn piece(&self) -> Option<&Simulation> {
+        Some(&self.local)
+    }
 }
 
 /// Every rank but 0: steps its domain to the same frames as rank 0's
-/// `drive` and takes part in its gathers, until the end, an error or Ctrl-C.
-pub fn follow(mut local: Simulation, interval: f64) -> anyhow::Result<()> {
+/// `drive` and takes part in its gathers, until the end, an error or Ctrl-C;
+/// writes its VTK piece into `out` at the frames rank 0 writes one
+/// (`vtk_every`).
+pub fn follow(mut local: Simulation, interval: f64, out: &std::path::Path, vtk_every: usize) -> anyhow::Result<()> {
+    use anyhow::Context;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create output folder {}", out.display()))?;
+    let mut vtk = crate::outputs::vtk_frames::VtkFrames::new(out, vtk_every);
     local.gather(None)?;
+    vtk.frame(None, Some(&local))?;
     let end = local.params.end_time;
     let mut next = solver::next_frame_time(local.state.time, interval);
     while local.state.time < end {
@@ -203,8 +213,10 @@ pub fn follow(mut local: Simulation, interval: f64) -> anyhow::Result<()> {
             // Rank 0 reports it, with the outputs.
             break;
         }
+        vtk.frame(None, Some(&local))?;
         next = solver::next_frame_time(local.state.time, interval);
     }
+    vtk.finish(None, Some(&local))?;
     Ok(())
 }
 

@@ -1,7 +1,9 @@
 //! `mpirun -np N spgcrack run` (the `mpi` feature; issue 20): the files rank 0
 //! writes are a one-process run's, byte for byte, for 1, 2 and 3 ranks, on
 //! both benchmarks (without enrichment: SPG patches are not distributed yet,
-//! and a run that needs them is refused with a clear error).
+//! and a run that needs them is refused with a clear error). The mesh frames
+//! are `.pvtu` files of one piece per rank, whose cells are the one-process
+//! frame's with the same values.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -73,10 +75,68 @@ fn same_files_on_any_rank_count(name: &str, end_time: &str, vtk_every: &str) {
         let s: serde_json::Value = serde_json::from_slice(&read(out.join("summary.json"))).expect("json");
         assert_eq!(s["run"]["mpi_ranks"], ranks, "{name}: mpi_ranks");
         for f in &vtk {
-            assert!(read(out.join(f)) == read(reference.join(f)), "{name}: {f} differs on {ranks} ranks");
+            let piecewise = ranks > 1 && f.starts_with("frame_");
+            if !piecewise {
+                let theirs = if f == "run.pvd" && ranks > 1 { pvd_as_vtu(&out.join(f)) } else { read(out.join(f)) };
+                assert!(theirs == read(reference.join(f)), "{name}: {f} differs on {ranks} ranks");
+                continue;
+            }
+            // The mesh as a .pvtu of one piece per rank: together the pieces
+            // hold every element once, with the one-process values.
+            let pvtu = f.replace(".vtu", ".pvtu");
+            let index = String::from_utf8(read(out.join(&pvtu))).expect("utf-8");
+            let whole = cells(&read(reference.join(f)));
+            let mut seen = 0;
+            for r in 0..ranks {
+                let piece = f.replace(".vtu", &format!("_r{r}.vtu"));
+                assert!(index.contains(&format!("<Piece Source=\"{piece}\"/>")), "{pvtu} lists {piece}");
+                for (key, values) in cells(&read(out.join(&piece))) {
+                    assert_eq!(
+                        whole.get(&key),
+                        Some(&values),
+                        "{name}: {piece}: a cell's values differ on {ranks} ranks"
+                    );
+                    seen += 1;
+                }
+            }
+            assert_eq!(seen, whole.len(), "{name}: the pieces of {pvtu} hold every element once");
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The `.pvd` of a run over ranks with its `.pvtu` names as a one-process
+/// run's `.vtu` ones.
+fn pvd_as_vtu(path: &Path) -> Vec<u8> {
+    String::from_utf8(read(path.to_path_buf())).expect("utf-8").replace(".pvtu\"", ".vtu\"").into_bytes()
+}
+
+/// The data array `name` of a `.vtu` text, one line per tuple.
+fn array<'a>(text: &'a str, name: &str) -> Vec<&'a str> {
+    let start = text.find(&format!("Name=\"{name}\"")).unwrap_or_else(|| panic!("no array {name}"));
+    let body = &text[start..];
+    let body = &body[body.find('\n').expect("line") + 1..body.find("</DataArray>").expect("end")];
+    body.lines().collect()
+}
+
+/// Every hexahedron of a `.vtu` file: its eight corners' positions (the key)
+/// and its plastic strain, stress and damage lines.
+fn cells(bytes: &[u8]) -> std::collections::HashMap<Vec<String>, Vec<String>> {
+    let text = std::str::from_utf8(bytes).expect("utf-8");
+    let points = array(text, "Points");
+    let conn = array(text, "connectivity");
+    let values: Vec<Vec<&str>> = ["plastic_strain", "stress", "damage"].iter().map(|n| array(text, n)).collect();
+    let displacement = array(text, "displacement");
+    conn.iter()
+        .enumerate()
+        .map(|(c, line)| {
+            let corners: Vec<usize> = line.split_whitespace().map(|n| n.parse().expect("index")).collect();
+            let key = corners.iter().map(|&n| points[n].to_string()).collect();
+            let mut v: Vec<String> = values.iter().map(|a| a[c].to_string()).collect();
+            v.extend(corners.iter().map(|&n| displacement[n].to_string()));
+            (key, v)
+        })
+        .collect()
 }
 
 #[test]

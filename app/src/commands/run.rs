@@ -169,7 +169,7 @@ fn run_distributed(
     let local = crate::distributed::domain(&whole, params.clone(), threads)
         .map_err(|e| anyhow::anyhow!("{}: {e:#}", loaded.origin))?;
     if world.rank != 0 {
-        crate::distributed::follow(local, loaded.scenario.frame_interval())?;
+        crate::distributed::follow(local, loaded.scenario.frame_interval(), &out, args.control.vtk_every)?;
         return Ok(RunReport {
             out,
             steps: 0,
@@ -204,6 +204,11 @@ pub(crate) trait Stepper {
     fn advance_to(&mut self, time: f64, each_step: &mut (dyn FnMut(f64, u64) + Send)) -> Result<(), SolverError>;
     /// Whether to stop now for Ctrl-C (every rank alike).
     fn interrupted(&mut self) -> bool;
+    /// This rank's domain, when the run is over several MPI ranks (its VTK
+    /// piece).
+    fn piece(&self) -> Option<&Simulation> {
+        None
+    }
 }
 
 impl Stepper for Simulation {
@@ -256,10 +261,11 @@ pub(crate) fn drive(stepper: &mut dyn Stepper, loaded: &LoadedScenario, leg: &Le
     let interval = sc.frame_interval();
     if !args.quiet {
         eprintln!(
-            "{}: {} elements, {} nodes, dt = {:.3e} s, {} to t = {end:e} s -> {}",
+            "{}: {} elements, {} nodes{}, dt = {:.3e} s, {} to t = {end:e} s -> {}",
             sc.name,
             sim.model.mesh.elements.len(),
             sim.model.mesh.nodes.len(),
+            if leg.ranks > 1 { format!(" over {} MPI ranks", leg.ranks) } else { String::new() },
             sim.state.dt,
             loaded.origin,
             out.display()
@@ -282,7 +288,7 @@ pub(crate) fn drive(stepper: &mut dyn Stepper, loaded: &LoadedScenario, leg: &Le
     let mut vtk = crate::outputs::vtk_frames::VtkFrames::new(out, args.vtk_every);
     let mut rows = vec![history_values(sim)];
     history.row(&rows[0])?;
-    vtk.frame(sim)?;
+    vtk.frame(Some(sim), stepper.piece())?;
     let mut frames = 1;
     let mut progress = Progress::new(end, !args.quiet);
     let start = Instant::now();
@@ -307,7 +313,7 @@ pub(crate) fn drive(stepper: &mut dyn Stepper, loaded: &LoadedScenario, leg: &Le
         let sim = stepper.whole();
         rows.push(history_values(sim));
         history.row(&rows[rows.len() - 1])?;
-        vtk.frame(sim)?;
+        vtk.frame(Some(sim), stepper.piece())?;
         record(sim, &mut recorder)?;
         frames += 1;
         next_frame = solver::next_frame_time(sim.state.time, interval);
@@ -319,7 +325,7 @@ pub(crate) fn drive(stepper: &mut dyn Stepper, loaded: &LoadedScenario, leg: &Le
     let sim = stepper.whole();
     let wall_secs = start.elapsed().as_secs_f64();
     history.finish()?;
-    vtk.finish(sim)?;
+    vtk.finish(Some(sim), stepper.piece())?;
     crate::outputs::crack_output::write(out, sim)?;
     let status = match &result {
         Ok(()) if interrupted => format!("interrupted at t = {:e} s", sim.state.time),

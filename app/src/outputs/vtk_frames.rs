@@ -1,7 +1,9 @@
 //! VTK frames of a run: `frame_NNNNN.vtu` (the mesh, part 0),
 //! `particles_NNNNN.vtu` (the SPG particles, part 1) and `cracks_NNNNN.vtu` (crack
 //! triangles in the reference configuration, part 2) every N-th output frame (and
-//! always the last one), indexed by `run.pvd` for ParaView.
+//! always the last one), indexed by `run.pvd` for ParaView. Over several MPI
+//! ranks the mesh is `frame_NNNNN.pvtu`, one piece `frame_NNNNN_rR.vtu` per
+//! rank, each written by its rank.
 
 use solver::Simulation;
 #[cfg(not(target_arch = "wasm32"))]
@@ -16,6 +18,7 @@ pub(crate) struct VtkFrames {
     dir: PathBuf,
     every: usize,
     seen: usize,
+    written: usize,
     written_step: Option<u64>,
     pvd: PvdWriter,
 }
@@ -27,28 +30,50 @@ impl VtkFrames {
             dir: dir.to_path_buf(),
             every,
             seen: 0,
+            written: 0,
             written_step: None,
             pvd: PvdWriter::new(dir.join("run.pvd")),
         }
     }
 
-    /// Called at every output frame; writes every `every`-th.
-    pub fn frame(&mut self, sim: &Simulation) -> std::io::Result<()> {
+    /// Called at every output frame; writes every `every`-th: of `whole`
+    /// (rank 0, or a run on one process) and of `piece` (this rank's domain in
+    /// a run over several; then the mesh is a `.pvtu` of the ranks' pieces).
+    /// Every rank calls it at every frame.
+    pub fn frame(&mut self, whole: Option<&Simulation>, piece: Option<&Simulation>) -> std::io::Result<()> {
         let due = self.every > 0 && self.seen.is_multiple_of(self.every);
         self.seen += 1;
-        if due { self.write(sim) } else { Ok(()) }
+        if due { self.write(whole, piece) } else { Ok(()) }
     }
 
     /// Writes the final state if it was not just written.
-    pub fn finish(&mut self, sim: &Simulation) -> std::io::Result<()> {
-        if self.every > 0 && self.written_step != Some(sim.state.step) { self.write(sim) } else { Ok(()) }
+    pub fn finish(&mut self, whole: Option<&Simulation>, piece: Option<&Simulation>) -> std::io::Result<()> {
+        let step = whole.or(piece).map(|s| s.state.step);
+        if self.every > 0 && self.written_step != step { self.write(whole, piece) } else { Ok(()) }
     }
 
-    fn write(&mut self, sim: &Simulation) -> std::io::Result<()> {
-        let name = format!("frame_{:05}.vtu", self.pvd_len() / 3);
-        write_single(&self.dir.join(&name), sim)?;
-        self.written_step = Some(sim.state.step);
-        let frame = self.pvd_len() / 3;
+    fn write(&mut self, whole: Option<&Simulation>, piece: Option<&Simulation>) -> std::io::Result<()> {
+        let frame = self.written;
+        self.written += 1;
+        self.written_step = whole.or(piece).map(|s| s.state.step);
+        let plan = piece.and_then(|p| p.domain_plan());
+        if let (Some(local), Some(plan)) = (piece, plan) {
+            write_single(&self.dir.join(format!("frame_{frame:05}_r{}.vtu", plan.rank)), local)?;
+        }
+        let Some(sim) = whole else { return Ok(()) };
+        let name = match plan {
+            Some(plan) => {
+                let name = format!("frame_{frame:05}.pvtu");
+                let pieces: Vec<String> = (0..plan.size).map(|r| format!("frame_{frame:05}_r{r}.vtu")).collect();
+                solver::io::write_pvtu(&self.dir.join(&name), sim.model.units, &pieces, &POINT_ARRAYS, &CELL_ARRAYS)?;
+                name
+            }
+            None => {
+                let name = format!("frame_{frame:05}.vtu");
+                write_single(&self.dir.join(&name), sim)?;
+                name
+            }
+        };
         self.pvd.add(sim.state.time, 0, &name)?;
         // Part 1: the SPG particles, with plastic strain, stress measures, damage and group (element) id.
         let parts = sim.particles();
@@ -96,11 +121,26 @@ impl VtkFrames {
         )?;
         self.pvd.add(sim.state.time, 2, &cname)
     }
-
-    fn pvd_len(&self) -> usize {
-        self.pvd.len()
-    }
 }
+
+/// The arrays `names` (name, components) with their `values`.
+fn fields<'a>(names: &[(&'static str, usize)], values: &[&'a [f64]]) -> Vec<Field<'a>> {
+    names.iter().zip(values).map(|(&(name, components), &values)| Field { name, components, values }).collect()
+}
+
+/// The point arrays of a mesh frame (name, components), as [`write_single`]
+/// writes them.
+const POINT_ARRAYS: [(&str, usize); 2] = [("displacement", 3), ("velocity", 3)];
+/// The cell arrays of a mesh frame, as [`write_single`] writes them.
+const CELL_ARRAYS: [(&str, usize); 7] = [
+    ("plastic_strain", 1),
+    ("von_mises", 1),
+    ("pressure", 1),
+    ("max_principal", 1),
+    ("damage", 1),
+    ("kind", 1),
+    ("stress", 6),
+];
 
 /// The stress measures of [`solver::Field`] (von Mises, pressure, max
 /// principal) of a stress, in that order.
@@ -133,23 +173,14 @@ pub fn write_single(path: &Path, sim: &Simulation) -> std::io::Result<()> {
     }
     let disp: Vec<f64> = sim.state.u.iter().flatten().copied().collect();
     let vel: Vec<f64> = sim.state.v.iter().flatten().copied().collect();
+    let points: [&[f64]; 2] = [&disp, &vel];
+    let cells: [&[f64]; 7] = [&eps, &vm, &p, &smax, &damage, &kind, &stress];
     write_vtu(
         path,
         sim.model.units,
         &sim.positions(),
         Cells::Hex(&sim.model.mesh.elements),
-        &[
-            Field { name: "displacement", components: 3, values: &disp },
-            Field { name: "velocity", components: 3, values: &vel },
-        ],
-        &[
-            Field { name: "plastic_strain", components: 1, values: &eps },
-            Field { name: "von_mises", components: 1, values: &vm },
-            Field { name: "pressure", components: 1, values: &p },
-            Field { name: "max_principal", components: 1, values: &smax },
-            Field { name: "damage", components: 1, values: &damage },
-            Field { name: "kind", components: 1, values: &kind },
-            Field { name: "stress", components: 6, values: &stress },
-        ],
+        &fields(&POINT_ARRAYS, &points),
+        &fields(&CELL_ARRAYS, &cells),
     )
 }

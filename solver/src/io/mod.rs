@@ -15,7 +15,7 @@ pub use nodes_csv::{MAX_CSV_NODES, read_nodes_csv};
 pub mod checkpoint;
 
 pub use raw_mesh::MeshFileError;
-pub use vtk::{Cells, Field, PvdWriter, write_vtu};
+pub use vtk::{Cells, Field, PvdWriter, write_pvtu, write_vtu};
 
 use crate::mesh::Mesh;
 use std::path::Path;

@@ -106,6 +106,38 @@ pub fn write_vtu(
     write_atomic(path, s.as_bytes())
 }
 
+/// Writes a parallel unstructured grid (`.pvtu`): the `pieces` (`.vtu` files
+/// relative to it, one per MPI rank), each with the point and cell arrays
+/// named in `point_data` and `cell_data` (name, components; all `Float64`),
+/// as [`write_vtu`] writes them. Points on a domain's edge are in every piece
+/// that touches them.
+pub fn write_pvtu(
+    path: &Path,
+    units: crate::units::UnitSystem,
+    pieces: &[String],
+    point_data: &[(&str, usize)],
+    cell_data: &[(&str, usize)],
+) -> std::io::Result<()> {
+    let mut s = String::from("<?xml version=\"1.0\"?>\n");
+    let _ = writeln!(s, "<!-- spgcrack, units: {} -->", units.describe());
+    s.push_str("<VTKFile type=\"PUnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<PUnstructuredGrid GhostLevel=\"0\">\n");
+    let arrays = |s: &mut String, tag: &str, list: &[(&str, usize)]| {
+        let _ = writeln!(s, "<{tag}>");
+        for (name, components) in list {
+            let _ = writeln!(s, "<PDataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"{components}\"/>");
+        }
+        let _ = writeln!(s, "</{tag}>");
+    };
+    arrays(&mut s, "PPointData", point_data);
+    arrays(&mut s, "PCellData", cell_data);
+    s.push_str("<PPoints>\n<PDataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\"/>\n</PPoints>\n");
+    for p in pieces {
+        let _ = writeln!(s, "<Piece Source=\"{p}\"/>");
+    }
+    s.push_str("</PUnstructuredGrid>\n</VTKFile>\n");
+    write_atomic(path, s.as_bytes())
+}
+
 /// A `.pvd` collection, rewritten (atomically) each time a dataset is added.
 pub struct PvdWriter {
     path: PathBuf,
