@@ -176,10 +176,20 @@ impl crate::commands::run::Stepper for RootRank {
         &self.whole
     }
 
+    fn time(&self) -> f64 {
+        self.local.state.time
+    }
+
     fn advance_to(&mut self, time: f64, each_step: &mut (dyn FnMut(f64, u64) + Send)) -> Result<(), SolverError> {
-        let r = self.local.advance_to(time, |s| each_step(s.state.time, s.state.step));
-        self.local.gather(Some(&mut self.whole))?;
-        r
+        self.local.advance_to(time, |s| each_step(s.state.time, s.state.step))
+    }
+
+    fn history_row(&mut self) -> Vec<f64> {
+        self.local.history_row()
+    }
+
+    fn sync(&mut self) -> Result<(), SolverError> {
+        self.local.gather(Some(&mut self.whole))
     }
 
     fn interrupted(&mut self) -> bool {
@@ -192,14 +202,22 @@ impl crate::commands::run::Stepper for RootRank {
 }
 
 /// Every rank but 0: steps its domain to the same frames as rank 0's
-/// `drive` and takes part in its gathers, until the end, an error or Ctrl-C;
-/// writes its VTK piece into `out` at the frames rank 0 writes one
-/// (`vtk_every`).
-pub fn follow(mut local: Simulation, interval: f64, out: &std::path::Path, vtk_every: usize) -> anyhow::Result<()> {
+/// `drive` and takes part in its collectives (a history row at every frame,
+/// a gather where a VTK frame is due or a `recording` is made, and at the
+/// end), until the end, an error or Ctrl-C; writes its VTK piece into `out`
+/// at the frames rank 0 writes one (`vtk_every`).
+pub fn follow(
+    mut local: Simulation,
+    interval: f64,
+    out: &std::path::Path,
+    vtk_every: usize,
+    recording: bool,
+) -> anyhow::Result<()> {
     use anyhow::Context;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create output folder {}", out.display()))?;
     let mut vtk = crate::outputs::vtk_frames::VtkFrames::new(out, vtk_every);
     local.gather(None)?;
+    local.history_row();
     vtk.frame(None, Some(&local))?;
     let end = local.params.end_time;
     let mut next = solver::next_frame_time(local.state.time, interval);
@@ -207,15 +225,18 @@ pub fn follow(mut local: Simulation, interval: f64, out: &std::path::Path, vtk_e
         if local.any_domain(crate::headless::interrupt::requested()) {
             break;
         }
-        let r = local.advance_to(next.min(end), |_| {});
-        local.gather(None)?;
-        if r.is_err() {
-            // Rank 0 reports it, with the outputs.
+        if local.advance_to(next.min(end), |_| {}).is_err() {
+            // Every rank stops at the same step; rank 0 reports it, with the outputs.
             break;
+        }
+        local.history_row();
+        if vtk.due() || recording {
+            local.gather(None)?;
         }
         vtk.frame(None, Some(&local))?;
         next = solver::next_frame_time(local.state.time, interval);
     }
+    local.gather(None)?;
     vtk.finish(None, Some(&local))?;
     Ok(())
 }

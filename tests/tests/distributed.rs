@@ -55,13 +55,23 @@ fn domains(loaded: &LoadedScenario, partition: &Partition, every: u64) -> Trace 
                         Simulation::from_model(Model::new(loaded).expect("model"), params, Some(1)).expect("whole")
                     });
                     let mut trace = Vec::new();
-                    local.gather(mirror.as_mut()).expect("gather");
-                    trace.extend(mirror.as_ref().map(record));
+                    // The history row from reductions alone is the gathered
+                    // whole's, bit for bit.
+                    let sample = |local: &mut Simulation, mirror: &mut Option<Simulation>, trace: &mut Trace| {
+                        let row = local.history_row();
+                        local.gather(mirror.as_mut()).expect("gather");
+                        if let Some(m) = mirror.as_ref() {
+                            let (gathered, digest) = record(m);
+                            let reduced: Vec<u64> = row.iter().map(|v| v.to_bits()).collect();
+                            assert_eq!(reduced, gathered, "history_row differs from the gathered row");
+                            trace.push((gathered, digest));
+                        }
+                    };
+                    sample(&mut local, &mut mirror, &mut trace);
                     while local.state.time < local.params.end_time {
                         local.step().expect("steps");
                         if local.state.step.is_multiple_of(every) || local.state.time >= local.params.end_time {
-                            local.gather(mirror.as_mut()).expect("gather");
-                            trace.extend(mirror.as_ref().map(record));
+                            sample(&mut local, &mut mirror, &mut trace);
                         }
                     }
                     trace

@@ -169,7 +169,8 @@ fn run_distributed(
     let local = crate::distributed::domain(&whole, params.clone(), threads)
         .map_err(|e| anyhow::anyhow!("{}: {e:#}", loaded.origin))?;
     if world.rank != 0 {
-        crate::distributed::follow(local, loaded.scenario.frame_interval(), &out, args.control.vtk_every)?;
+        let recording = args.rerun.any();
+        crate::distributed::follow(local, loaded.scenario.frame_interval(), &out, args.control.vtk_every, recording)?;
         return Ok(RunReport {
             out,
             steps: 0,
@@ -195,13 +196,26 @@ fn run_distributed(
 }
 
 /// What `drive` steps: a simulation of the whole model, or rank 0's domain of
-/// a distributed run with the whole gathered into it at every frame.
+/// a distributed run with the whole gathered into it when the outputs need it.
 pub(crate) trait Stepper {
-    /// The whole simulation, as the outputs read it.
+    /// The whole simulation, as the outputs read it: current after
+    /// [`Self::sync`].
     fn whole(&self) -> &Simulation;
+    /// Simulated time now (s).
+    fn time(&self) -> f64 {
+        self.whole().state.time
+    }
     /// Steps to `time` (as [`Simulation::advance_to`]), calling `each_step`
     /// with the time and step count after every step.
     fn advance_to(&mut self, time: f64, each_step: &mut (dyn FnMut(f64, u64) + Send)) -> Result<(), SolverError>;
+    /// The history row of the state now (every rank alike: a collective).
+    fn history_row(&mut self) -> Vec<f64> {
+        history_values(self.whole())
+    }
+    /// Makes [`Self::whole`] current (a gather over the ranks).
+    fn sync(&mut self) -> Result<(), SolverError> {
+        Ok(())
+    }
     /// Whether to stop now for Ctrl-C (every rank alike).
     fn interrupted(&mut self) -> bool;
     /// This rank's domain, when the run is over several MPI ranks (its VTK
@@ -248,6 +262,7 @@ pub(crate) struct Leg<'a> {
 /// `summary.json`, VTK frames, crack surfaces, checkpoints and a recording.
 pub(crate) fn drive(stepper: &mut dyn Stepper, loaded: &LoadedScenario, leg: &Leg) -> anyhow::Result<RunReport> {
     let (out, args) = (&leg.out, leg);
+    let first_row = stepper.history_row();
     let sim = stepper.whole();
     let threads = leg.threads;
     let mut checkpoints = Checkpoints::new(out, leg.checkpoints, sim.state.time);
@@ -286,7 +301,7 @@ pub(crate) fn drive(stepper: &mut dyn Stepper, loaded: &LoadedScenario, leg: &Le
     let mut history = solver::io::HistoryWriter::create(&out.join("history.csv"), &header, sc.units)
         .with_context(|| format!("cannot write {}", out.join("history.csv").display()))?;
     let mut vtk = crate::outputs::vtk_frames::VtkFrames::new(out, args.vtk_every);
-    let mut rows = vec![history_values(sim)];
+    let mut rows = vec![first_row];
     history.row(&rows[0])?;
     vtk.frame(Some(sim), stepper.piece())?;
     let mut frames = 1;
@@ -298,7 +313,7 @@ pub(crate) fn drive(stepper: &mut dyn Stepper, loaded: &LoadedScenario, leg: &Le
     // interval (one frame when a step passes several), and at the end; the frame
     // times never shorten a step (METHOD.md section 6).
     let mut next_frame = solver::next_frame_time(sim.state.time, interval);
-    while stepper.whole().state.time < end {
+    while stepper.time() < end {
         if stepper.interrupted() {
             interrupted = true;
             if let Some(c) = checkpoints.as_mut() {
@@ -310,18 +325,24 @@ pub(crate) fn drive(stepper: &mut dyn Stepper, loaded: &LoadedScenario, leg: &Le
             result = Err(e);
             break;
         }
-        let sim = stepper.whole();
-        rows.push(history_values(sim));
+        rows.push(stepper.history_row());
         history.row(&rows[rows.len() - 1])?;
+        // The whole state only when something draws it (rank 0 of a run over
+        // ranks gathers it then; the ranks decide alike, `distributed::follow`).
+        if vtk.due() || recorder.is_some() {
+            stepper.sync()?;
+        }
+        let sim = stepper.whole();
         vtk.frame(Some(sim), stepper.piece())?;
         record(sim, &mut recorder)?;
         frames += 1;
-        next_frame = solver::next_frame_time(sim.state.time, interval);
+        next_frame = solver::next_frame_time(stepper.time(), interval);
         if let Some(c) = checkpoints.as_mut().filter(|c| sim.state.time >= c.next && sim.state.time < end) {
             c.write(sim, loaded, args.quiet)?;
         }
     }
     progress.finish();
+    stepper.sync()?;
     let sim = stepper.whole();
     let wall_secs = start.elapsed().as_secs_f64();
     history.finish()?;

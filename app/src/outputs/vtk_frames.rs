@@ -41,9 +41,14 @@ impl VtkFrames {
     /// a run over several; then the mesh is a `.pvtu` of the ranks' pieces).
     /// Every rank calls it at every frame.
     pub fn frame(&mut self, whole: Option<&Simulation>, piece: Option<&Simulation>) -> std::io::Result<()> {
-        let due = self.every > 0 && self.seen.is_multiple_of(self.every);
+        let due = self.due();
         self.seen += 1;
         if due { self.write(whole, piece) } else { Ok(()) }
+    }
+
+    /// Whether the next call to [`Self::frame`] writes.
+    pub fn due(&self) -> bool {
+        self.every > 0 && self.seen.is_multiple_of(self.every)
     }
 
     /// Writes the final state if it was not just written.

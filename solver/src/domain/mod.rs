@@ -207,3 +207,33 @@ impl crate::Simulation {
         }
     }
 }
+
+impl crate::Simulation {
+    /// The history row of the whole run ([`crate::history_values`]'s columns),
+    /// from reductions over the domains: every domain calls it together, and
+    /// it costs a few sums, not a gather. Reactions are exact sums over the
+    /// owned nodes, the largest plastic strain a maximum; the rest is the same
+    /// on every domain. Without a domain link it is `history_values`.
+    pub fn history_row(&mut self) -> Vec<f64> {
+        let mut row = crate::history_values(self);
+        if self.link.is_none() {
+            return row;
+        }
+        let sets = self.model.reaction_sets.clone();
+        let mut sums: Vec<ExactSum> =
+            sets.iter().flat_map(|set| self.reaction_sums(set).unwrap_or([ExactSum::new(); 3])).collect();
+        let max_eps = crate::history_header(self).iter().position(|h| h == "max_plastic_strain");
+        let Some(link) = &mut self.link else { return row };
+        let comm = link.comm();
+        comm.sum_exact(&mut sums.iter_mut().collect::<Vec<_>>());
+        for (i, s) in sums.iter().enumerate() {
+            row[3 + i] = s.value();
+        }
+        if let Some(c) = max_eps {
+            let mut v = [-row[c]];
+            comm.min(&mut v);
+            row[c] = -v[0];
+        }
+        row
+    }
+}

@@ -276,13 +276,21 @@ impl Simulation {
     }
 
     /// Sum of the internal forces on the nodes of a set (N): the reaction the
-    /// boundary exerts, METHOD.md section 1.
+    /// boundary exerts, METHOD.md section 1. Summed exactly, so one domain of
+    /// a distributed run adds its owned nodes' share alone and the domains'
+    /// shares together give the same bits ([`Self::history_row`]).
     pub fn reaction(&self, set: &str) -> Option<Vec3> {
+        self.reaction_sums(set).map(|r| r.map(|s| s.value()))
+    }
+
+    /// [`Self::reaction`] unrounded, over the nodes this domain owns.
+    pub(crate) fn reaction_sums(&self, set: &str) -> Option<[ExactSum; 3]> {
         let nodes = self.model.mesh.node_sets.get(set)?;
-        let mut r = [0.0; 3];
-        for &n in nodes {
+        let owned = self.link.as_ref().map(|l| &l.plan.owned[..]);
+        let mut r = [ExactSum::new(); 3];
+        for &n in nodes.iter().filter(|&&n| owned.is_none_or(|o| o[n as usize])) {
             for k in 0..3 {
-                r[k] += self.state.force[n as usize][k];
+                r[k].add(self.state.force[n as usize][k]);
             }
         }
         Some(r)
