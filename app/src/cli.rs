@@ -75,12 +75,12 @@ pub enum Study {
 /// Runs the program with the process's arguments.
 pub fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
-    let distributable = matches!(cli.command, Some(Command::Run(_) | Command::Bench(_)));
+    let distributable = matches!(cli.command, Some(Command::Run(_) | Command::Bench(_) | Command::Resume(_)));
     #[cfg(feature = "mpi")]
     let _universe = match launched_ranks(|name| std::env::var(name).ok()) {
         Some(n) if n > 1 && !distributable => {
             eprintln!(
-                "error: started as one of {n} MPI ranks: only `spgcrack run` and `spgcrack bench` run over several ranks"
+                "error: started as one of {n} MPI ranks: only `spgcrack run`, `resume` and `bench` run over several ranks"
             );
             return std::process::ExitCode::from(2);
         }

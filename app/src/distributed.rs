@@ -201,21 +201,52 @@ impl crate::commands::run::Stepper for RootRank {
     }
 }
 
+/// A run over the ranks from `local` (this rank's domain, fresh or restored):
+/// rank 0 builds the whole simulation of `whole` and drives the outputs,
+/// the others follow.
+pub(crate) fn drive_ranks(
+    local: Simulation,
+    whole: solver::Model,
+    params: solver::RunParams,
+    loaded: &solver::scenario::LoadedScenario,
+    leg: &crate::commands::run::Leg,
+    world: World,
+) -> anyhow::Result<crate::commands::run::RunReport> {
+    if world.rank != 0 {
+        drop(whole);
+        follow(local, loaded, leg)?;
+        return Ok(crate::commands::run::RunReport {
+            out: leg.out.clone(),
+            steps: 0,
+            frames: 0,
+            wall_secs: 0.0,
+            header: Vec::new(),
+            history: Vec::new(),
+            first_crack: None,
+        });
+    }
+    let whole = Simulation::from_model(whole, params, leg.threads)?;
+    let mut root = RootRank::new(local, whole)?;
+    crate::commands::run::drive(&mut root, loaded, leg)
+}
+
 /// Every rank but 0: steps its domain to the same frames as rank 0's
 /// `drive` and takes part in its collectives (a history row at every frame,
-/// a gather where a VTK frame is due or a `recording` is made, and at the
-/// end), until the end, an error or Ctrl-C; writes its VTK piece into `out`
-/// at the frames rank 0 writes one (`vtk_every`).
-pub fn follow(
+/// a gather where a VTK frame is due or a recording is made, and at the
+/// end), until the end, an error or Ctrl-C; writes its VTK pieces and its
+/// checkpoints where rank 0 writes theirs.
+fn follow(
     mut local: Simulation,
-    interval: f64,
-    out: &std::path::Path,
-    vtk_every: usize,
-    recording: bool,
+    loaded: &solver::scenario::LoadedScenario,
+    leg: &crate::commands::run::Leg,
 ) -> anyhow::Result<()> {
     use anyhow::Context;
+    let out = &leg.out;
+    let interval = loaded.scenario.frame_interval();
+    let recording = leg.rerun.any();
+    let mut checkpoints = crate::commands::run::Checkpoints::new(out, leg.checkpoints, local.state.time);
     std::fs::create_dir_all(out).with_context(|| format!("cannot create output folder {}", out.display()))?;
-    let mut vtk = crate::outputs::vtk_frames::VtkFrames::new(out, vtk_every);
+    let mut vtk = crate::outputs::vtk_frames::VtkFrames::new(out, leg.vtk_every);
     local.gather(None)?;
     local.history_row();
     vtk.frame(None, Some(&local))?;
@@ -223,6 +254,9 @@ pub fn follow(
     let mut next = solver::next_frame_time(local.state.time, interval);
     while local.state.time < end {
         if local.any_domain(crate::headless::interrupt::requested()) {
+            if let Some(c) = checkpoints.as_mut() {
+                c.write(&local, loaded, true)?;
+            }
             break;
         }
         if local.advance_to(next.min(end), |_| {}).is_err() {
@@ -235,6 +269,10 @@ pub fn follow(
         }
         vtk.frame(None, Some(&local))?;
         next = solver::next_frame_time(local.state.time, interval);
+        let now = local.state.time;
+        if let Some(c) = checkpoints.as_mut().filter(|c| now >= c.next && now < end) {
+            c.write(&local, loaded, true)?;
+        }
     }
     local.gather(None)?;
     vtk.finish(None, Some(&local))?;

@@ -3,7 +3,12 @@
 //! both benchmarks (without enrichment: SPG patches are not distributed yet,
 //! and a run that needs them is refused with a clear error). The mesh frames
 //! are `.pvtu` files of one piece per rank, whose cells are the one-process
-//! frame's with the same values.
+//! frame's with the same values; a Rerun recording holds what one process
+//! logs; checkpoints are one file per rank and a manifest, and resume on as
+//! many ranks bit for bit.
+
+#[path = "support/rrd.rs"]
+mod rrd;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -172,7 +177,7 @@ fn what_is_not_distributed_is_refused_with_a_clear_error() {
     // Commands that do not run over ranks.
     let o = mpirun(2, &["scenarios"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-    assert!(text(&o).contains("only `spgcrack run` and `spgcrack bench`"), "{}", text(&o));
+    assert!(text(&o).contains("only `spgcrack run`, `resume` and `bench`"), "{}", text(&o));
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -191,4 +196,96 @@ fn bench_over_two_ranks_reports_efficiency_and_halo() {
     let e = v["parallel_efficiency"].as_f64().expect("efficiency");
     assert!(e > 0.0 && e.is_finite(), "efficiency {e}");
     assert!(v["halo_exchange_s"].as_f64().expect("exchange") > 0.0);
+}
+
+#[test]
+fn a_run_over_ranks_checkpoints_and_resumes_bit_for_bit() {
+    let dir = temp_dir("mpi-checkpoint");
+    let (full, cut, resumed) = (dir.join("full"), dir.join("cut"), dir.join("resumed"));
+    let p = |d: &PathBuf| d.to_str().expect("utf-8").to_string();
+    let common =
+        ["--set", "enrichment.enabled=false", "--end-time", "0.01", "--vtk-every", "0", "--quiet", "--threads", "1"];
+    let mut args = vec!["run", "jointed_bars", "--out"];
+    let full_s = p(&full);
+    args.push(&full_s);
+    args.extend_from_slice(&common);
+    let o = mpirun(2, &args);
+    assert!(o.status.success(), "{}", text(&o));
+    // The same run, checkpointed every 4 ms: the checkpoints change nothing.
+    let cut_s = p(&cut);
+    let mut args = vec!["run", "jointed_bars", "--out", &cut_s, "--checkpoint-every", "0.004"];
+    args.extend_from_slice(&common);
+    let o = mpirun(2, &args);
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(summary(&cut), summary(&full), "checkpoints changed the run");
+    let mut manifests: Vec<PathBuf> = std::fs::read_dir(cut.join("checkpoints"))
+        .expect("checkpoints")
+        .filter_map(|e| Some(e.ok()?.path()))
+        .filter(|f| f.to_string_lossy().ends_with(".mpi.json"))
+        .collect();
+    manifests.sort();
+    assert_eq!(manifests.len(), 2, "checkpoints at 4 and 8 ms: {manifests:?}");
+    let manifest: serde_json::Value = serde_json::from_slice(&read(manifests[0].clone())).expect("json");
+    assert_eq!(manifest["ranks"], 2);
+    for piece in manifest["pieces"].as_array().expect("pieces") {
+        assert!(cut.join("checkpoints").join(piece.as_str().expect("name")).exists(), "{piece}");
+    }
+    // Resumed on 2 ranks from 4 ms: the uninterrupted run's end, bit for bit.
+    let (m, resumed_s) = (p(&manifests[0]), p(&resumed));
+    let o = mpirun(2, &["resume", &m, "--out", &resumed_s, "--vtk-every", "0", "--quiet", "--threads", "1"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let (a, b) = (summary(&resumed), summary(&full));
+    assert_eq!(a["run"]["state_digest"], b["run"]["state_digest"], "resumed digest");
+    assert_eq!(a["final"], b["final"], "resumed final state");
+    let tail = |d: &PathBuf| {
+        let text = String::from_utf8(read(d.join("history.csv"))).expect("utf-8");
+        text.lines().last().expect("rows").to_string()
+    };
+    assert_eq!(tail(&resumed), tail(&full), "the last history row");
+    // On another rank count, or without mpirun: refused, saying how.
+    let o = mpirun(3, &["resume", &m, "--out", &resumed_s, "--quiet"]);
+    assert!(!o.status.success(), "resumed on 3 ranks");
+    assert!(text(&o).contains("mpirun -np 2"), "{}", text(&o));
+    let e = tests::cli(&["resume", &m, "--out", &resumed_s, "--quiet"]).expect_err("one process");
+    assert!(e.to_string().contains("over 2 MPI ranks, resumed on 1"), "{e}");
+    // A one-process checkpoint is not split over ranks on resume.
+    let single = dir.join("single");
+    let single_s = p(&single);
+    let mut args = vec!["run", "jointed_bars", "--out", &single_s, "--checkpoint-every", "0.004"];
+    args.extend_from_slice(&common);
+    tests::cli(&args).expect("one-process run");
+    let ckpt = p(&single.join("checkpoints").join("t_0.004000000.ckpt"));
+    let o = mpirun(2, &["resume", &ckpt, "--out", &resumed_s, "--quiet"]);
+    assert!(!o.status.success(), "resumed on 2 ranks");
+    assert!(text(&o).contains("resume it without mpirun"), "{}", text(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_recording_over_ranks_holds_what_one_process_logs() {
+    let dir = temp_dir("mpi-recording");
+    let p = |d: PathBuf| d.to_str().expect("utf-8").to_string();
+    let (one, two) = (p(dir.join("one.rrd")), p(dir.join("two.rrd")));
+    let (out_one, out_two) = (p(dir.join("one")), p(dir.join("two")));
+    let common =
+        ["jointed_bars", "--set", "enrichment.enabled=false", "--end-time", "0.004", "--vtk-every", "0", "--quiet"];
+    let mut args = vec!["run"];
+    args.extend_from_slice(&common);
+    args.extend_from_slice(&["--out", &out_one, "--rerun-save", &one]);
+    tests::cli(&args).expect("one-process run");
+    let mut args = vec!["run"];
+    args.extend_from_slice(&common);
+    args.extend_from_slice(&["--out", &out_two, "--rerun-save", &two, "--threads", "1"]);
+    let o = mpirun(2, &args);
+    assert!(o.status.success(), "{}", text(&o));
+    let (a, b) = (rrd::contents(&rrd::chunks(Path::new(&one))), rrd::contents(&rrd::chunks(Path::new(&two))));
+    let frames = tests::read_csv(&dir.join("one").join("history.csv")).1.len();
+    let surface = a.iter().filter(|((e, _), _)| e == "/body/surface").map(|(_, rows)| rows.len()).max();
+    assert_eq!(surface, Some(frames), "one deformed surface per frame");
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>(), "the same entities and components");
+    // Rerun's own properties (the wall-clock start time) aside.
+    for (key, rows) in a.iter().filter(|((e, _), _)| !e.starts_with("/__properties")) {
+        assert!(b[key] == *rows, "{key:?}: the recording over 2 ranks differs");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -2,22 +2,13 @@
 //! the `rerun` crate's rrd support is built on): the entities are there, one row
 //! per frame, and the logged reaction force is `history.csv`'s at the same times.
 
+#[path = "support/rrd.rs"]
+mod rrd;
+
 use re_chunk::{Chunk, TimelineName};
+use rrd::chunks;
 use std::collections::BTreeMap;
 use tests::{cli, read_csv, temp_dir};
-
-/// Every chunk of a recording file.
-fn chunks(path: &std::path::Path) -> Vec<Chunk> {
-    let file = std::io::BufReader::new(std::fs::File::open(path).expect("the recording exists"));
-    let decoder = re_log_encoding::Decoder::<re_log_types::LogMsg>::decode_eager(file).expect("an rrd file");
-    let mut out = Vec::new();
-    for msg in decoder {
-        if let re_log_types::LogMsg::ArrowMsg(_, arrow) = msg.expect("decodes") {
-            out.push(Chunk::from_arrow_msg(&arrow).expect("a chunk"));
-        }
-    }
-    out
-}
 
 /// `(sim_time in s, value)` of a scalar series entity, time-ordered.
 fn series(chunks: &[Chunk], entity: &str) -> Vec<(f64, f64)> {

@@ -31,6 +31,15 @@ pub struct ResumeArgs {
 
 /// Continues the run of `args.checkpoint`.
 pub fn resume(args: &ResumeArgs) -> anyhow::Result<RunReport> {
+    if args.checkpoint.to_string_lossy().ends_with(crate::commands::run::MANIFEST_SUFFIX) {
+        return resume_ranks(args);
+    }
+    if let Some(n) = crate::cli::launched_ranks(|name| std::env::var(name).ok()).filter(|&n| n > 1) {
+        bail!(
+            "{}: a checkpoint of a run in one process, resumed on {n} MPI ranks: resume it without mpirun (a run over ranks checkpoints as t_<time>.mpi.json)",
+            args.checkpoint.display()
+        );
+    }
     let ck = solver::io::checkpoint::read(&args.checkpoint)?;
     crate::session::check_resume_overrides(&args.overrides).map_err(anyhow::Error::msg)?;
     let mut overrides = args.overrides.clone();
@@ -77,4 +86,86 @@ pub fn resume(args: &ResumeArgs) -> anyhow::Result<RunReport> {
         rerun: &args.rerun,
     };
     drive(&mut sim, &loaded, &leg)
+}
+
+/// Continues a run over several MPI ranks from its manifest: each rank
+/// restores its own domain's checkpoint, on as many ranks as wrote them.
+fn resume_ranks(args: &ResumeArgs) -> anyhow::Result<RunReport> {
+    let path = &args.checkpoint;
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let manifest: crate::commands::run::Manifest =
+        serde_json::from_str(&text).with_context(|| format!("{}: not a checkpoint manifest", path.display()))?;
+    #[cfg(feature = "mpi")]
+    if let Some(world) = crate::distributed::world().filter(|w| w.size == manifest.ranks && w.size > 1) {
+        return resume_domain(args, &manifest, world);
+    }
+    let launched = crate::cli::launched_ranks(|name| std::env::var(name).ok()).unwrap_or(1);
+    bail!(
+        "{}: a checkpoint of a run over {} MPI ranks, resumed on {launched}: resume it with `mpirun -np {} spgcrack resume` (a build with the mpi feature)",
+        path.display(),
+        manifest.ranks,
+        manifest.ranks
+    )
+}
+
+/// This rank's part of [`resume_ranks`].
+#[cfg(feature = "mpi")]
+fn resume_domain(
+    args: &ResumeArgs,
+    manifest: &crate::commands::run::Manifest,
+    world: crate::distributed::World,
+) -> anyhow::Result<RunReport> {
+    let dir = args.checkpoint.parent().unwrap_or(std::path::Path::new("."));
+    let piece = dir.join(manifest.pieces.get(world.rank).context("the manifest lists fewer pieces than ranks")?);
+    let ck = solver::io::checkpoint::read(&piece)?;
+    crate::session::check_resume_overrides(&args.overrides).map_err(anyhow::Error::msg)?;
+    let mut overrides = args.overrides.clone();
+    if let Some(t) = args.control.end_time {
+        overrides.push(format!("time.end_time={t:e}"));
+    }
+    let loaded = solver::scenario::from_text(&ck.scenario_text, ck.origin.clone(), ck.base_dir.clone(), &overrides)?;
+    let whole = Model::new(&loaded)?;
+    let threads = args.control.threads.count();
+    let params = RunParams::new(&loaded.scenario);
+    let mut local = crate::distributed::domain(&whole, params.clone(), threads)?;
+    let digest = local.model.mesh_digest();
+    if digest != ck.mesh_digest {
+        bail!(
+            "{}: the mesh of {} (this rank's domain, digest {digest:016x}) is not the one the checkpoint was taken on ({:016x}): was the mesh file changed?",
+            piece.display(),
+            ck.origin,
+            ck.mesh_digest
+        );
+    }
+    let mut snapshot = ck.snapshot;
+    if !overrides.is_empty() {
+        snapshot.params = params.clone();
+    }
+    let time = snapshot.time();
+    local.restore(snapshot).with_context(|| format!("{}", piece.display()))?;
+    if time >= local.params.end_time {
+        bail!(
+            "{}: the checkpoint is at t = {time:e} s, at or past the end time {:e} s (give a later --end-time)",
+            path_of(args),
+            local.params.end_time
+        );
+    }
+    if !args.control.quiet && world.rank == 0 {
+        eprintln!("resuming {} at t = {time:e} s (step {}) on {} ranks", path_of(args), local.state.step, world.size);
+    }
+    let leg = Leg {
+        out: args.control.out.clone().unwrap_or_else(|| PathBuf::from("out/resumed")),
+        vtk_every: args.control.vtk_every,
+        quiet: args.control.quiet,
+        threads,
+        ranks: world.size,
+        checkpoints: args.checkpoints,
+        rerun: &args.rerun,
+    };
+    crate::distributed::drive_ranks(local, whole, params, &loaded, &leg, world)
+}
+
+#[cfg(feature = "mpi")]
+fn path_of(args: &ResumeArgs) -> std::path::Display<'_> {
+    args.checkpoint.display()
 }

@@ -156,33 +156,14 @@ fn run_distributed(
     out: PathBuf,
     world: crate::distributed::World,
 ) -> anyhow::Result<RunReport> {
-    if args.checkpoints.checkpoint_every.is_some() {
-        anyhow::bail!(
-            "--checkpoint-every: checkpoints of a run over {} MPI ranks are not built yet (run on one rank)",
-            world.size
-        );
-    }
     let threads = args.control.threads.count();
     let max_memory = args.max_memory.unwrap_or_else(solver::memory::default_limit);
     let whole = solver::Model::new_within(loaded, max_memory)?;
     let params = solver::RunParams::new(&loaded.scenario);
     let local = crate::distributed::domain(&whole, params.clone(), threads)
         .map_err(|e| anyhow::anyhow!("{}: {e:#}", loaded.origin))?;
-    if world.rank != 0 {
-        let recording = args.rerun.any();
-        crate::distributed::follow(local, loaded.scenario.frame_interval(), &out, args.control.vtk_every, recording)?;
-        return Ok(RunReport {
-            out,
-            steps: 0,
-            frames: 0,
-            wall_secs: 0.0,
-            header: Vec::new(),
-            history: Vec::new(),
-            first_crack: None,
-        });
-    }
-    let whole = Simulation::from_model(whole, params, threads)?;
-    let mut root = crate::distributed::RootRank::new(local, whole)?;
+    // Every rank decides alike: the stable step is global.
+    local.check_steps(args.max_steps).map_err(|e| anyhow::anyhow!("{}: {e}", loaded.origin))?;
     let leg = Leg {
         out,
         vtk_every: args.control.vtk_every,
@@ -192,7 +173,7 @@ fn run_distributed(
         checkpoints: args.checkpoints,
         rerun: &args.rerun,
     };
-    drive(&mut root, loaded, &leg)
+    crate::distributed::drive_ranks(local, whole, params, loaded, &leg, world)
 }
 
 /// What `drive` steps: a simulation of the whole model, or rank 0's domain of
@@ -317,7 +298,7 @@ pub(crate) fn drive(stepper: &mut dyn Stepper, loaded: &LoadedScenario, leg: &Le
         if stepper.interrupted() {
             interrupted = true;
             if let Some(c) = checkpoints.as_mut() {
-                c.write(stepper.whole(), loaded, args.quiet)?;
+                c.write(stepper.piece().unwrap_or(stepper.whole()), loaded, args.quiet)?;
             }
             break;
         }
@@ -337,8 +318,9 @@ pub(crate) fn drive(stepper: &mut dyn Stepper, loaded: &LoadedScenario, leg: &Le
         record(sim, &mut recorder)?;
         frames += 1;
         next_frame = solver::next_frame_time(stepper.time(), interval);
-        if let Some(c) = checkpoints.as_mut().filter(|c| sim.state.time >= c.next && sim.state.time < end) {
-            c.write(sim, loaded, args.quiet)?;
+        let now = stepper.time();
+        if let Some(c) = checkpoints.as_mut().filter(|c| now >= c.next && now < end) {
+            c.write(stepper.piece().unwrap_or(sim), loaded, args.quiet)?;
         }
     }
     progress.finish();
@@ -388,29 +370,58 @@ pub(crate) fn drive(stepper: &mut dyn Stepper, loaded: &LoadedScenario, leg: &Le
 }
 
 /// The checkpoints of a run: `OUT/checkpoints/t_<time>.ckpt` at the first frame
-/// at or past each multiple of the interval, the last `keep` kept.
-struct Checkpoints {
+/// at or past each multiple of the interval, the last `keep` kept. Over
+/// several MPI ranks each rank writes its domain as `t_<time>_r<rank>.ckpt`
+/// and rank 0 the manifest `t_<time>.mpi.json` that `resume` takes.
+pub(crate) struct Checkpoints {
     dir: PathBuf,
     every: f64,
     keep: usize,
     /// The next time one is due (s).
-    next: f64,
-    written: std::collections::VecDeque<PathBuf>,
+    pub next: f64,
+    /// The files of each checkpoint written, oldest first.
+    written: std::collections::VecDeque<Vec<PathBuf>>,
 }
+
+/// The manifest of a checkpoint of a run over several MPI ranks.
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
+pub(crate) struct Manifest {
+    /// Ranks the run was split over: it resumes on as many.
+    pub ranks: usize,
+    /// Simulated time of the checkpoint (s).
+    pub time: f64,
+    /// Steps taken.
+    pub step: u64,
+    /// Each rank's checkpoint file, relative to the manifest, in rank order.
+    pub pieces: Vec<String>,
+    /// The program that wrote it.
+    pub program: String,
+}
+
+/// The end of a manifest's file name.
+pub(crate) const MANIFEST_SUFFIX: &str = ".mpi.json";
 
 impl Checkpoints {
     /// `None` without `--checkpoint-every`; `time` is where the run starts.
-    fn new(out: &std::path::Path, args: CheckpointArgs, time: f64) -> Option<Self> {
+    pub fn new(out: &std::path::Path, args: CheckpointArgs, time: f64) -> Option<Self> {
         let every = args.checkpoint_every?;
         let next = solver::next_frame_time(time, every);
         let dir = out.join("checkpoints");
         Some(Checkpoints { dir, every, keep: args.keep as usize, next, written: Default::default() })
     }
 
-    /// Writes one of `sim` now and deletes the oldest beyond `keep`.
-    fn write(&mut self, sim: &Simulation, loaded: &LoadedScenario, quiet: bool) -> anyhow::Result<()> {
+    /// Writes one of `sim` now (a whole run, or this rank's domain of a run
+    /// over several: then every rank calls it) and deletes the oldest beyond
+    /// `keep`.
+    pub fn write(&mut self, sim: &Simulation, loaded: &LoadedScenario, quiet: bool) -> anyhow::Result<()> {
         std::fs::create_dir_all(&self.dir).with_context(|| format!("cannot create {}", self.dir.display()))?;
-        let path = self.dir.join(format!("t_{:.9}.ckpt", sim.state.time));
+        let stem = format!("t_{:.9}", sim.state.time);
+        let domain = sim.domain_plan().map(|p| (p.rank, p.size));
+        let name = |rank: usize| format!("{stem}_r{rank}.ckpt");
+        let path = match domain {
+            Some((rank, _)) => self.dir.join(name(rank)),
+            None => self.dir.join(format!("{stem}.ckpt")),
+        };
         let start = Instant::now();
         let checkpoint = solver::io::checkpoint::Checkpoint {
             program: crate::VERSION.to_string(),
@@ -421,13 +432,27 @@ impl Checkpoints {
             snapshot: sim.snapshot(),
         };
         let bytes = solver::io::checkpoint::write(&path, &checkpoint)?;
-        if !quiet {
-            let ms = start.elapsed().as_secs_f64() * 1e3;
-            eprintln!("\ncheckpoint {} ({:.1} MB in {ms:.0} ms)", path.display(), bytes as f64 / 1e6);
+        let mut files = vec![path];
+        if let Some((0, ranks)) = domain {
+            let manifest = Manifest {
+                ranks,
+                time: sim.state.time,
+                step: sim.state.step,
+                pieces: (0..ranks).map(name).collect(),
+                program: crate::VERSION.to_string(),
+            };
+            let at = self.dir.join(format!("{stem}{MANIFEST_SUFFIX}"));
+            solver::io::write_atomic(&at, serde_json::to_string_pretty(&manifest)?.as_bytes())?;
+            files.push(at);
         }
-        self.written.push_back(path);
+        if !quiet && domain.is_none_or(|(rank, _)| rank == 0) {
+            let ms = start.elapsed().as_secs_f64() * 1e3;
+            let shown = files[files.len() - 1].display();
+            eprintln!("\ncheckpoint {shown} ({:.1} MB in {ms:.0} ms)", bytes as f64 / 1e6);
+        }
+        self.written.push_back(files);
         while self.written.len() > self.keep {
-            if let Some(old) = self.written.pop_front() {
+            for old in self.written.pop_front().unwrap_or_default() {
                 let _ = std::fs::remove_file(old);
             }
         }

@@ -20,8 +20,9 @@
 //! The communication is behind [`Comm`]: the app implements it with MPI,
 //! [`threads::ThreadComm`] with threads in one process (for tests). Not yet
 //! distributed: SPG enrichment and so cracks (refused with more than one
-//! domain), checkpoints, and the mesh itself (every rank builds the whole
-//! model before keeping its part).
+//! domain), and the mesh itself (every rank builds the whole model before
+//! keeping its part). A domain's checkpoint is its own snapshot; the app
+//! writes one per rank and a manifest.
 
 mod gather;
 mod plan;
