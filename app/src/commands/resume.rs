@@ -41,51 +41,70 @@ pub fn resume(args: &ResumeArgs) -> anyhow::Result<RunReport> {
         );
     }
     let ck = solver::io::checkpoint::read(&args.checkpoint)?;
+    let (loaded, changed) = scenario_of(args, &ck)?;
+    let threads = args.control.threads.count();
+    let mut sim = Simulation::from_model(Model::new(&loaded)?, RunParams::new(&loaded.scenario), threads)?;
+    restore_checked(&mut sim, ck, changed, &args.checkpoint)?;
+    if !args.control.quiet {
+        eprintln!("resuming {} at t = {:e} s (step {})", args.checkpoint.display(), sim.state.time, sim.state.step);
+    }
+    drive(&mut sim, &loaded, &leg(args, 1))
+}
+
+/// The scenario of checkpoint `ck` with `args`' changes (`--set`,
+/// `--end-time`), and whether there are any.
+fn scenario_of(
+    args: &ResumeArgs,
+    ck: &solver::io::checkpoint::Checkpoint,
+) -> anyhow::Result<(solver::scenario::LoadedScenario, bool)> {
     crate::session::check_resume_overrides(&args.overrides).map_err(anyhow::Error::msg)?;
     let mut overrides = args.overrides.clone();
     if let Some(t) = args.control.end_time {
         overrides.push(format!("time.end_time={t:e}"));
     }
     let loaded = solver::scenario::from_text(&ck.scenario_text, ck.origin.clone(), ck.base_dir.clone(), &overrides)?;
-    let model = Model::new(&loaded)?;
-    let digest = model.mesh_digest();
+    Ok((loaded, !overrides.is_empty()))
+}
+
+/// Restores `sim` (a whole run, or one rank's domain) from checkpoint `ck`
+/// read from `file`: the same mesh (by digest), the checkpoint's parameters
+/// unless the scenario was `changed`, and an end time still ahead.
+fn restore_checked(
+    sim: &mut Simulation,
+    ck: solver::io::checkpoint::Checkpoint,
+    changed: bool,
+    file: &std::path::Path,
+) -> anyhow::Result<()> {
+    let digest = sim.model.mesh_digest();
     if digest != ck.mesh_digest {
         bail!(
             "{}: the mesh of {} is not the one the checkpoint was taken on (digest {digest:016x}, the checkpoint's {:016x}): was the mesh file changed?",
-            args.checkpoint.display(),
+            file.display(),
             ck.origin,
             ck.mesh_digest
         );
     }
-    let threads = args.control.threads.count();
-    let mut sim = Simulation::from_model(model, RunParams::new(&loaded.scenario), threads)?;
     let mut snapshot = ck.snapshot;
-    if !overrides.is_empty() {
+    if changed {
         // The changed scenario's parameters replace the checkpoint's.
-        snapshot.params = RunParams::new(&loaded.scenario);
+        snapshot.params = sim.params.clone();
     }
     let time = snapshot.time();
-    sim.restore(snapshot).with_context(|| format!("{}", args.checkpoint.display()))?;
+    sim.restore(snapshot).with_context(|| format!("{}", file.display()))?;
     if time >= sim.params.end_time {
         bail!(
             "{}: the checkpoint is at t = {time:e} s, at or past the end time {:e} s (give a later --end-time)",
-            args.checkpoint.display(),
+            file.display(),
             sim.params.end_time
         );
     }
-    if !args.control.quiet {
-        eprintln!("resuming {} at t = {time:e} s (step {})", args.checkpoint.display(), sim.state.step);
-    }
-    let leg = Leg {
-        out: args.control.out.clone().unwrap_or_else(|| PathBuf::from("out/resumed")),
-        vtk_every: args.control.vtk_every,
-        quiet: args.control.quiet,
-        threads,
-        ranks: 1,
-        checkpoints: args.checkpoints,
-        rerun: &args.rerun,
-    };
-    drive(&mut sim, &loaded, &leg)
+    Ok(())
+}
+
+/// How the resumed run writes its outputs (`out/resumed` unless `--out`).
+fn leg(args: &ResumeArgs, ranks: usize) -> Leg<'_> {
+    let out = args.control.out.clone().unwrap_or_else(|| PathBuf::from("out/resumed"));
+    Leg::new(out, &args.control, ranks, args.checkpoints, &args.rerun)
 }
 
 /// Continues a run over several MPI ranks from its manifest: each rank
@@ -118,54 +137,15 @@ fn resume_domain(
     let dir = args.checkpoint.parent().unwrap_or(std::path::Path::new("."));
     let piece = dir.join(manifest.pieces.get(world.rank).context("the manifest lists fewer pieces than ranks")?);
     let ck = solver::io::checkpoint::read(&piece)?;
-    crate::session::check_resume_overrides(&args.overrides).map_err(anyhow::Error::msg)?;
-    let mut overrides = args.overrides.clone();
-    if let Some(t) = args.control.end_time {
-        overrides.push(format!("time.end_time={t:e}"));
-    }
-    let loaded = solver::scenario::from_text(&ck.scenario_text, ck.origin.clone(), ck.base_dir.clone(), &overrides)?;
+    let (loaded, changed) = scenario_of(args, &ck)?;
     let whole = Model::new(&loaded)?;
     let threads = args.control.threads.count();
     let params = RunParams::new(&loaded.scenario);
     let mut local = crate::distributed::domain(&whole, params.clone(), threads)?;
-    let digest = local.model.mesh_digest();
-    if digest != ck.mesh_digest {
-        bail!(
-            "{}: the mesh of {} (this rank's domain, digest {digest:016x}) is not the one the checkpoint was taken on ({:016x}): was the mesh file changed?",
-            piece.display(),
-            ck.origin,
-            ck.mesh_digest
-        );
-    }
-    let mut snapshot = ck.snapshot;
-    if !overrides.is_empty() {
-        snapshot.params = params.clone();
-    }
-    let time = snapshot.time();
-    local.restore(snapshot).with_context(|| format!("{}", piece.display()))?;
-    if time >= local.params.end_time {
-        bail!(
-            "{}: the checkpoint is at t = {time:e} s, at or past the end time {:e} s (give a later --end-time)",
-            path_of(args),
-            local.params.end_time
-        );
-    }
+    restore_checked(&mut local, ck, changed, &piece)?;
     if !args.control.quiet && world.rank == 0 {
-        eprintln!("resuming {} at t = {time:e} s (step {}) on {} ranks", path_of(args), local.state.step, world.size);
+        let (t, step) = (local.state.time, local.state.step);
+        eprintln!("resuming {} at t = {t:e} s (step {step}) on {} ranks", args.checkpoint.display(), world.size);
     }
-    let leg = Leg {
-        out: args.control.out.clone().unwrap_or_else(|| PathBuf::from("out/resumed")),
-        vtk_every: args.control.vtk_every,
-        quiet: args.control.quiet,
-        threads,
-        ranks: world.size,
-        checkpoints: args.checkpoints,
-        rerun: &args.rerun,
-    };
-    crate::distributed::drive_ranks(local, whole, params, &loaded, &leg, world)
-}
-
-#[cfg(feature = "mpi")]
-fn path_of(args: &ResumeArgs) -> std::path::Display<'_> {
-    args.checkpoint.display()
+    crate::distributed::drive_ranks(local, whole, params, &loaded, &leg(args, world.size), world)
 }

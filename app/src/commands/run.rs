@@ -136,15 +136,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<RunReport> {
     let max_memory = args.max_memory.unwrap_or_else(solver::memory::default_limit);
     let mut sim = Simulation::new_within(&loaded, threads, max_memory)?;
     sim.check_steps(args.max_steps).map_err(|e| anyhow::anyhow!("{}: {e}", loaded.origin))?;
-    let leg = Leg {
-        out,
-        vtk_every: args.control.vtk_every,
-        quiet: args.control.quiet,
-        threads,
-        ranks: 1,
-        checkpoints: args.checkpoints,
-        rerun: &args.rerun,
-    };
+    let leg = Leg::new(out, &args.control, 1, args.checkpoints, &args.rerun);
     drive(&mut sim, &loaded, &leg)
 }
 
@@ -164,15 +156,7 @@ fn run_distributed(
         .map_err(|e| anyhow::anyhow!("{}: {e:#}", loaded.origin))?;
     // Every rank decides alike: the stable step is global.
     local.check_steps(args.max_steps).map_err(|e| anyhow::anyhow!("{}: {e}", loaded.origin))?;
-    let leg = Leg {
-        out,
-        vtk_every: args.control.vtk_every,
-        quiet: args.control.quiet,
-        threads,
-        ranks: world.size,
-        checkpoints: args.checkpoints,
-        rerun: &args.rerun,
-    };
+    let leg = Leg::new(out, &args.control, world.size, args.checkpoints, &args.rerun);
     crate::distributed::drive_ranks(local, whole, params, loaded, &leg, world)
 }
 
@@ -236,6 +220,20 @@ pub(crate) struct Leg<'a> {
     pub checkpoints: CheckpointArgs,
     /// Rerun output.
     pub rerun: &'a RerunArgs,
+}
+
+impl<'a> Leg<'a> {
+    /// Into `out`, as `control` says, over `ranks` MPI ranks.
+    pub fn new(
+        out: PathBuf,
+        control: &crate::commands::args::RunControlArgs,
+        ranks: usize,
+        checkpoints: CheckpointArgs,
+        rerun: &'a RerunArgs,
+    ) -> Self {
+        let (vtk_every, quiet, threads) = (control.vtk_every, control.quiet, control.threads.count());
+        Leg { out, vtk_every, quiet, threads, ranks, checkpoints, rerun }
+    }
 }
 
 /// Steps `sim` from where it is to the scenario's end time, writing the
