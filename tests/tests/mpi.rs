@@ -237,11 +237,16 @@ fn a_run_over_ranks_checkpoints_and_resumes_bit_for_bit() {
     let (a, b) = (summary(&resumed), summary(&full));
     assert_eq!(a["run"]["state_digest"], b["run"]["state_digest"], "resumed digest");
     assert_eq!(a["final"], b["final"], "resumed final state");
-    let tail = |d: &PathBuf| {
+    // Its history is the uninterrupted run's from the checkpoint on, row for row.
+    let rows = |d: &PathBuf| -> Vec<String> {
         let text = String::from_utf8(read(d.join("history.csv"))).expect("utf-8");
-        text.lines().last().expect("rows").to_string()
+        text.lines().skip(2).map(String::from).collect()
     };
-    assert_eq!(tail(&resumed), tail(&full), "the last history row");
+    let (resumed_rows, full_rows) = (rows(&resumed), rows(&full));
+    let at = full_rows.iter().position(|r| *r == resumed_rows[0]).expect("the checkpoint's row is the full run's");
+    let first: f64 = resumed_rows[0].split(',').next().and_then(|t| t.parse().ok()).expect("a time");
+    assert_eq!(Some(first), manifest["time"].as_f64(), "the resumed history starts at the checkpoint");
+    assert_eq!(resumed_rows, full_rows[at..], "the resumed rows");
     // On another rank count, or without mpirun: refused, saying how.
     let o = mpirun(3, &["resume", &m, "--out", &resumed_s, "--quiet"]);
     assert!(!o.status.success(), "resumed on 3 ranks");
