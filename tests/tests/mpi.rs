@@ -253,6 +253,20 @@ fn a_run_over_ranks_checkpoints_and_resumes_bit_for_bit() {
     assert!(text(&o).contains("mpirun -np 2"), "{}", text(&o));
     let e = tests::cli(&["resume", &m, "--out", &resumed_s, "--quiet"]).expect_err("one process");
     assert!(e.to_string().contains("over 2 MPI ranks, resumed on 1"), "{e}");
+    // `--keep 1`: the last checkpoint's manifest and pieces alone are left.
+    let kept = dir.join("kept");
+    let kept_s = p(&kept);
+    let mut args = vec!["run", "jointed_bars", "--out", &kept_s, "--checkpoint-every", "0.002", "--keep", "1"];
+    args.extend_from_slice(&common);
+    let o = mpirun(2, &args);
+    assert!(o.status.success(), "{}", text(&o));
+    let mut left: Vec<String> = std::fs::read_dir(kept.join("checkpoints"))
+        .expect("checkpoints")
+        .filter_map(|e| Some(e.ok()?.file_name().to_string_lossy().into_owned()))
+        .collect();
+    left.sort();
+    assert_eq!(left.len(), 3, "one manifest and 2 pieces: {left:?}");
+    assert!(left[0].starts_with("t_0.008") && left[0].ends_with(".mpi.json"), "the last (8 ms) is kept: {left:?}");
     // A one-process checkpoint is not split over ranks on resume.
     let single = dir.join("single");
     let single_s = p(&single);
