@@ -253,6 +253,17 @@ fn a_run_over_ranks_checkpoints_and_resumes_bit_for_bit() {
     assert!(text(&o).contains("mpirun -np 2"), "{}", text(&o));
     let e = tests::cli(&["resume", &m, "--out", &resumed_s, "--quiet"]).expect_err("one process");
     assert!(e.to_string().contains("over 2 MPI ranks, resumed on 1"), "{e}");
+    // A piece of another checkpoint under a manifest: refused, not stepped.
+    let stray = cut.join("checkpoints").join(manifest["pieces"][1].as_str().expect("name"));
+    let later = std::fs::read_dir(cut.join("checkpoints"))
+        .expect("checkpoints")
+        .filter_map(|e| Some(e.ok()?.path()))
+        .find(|f| f.to_string_lossy().ends_with("_r1.ckpt") && *f != stray)
+        .expect("the 8 ms piece of rank 1");
+    std::fs::copy(&stray, &later).expect("copy");
+    let o = mpirun(2, &["resume", &p(&manifests[1]), "--out", &resumed_s, "--quiet", "--threads", "1"]);
+    assert!(!o.status.success(), "a mixed checkpoint resumed");
+    assert!(text(&o).contains("go with their own"), "{}", text(&o));
     // `--keep 1`: the last checkpoint's manifest and pieces alone are left.
     let kept = dir.join("kept");
     let kept_s = p(&kept);

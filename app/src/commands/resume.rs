@@ -143,8 +143,17 @@ fn resume_domain(
     let params = RunParams::new(&loaded.scenario);
     let mut local = crate::distributed::domain(&whole, params.clone(), threads)?;
     restore_checked(&mut local, ck, changed, &piece)?;
+    let (t, step) = (local.state.time, local.state.step);
+    if t != manifest.time || step != manifest.step {
+        bail!(
+            "{}: this piece is at t = {t:e} s (step {step}), the manifest {} at t = {:e} s (step {}): the pieces of one checkpoint, t_<time>_rR.ckpt, go with their own t_<time>.mpi.json",
+            piece.display(),
+            args.checkpoint.display(),
+            manifest.time,
+            manifest.step
+        );
+    }
     if !args.control.quiet && world.rank == 0 {
-        let (t, step) = (local.state.time, local.state.step);
         eprintln!("resuming {} at t = {t:e} s (step {step}) on {} ranks", args.checkpoint.display(), world.size);
     }
     crate::distributed::drive_ranks(local, whole, params, &loaded, &leg(args, world.size), world)
