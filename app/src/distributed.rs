@@ -196,6 +196,10 @@ impl crate::commands::run::Stepper for RootRank {
         self.local.any_domain(crate::headless::interrupt::requested())
     }
 
+    fn finished(&mut self) {
+        idle_barrier();
+    }
+
     fn piece(&self) -> Option<&Simulation> {
         Some(&self.local)
     }
@@ -212,6 +216,9 @@ pub(crate) fn drive_ranks(
     leg: &crate::commands::run::Leg,
     world: World,
 ) -> anyhow::Result<crate::commands::run::RunReport> {
+    // Every rank answers Ctrl-C (mpirun passes it on as SIGTERM) by stopping
+    // at the same step as the others.
+    crate::headless::interrupt::install();
     if world.rank != 0 {
         drop(whole);
         follow(local, loaded, leg)?;
@@ -276,6 +283,9 @@ fn follow(
     }
     local.gather(None)?;
     vtk.finish(None, Some(&local))?;
+    // Rank 0's `drive` waits here too once its outputs are written: an error
+    // it then stops every rank for comes after this rank's pieces are whole.
+    idle_barrier();
     Ok(())
 }
 

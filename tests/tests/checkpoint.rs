@@ -54,6 +54,12 @@ fn the_plate_resumed_at_35_ms_ends_as_the_run_in_one_go() {
     let from = ha.iter().position(|l| *l == hb[2]).expect("the resumed run's first row is one of the run's");
     assert_eq!(ha[from..], hb[2..]);
     assert!(hb.len() > 60, "{} rows after 35 ms", hb.len() - 2);
+    // The resumed run's speed counts its own steps, not the ones before 35 ms.
+    let steps_before = checkpoint::read(&ckpt).expect("reads").snapshot.state.step;
+    let run = &b["run"];
+    let (rate, wall) = (run["steps_per_second"].as_f64().expect("rate"), run["wall_time_s"].as_f64().expect("wall"));
+    let steps = run["steps"].as_u64().expect("steps") - steps_before;
+    assert!(((rate * wall) - steps as f64).abs() <= 1e-6 * steps as f64, "{rate} steps/s over {wall} s: {steps} steps");
 
     // A branch that changes nothing (a threshold set to its own value) is its parent.
     let same = dir.join("same");

@@ -319,3 +319,58 @@ fn a_recording_over_ranks_holds_what_one_process_logs() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn ctrl_c_under_mpirun_stops_every_rank_at_one_step_with_a_checkpoint() {
+    let dir = temp_dir("mpi-interrupt");
+    let out = dir.join("run");
+    let mut cmd = Command::new("mpirun");
+    cmd.args(["--oversubscribe", "-np", "2"]);
+    if is_root() {
+        cmd.arg("--allow-run-as-root");
+    }
+    // Long enough (0.3 s of bars, some 10 s here) to be stopped on its way.
+    cmd.arg(env!("CARGO_BIN_EXE_spgcrack-mpi")).args([
+        "run",
+        "jointed_bars",
+        "--set",
+        "enrichment.enabled=false",
+        "--end-time",
+        "0.3",
+        "--vtk-every",
+        "0",
+        "--quiet",
+        "--threads",
+        "1",
+        "--checkpoint-every",
+        "0.01",
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
+    let child = cmd.stdout(std::process::Stdio::piped()).stderr(std::process::Stdio::piped()).spawn().expect("mpirun");
+    // Once the ranks are stepping (the 10 ms checkpoint is there), Ctrl-C to mpirun.
+    let manifests = || -> Vec<String> {
+        let Ok(dir) = std::fs::read_dir(out.join("checkpoints")) else { return Vec::new() };
+        let names = dir.filter_map(|e| Some(e.ok()?.file_name().to_string_lossy().into_owned()));
+        names.filter(|n| n.ends_with(".mpi.json")).collect()
+    };
+    let started = std::time::Instant::now();
+    while manifests().is_empty() && started.elapsed().as_secs() < 120 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let pid = child.id().to_string();
+    assert!(Command::new("kill").args(["-INT", &pid]).status().expect("kill").success());
+    let o = child.wait_with_output().expect("mpirun ends");
+    let v = summary(&out);
+    let status = v["status"].as_str().expect("status");
+    assert!(status.starts_with("interrupted at t = "), "{status}; {}", text(&o));
+    let time = v["run"]["simulated_time"].as_f64().expect("time");
+    assert!(time < 0.3, "stopped before the end: {time}");
+    // Both ranks wrote their piece of one checkpoint at the stop, and rank 0 its manifest.
+    let stem = out.join("checkpoints").join(format!("t_{time:.9}"));
+    for end in [".mpi.json", "_r0.ckpt", "_r1.ckpt"] {
+        let f = format!("{}{end}", stem.display());
+        assert!(Path::new(&f).exists(), "{f}; {:?}", manifests());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -188,6 +188,10 @@ pub(crate) trait Stepper {
     fn piece(&self) -> Option<&Simulation> {
         None
     }
+    /// Called once every output is written (every rank alike): over MPI
+    /// ranks, a barrier, so that no rank's error stops the others before
+    /// their own pieces are written.
+    fn finished(&mut self) {}
 }
 
 impl Stepper for Simulation {
@@ -243,6 +247,8 @@ pub(crate) fn drive(stepper: &mut dyn Stepper, loaded: &LoadedScenario, leg: &Le
     let (out, args) = (&leg.out, leg);
     let first_row = stepper.history_row();
     let sim = stepper.whole();
+    // Steps before this leg (a resumed run's): not counted in its speed.
+    let first_step = sim.state.step;
     let threads = leg.threads;
     let mut checkpoints = Checkpoints::new(out, leg.checkpoints, sim.state.time);
     // Only now that the inputs are good: no empty output folder for a bad scenario.
@@ -338,9 +344,7 @@ pub(crate) fn drive(stepper: &mut dyn Stepper, loaded: &LoadedScenario, leg: &Le
         loaded,
         sim,
         frames,
-        wall_secs,
-        threads,
-        leg.ranks,
+        crate::outputs::summary::Speed { steps: sim.state.step - first_step, wall_secs, threads, ranks: leg.ranks },
         &status,
     )?;
     if let Some(r) = recorder {
@@ -351,20 +355,22 @@ pub(crate) fn drive(stepper: &mut dyn Stepper, loaded: &LoadedScenario, leg: &Le
             eprintln!("recording: {} ({} bytes)", p.display(), std::fs::metadata(p).map_or(0, |m| m.len()));
         }
     }
+    let (time, steps) = (sim.state.time, sim.state.step);
+    let first_crack = sim.state.cracks.iter().map(|c| c.initiation_time).reduce(f64::min);
+    stepper.finished();
     result.with_context(|| format!("{} stopped; what it computed so far is in {}", loaded.origin, out.display()))?;
     if interrupted {
-        anyhow::bail!("interrupted at t = {:e} s; what was computed so far is in {}", sim.state.time, out.display());
+        anyhow::bail!("interrupted at t = {time:e} s; what was computed so far is in {}", out.display());
     }
     if !args.quiet {
+        let run = steps - first_step;
         eprintln!(
-            "done: {} steps in {wall_secs:.2} s ({:.0} steps/s), {frames} frames in {}",
-            sim.state.step,
-            sim.state.step as f64 / wall_secs.max(1e-9),
+            "done: {run} steps in {wall_secs:.2} s ({:.0} steps/s), {frames} frames in {}",
+            run as f64 / wall_secs.max(1e-9),
             out.display()
         );
     }
-    let first_crack = sim.state.cracks.iter().map(|c| c.initiation_time).reduce(f64::min);
-    Ok(RunReport { out: out.clone(), steps: sim.state.step, frames, wall_secs, header, history: rows, first_crack })
+    Ok(RunReport { out: out.clone(), steps, frames, wall_secs, header, history: rows, first_crack })
 }
 
 /// The checkpoints of a run: `OUT/checkpoints/t_<time>.ckpt` at the first frame
@@ -379,6 +385,8 @@ pub(crate) struct Checkpoints {
     pub next: f64,
     /// The files of each checkpoint written, oldest first.
     written: std::collections::VecDeque<Vec<PathBuf>>,
+    /// The time stamp of the last one written.
+    last_stem: Option<String>,
 }
 
 /// The manifest of a checkpoint of a run over several MPI ranks.
@@ -405,15 +413,22 @@ impl Checkpoints {
         let every = args.checkpoint_every?;
         let next = solver::next_frame_time(time, every);
         let dir = out.join("checkpoints");
-        Some(Checkpoints { dir, every, keep: args.keep as usize, next, written: Default::default() })
+        let keep = args.keep as usize;
+        Some(Checkpoints { dir, every, keep, next, written: Default::default(), last_stem: None })
     }
 
     /// Writes one of `sim` now (a whole run, or this rank's domain of a run
     /// over several: then every rank calls it) and deletes the oldest beyond
     /// `keep`.
     pub fn write(&mut self, sim: &Simulation, loaded: &LoadedScenario, quiet: bool) -> anyhow::Result<()> {
-        std::fs::create_dir_all(&self.dir).with_context(|| format!("cannot create {}", self.dir.display()))?;
         let stem = format!("t_{:.9}", sim.state.time);
+        if self.last_stem.as_deref() == Some(&stem[..]) {
+            // Taken already (a periodic one, then Ctrl-C before the next
+            // step): written again, it would count twice and `--keep 1`
+            // would delete it.
+            return Ok(());
+        }
+        std::fs::create_dir_all(&self.dir).with_context(|| format!("cannot create {}", self.dir.display()))?;
         let domain = sim.domain_plan().map(|p| (p.rank, p.size));
         let name = |rank: usize| format!("{stem}_r{rank}.ckpt");
         let path = match domain {
@@ -449,6 +464,7 @@ impl Checkpoints {
             eprintln!("\ncheckpoint {shown} ({:.1} MB in {ms:.0} ms)", bytes as f64 / 1e6);
         }
         self.written.push_back(files);
+        self.last_stem = Some(stem);
         while self.written.len() > self.keep {
             for old in self.written.pop_front().unwrap_or_default() {
                 let _ = std::fs::remove_file(old);
@@ -456,5 +472,27 @@ impl Checkpoints {
         }
         self.next = solver::next_frame_time(sim.state.time, self.every);
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{CheckpointArgs, Checkpoints};
+
+    #[test]
+    fn a_checkpoint_taken_twice_at_one_time_is_kept_once() {
+        let dir = std::env::temp_dir().join(format!("spgcrack-ckpt-twice-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let loaded = solver::scenario::load("tension_bar", &[]).expect("a built-in");
+        let sim = solver::Simulation::new(&loaded, Some(1)).expect("builds");
+        let args = CheckpointArgs { checkpoint_every: Some(1e-3), keep: 1 };
+        let mut c = Checkpoints::new(&dir, args, 0.0).expect("checkpoints on");
+        // A periodic checkpoint, then Ctrl-C before the next step: the same state.
+        c.write(&sim, &loaded, true).expect("writes");
+        c.write(&sim, &loaded, true).expect("writes");
+        let files: Vec<_> = std::fs::read_dir(dir.join("checkpoints")).expect("folder").collect();
+        assert_eq!(files.len(), 1, "{files:?}");
+        assert_eq!(c.written.len(), 1);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

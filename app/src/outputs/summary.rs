@@ -5,16 +5,28 @@ use solver::Simulation;
 use solver::scenario::LoadedScenario;
 use std::path::Path;
 
+/// How fast a run (or a resumed leg of one) went.
+pub(crate) struct Speed {
+    /// Steps taken in it (a resumed run's earlier ones not counted).
+    pub steps: u64,
+    /// Its wall time (s).
+    pub wall_secs: f64,
+    /// Worker threads asked for (`None`: rayon's default).
+    pub threads: Option<usize>,
+    /// MPI ranks it ran over.
+    pub ranks: usize,
+}
+
+/// Writes `summary.json` of `sim` at `path`.
 pub(crate) fn write(
     path: &Path,
     loaded: &LoadedScenario,
     sim: &Simulation,
     frames: usize,
-    wall_secs: f64,
-    threads: Option<usize>,
-    ranks: usize,
+    speed: Speed,
     status: &str,
 ) -> anyhow::Result<()> {
+    let Speed { steps, wall_secs, threads, ranks } = speed;
     let e = sim.state.energy;
     let reactions: serde_json::Map<String, serde_json::Value> =
         sim.model.reaction_sets.iter().map(|s| (s.clone(), json!(sim.reaction(s).unwrap_or([f64::NAN; 3])))).collect();
@@ -43,7 +55,7 @@ pub(crate) fn write(
             "frames": frames,
             "last_dt": sim.state.dt_prev,
             "wall_time_s": wall_secs,
-            "steps_per_second": sim.state.step as f64 / wall_secs.max(1e-9),
+            "steps_per_second": steps as f64 / wall_secs.max(1e-9),
             "threads": threads.unwrap_or_else(rayon_threads),
             "mpi_ranks": ranks,
             "state_digest": format!("{:016x}", sim.state_digest()),
