@@ -17,13 +17,20 @@ use tests::temp_dir;
 /// `mpirun` with `ranks` ranks (oversubscribed: this machine has 2 cores; as
 /// root where the tests run as root) starting the MPI build with `args`.
 fn mpirun(ranks: usize, args: &[&str]) -> Output {
+    mpirun_command(ranks, args)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot start mpirun (check.sh installs openmpi-bin): {e}"))
+}
+
+/// The command [`mpirun`] runs, to start it without waiting.
+fn mpirun_command(ranks: usize, args: &[&str]) -> Command {
     let mut cmd = Command::new("mpirun");
     cmd.args(["--oversubscribe", "-np", &ranks.to_string()]);
     if is_root() {
         cmd.arg("--allow-run-as-root");
     }
     cmd.arg(env!("CARGO_BIN_EXE_spgcrack-mpi")).args(args);
-    cmd.output().unwrap_or_else(|e| panic!("cannot start mpirun (check.sh installs openmpi-bin): {e}"))
+    cmd
 }
 
 fn is_root() -> bool {
@@ -324,29 +331,28 @@ fn a_recording_over_ranks_holds_what_one_process_logs() {
 fn ctrl_c_under_mpirun_stops_every_rank_at_one_step_with_a_checkpoint() {
     let dir = temp_dir("mpi-interrupt");
     let out = dir.join("run");
-    let mut cmd = Command::new("mpirun");
-    cmd.args(["--oversubscribe", "-np", "2"]);
-    if is_root() {
-        cmd.arg("--allow-run-as-root");
-    }
+    let out_s = out.to_str().expect("utf-8").to_string();
     // Long enough (0.3 s of bars, some 10 s here) to be stopped on its way.
-    cmd.arg(env!("CARGO_BIN_EXE_spgcrack-mpi")).args([
-        "run",
-        "jointed_bars",
-        "--set",
-        "enrichment.enabled=false",
-        "--end-time",
-        "0.3",
-        "--vtk-every",
-        "0",
-        "--quiet",
-        "--threads",
-        "1",
-        "--checkpoint-every",
-        "0.01",
-        "--out",
-        out.to_str().expect("utf-8"),
-    ]);
+    let mut cmd = mpirun_command(
+        2,
+        &[
+            "run",
+            "jointed_bars",
+            "--set",
+            "enrichment.enabled=false",
+            "--end-time",
+            "0.3",
+            "--vtk-every",
+            "0",
+            "--quiet",
+            "--threads",
+            "1",
+            "--checkpoint-every",
+            "0.01",
+            "--out",
+            &out_s,
+        ],
+    );
     let child = cmd.stdout(std::process::Stdio::piped()).stderr(std::process::Stdio::piped()).spawn().expect("mpirun");
     // Once the ranks are stepping (the 10 ms checkpoint is there), Ctrl-C to mpirun.
     let manifests = || -> Vec<String> {

@@ -220,9 +220,9 @@ impl crate::Simulation {
         if self.link.is_none() {
             return row;
         }
-        let sets = self.model.reaction_sets.clone();
-        let mut sums: Vec<ExactSum> =
-            sets.iter().flat_map(|set| self.reaction_sums(set).unwrap_or([ExactSum::new(); 3])).collect();
+        let mut sums: Vec<ExactSum> = (self.model.reaction_sets.iter())
+            .flat_map(|set| self.reaction_sums(set).unwrap_or([ExactSum::new(); 3]))
+            .collect();
         let max_eps = crate::history_header(self).iter().position(|h| h == "max_plastic_strain");
         let Some(link) = &mut self.link else { return row };
         let comm = link.comm();
