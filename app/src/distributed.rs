@@ -143,6 +143,20 @@ impl solver::domain::Comm for MpiComm {
         }
         displs.iter().zip(&lens).map(|(&d, &l)| all[d as usize..(d + l) as usize].to_vec()).collect()
     }
+
+    fn all_gather(&mut self, bytes: Vec<u8>) -> Vec<Vec<u8>> {
+        let w = comm();
+        let len = bytes.len() as Count;
+        let mut lens = vec![0 as Count; self.world.size];
+        w.all_gather_into(&len, &mut lens[..]);
+        let displs: Vec<Count> = lens.iter().scan(0, |at, &l| Some(std::mem::replace(at, *at + l))).collect();
+        let mut all = vec![0u8; lens.iter().map(|&l| l as usize).sum()];
+        {
+            let mut partition = PartitionMut::new(&mut all[..], &lens[..], &displs[..]);
+            w.all_gather_varcount_into(&bytes[..], &mut partition);
+        }
+        displs.iter().zip(&lens).map(|(&d, &l)| all[d as usize..(d + l) as usize].to_vec()).collect()
+    }
 }
 
 /// The domains of `whole` for `world`'s ranks (by cost-weighted recursive

@@ -25,6 +25,11 @@ fn record(sim: &Simulation) -> (Vec<u64>, u64) {
 }
 
 fn one_domain(loaded: &LoadedScenario, every: u64) -> Trace {
+    one_domain_run(loaded, every).0
+}
+
+/// [`one_domain`]'s trace and the simulation at its end.
+fn one_domain_run(loaded: &LoadedScenario, every: u64) -> (Trace, Simulation) {
     let mut sim = Simulation::new(loaded, Some(1)).expect("builds");
     let mut trace = vec![record(&sim)];
     while sim.state.time < sim.params.end_time {
@@ -33,7 +38,7 @@ fn one_domain(loaded: &LoadedScenario, every: u64) -> Trace {
             trace.push(record(&sim));
         }
     }
-    trace
+    (trace, sim)
 }
 
 /// Runs `partition`'s domains on threads, gathering into domain 0's whole
@@ -128,8 +133,42 @@ fn energy_sums_do_not_depend_on_the_order_of_the_elements() {
     assert!(e.balance_error().abs() < 1e-2, "balance {:e}", e.balance_error());
 }
 
+/// The jointed bars with SPG enrichment (subcycled, as by default) and no
+/// cracks, to 3 ms: with the threshold at 4e-4 the first elements at the joint
+/// are enriched early, and more in later checks.
+fn enriched_bars() -> LoadedScenario {
+    let sets = ["crack.enabled=false", "enrichment.adapt_threshold=4e-4", "time.end_time=3e-3"];
+    solver::scenario::load("jointed_bars", &sets.map(String::from)).expect("built-in")
+}
+
 #[test]
-fn enrichment_across_domains_is_refused_with_a_clear_error() {
+fn enrichment_over_domains_gives_the_one_domain_bits() {
+    let loaded = enriched_bars();
+    let (reference, sim) = one_domain_run(&loaded, 10);
+    let header = solver::history_header(&sim);
+    // Subcycled: the patches took several substeps per step.
+    assert!(sim.state.substeps > 2 * sim.state.step, "{} substeps in {} steps", sim.state.substeps, sim.state.step);
+    let col = |name: &str| header.iter().position(|h| h == name).expect(name);
+    let at = |row: &Vec<u64>, name: &str| f64::from_bits(row[col(name)]);
+    let last = &reference.last().expect("rows").0;
+    // Enrichment went on over several checks, so patches came at different times.
+    let enriched: Vec<f64> = reference.iter().map(|r| at(&r.0, "enriched_elements")).collect();
+    let counts: std::collections::BTreeSet<u64> = enriched.iter().map(|&c| c as u64).collect();
+    assert!(at(last, "enriched_elements") >= 4.0, "enriched {}", at(last, "enriched_elements"));
+    assert!(counts.len() >= 3, "patch counts seen {counts:?}");
+    let whole = Model::new(&loaded).expect("model");
+    let ne = whole.mesh.elements.len();
+    let weights = vec![1.0; ne];
+    for parts in [2, 3] {
+        let p = rcb(&centroids(&whole.mesh), &weights, parts).expect("partition");
+        assert_same(&reference, &domains(&loaded, &p, 10), &format!("enriched, {parts} domains by RCB"));
+    }
+    let striped = Partition { part: (0..ne).map(|e| (e % 3) as u32).collect(), parts: 3 };
+    assert_same(&reference, &domains(&loaded, &striped, 10), "enriched, 3 striped domains");
+}
+
+#[test]
+fn cracks_across_domains_are_refused_with_a_clear_error() {
     let loaded = solver::scenario::load("jointed_bars", &[]).expect("built-in");
     let whole = Model::new(&loaded).expect("model");
     let p = rcb(&centroids(&whole.mesh), &vec![1.0; whole.mesh.elements.len()], 2).expect("partition");
@@ -139,7 +178,7 @@ fn enrichment_across_domains_is_refused_with_a_clear_error() {
         .err()
         .expect("refused");
     assert!(matches!(err, SolverError::Distributed { .. }), "{err}");
-    assert!(err.to_string().contains("enrichment.enabled = false"), "{err}");
+    assert!(err.to_string().contains("crack.enabled = false"), "{err}");
     // A partition of another mesh is refused too.
     let wrong = Partition { part: vec![0, 1], parts: 2 };
     let loaded = bars();

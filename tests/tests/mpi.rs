@@ -1,7 +1,8 @@
 //! `mpirun -np N spgcrack run` (the `mpi` feature; issue 20): the files rank 0
 //! writes are a one-process run's, byte for byte, for 1, 2 and 3 ranks, on
-//! both benchmarks (without enrichment: SPG patches are not distributed yet,
-//! and a run that needs them is refused with a clear error). The mesh frames
+//! both benchmarks, SPG enrichment included (without cracks: they are not
+//! distributed yet, and a run that needs them is refused with a clear
+//! error). The mesh frames
 //! are `.pvtu` files of one piece per rank, whose cells are the one-process
 //! frame's with the same values; a Rerun recording holds what one process
 //! logs; checkpoints are one file per rank and a manifest, and resume on as
@@ -58,11 +59,11 @@ fn read(path: PathBuf) -> Vec<u8> {
     std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
-/// The scenario `name` without enrichment, on 1, 2 and 3 ranks against one
-/// process: the same history, summary and VTK frames.
+/// The scenario `name` without cracks (enriched, subcycled), on 1, 2 and 3
+/// ranks against one process: the same history, summary and VTK frames.
 fn same_files_on_any_rank_count(name: &str, end_time: &str, vtk_every: &str) {
     let dir = temp_dir(&format!("mpi-{name}"));
-    let common = ["--set", "enrichment.enabled=false", "--end-time", end_time, "--vtk-every", vtk_every, "--quiet"];
+    let common = ["--set", "crack.enabled=false", "--end-time", end_time, "--vtk-every", vtk_every, "--quiet"];
     let reference = dir.join("one-process");
     let mut args = vec!["run", name, "--out", reference.to_str().expect("utf-8")];
     args.extend_from_slice(&common);
@@ -70,6 +71,10 @@ fn same_files_on_any_rank_count(name: &str, end_time: &str, vtk_every: &str) {
     let history = read(reference.join("history.csv"));
     let rows = history.iter().filter(|&&b| b == b'\n').count();
     assert!(rows > 10, "{name}: {rows} history lines");
+    let (header, table) = tests::read_csv(&reference.join("history.csv"));
+    let enriched = header.iter().position(|h| h == "enriched_elements").expect("column");
+    let patches = table.last().expect("rows")[enriched];
+    assert!(patches >= 2.0, "{name}: {patches} enriched elements at the end");
     let vtk: Vec<String> = std::fs::read_dir(&reference)
         .expect("out")
         .filter_map(|e| e.ok()?.file_name().into_string().ok())
@@ -166,10 +171,10 @@ fn what_is_not_distributed_is_refused_with_a_clear_error() {
     let dir = temp_dir("mpi-refused");
     let out = dir.join("out");
     let out = out.to_str().expect("utf-8");
-    // Enrichment (the benchmarks' default).
+    // Cracks (the benchmarks' default).
     let o = mpirun(2, &["run", "jointed_bars", "--out", out, "--end-time", "1e-3", "--quiet"]);
-    assert!(!o.status.success(), "enrichment over 2 ranks ran");
-    assert!(text(&o).contains("enrichment.enabled = false"), "{}", text(&o));
+    assert!(!o.status.success(), "cracks over 2 ranks ran");
+    assert!(text(&o).contains("crack.enabled = false"), "{}", text(&o));
     // More ranks than elements: a block of 2 elements on 3 ranks.
     let scenario = dir.join("two.toml");
     let toml = format!(
@@ -211,7 +216,7 @@ fn a_run_over_ranks_checkpoints_and_resumes_bit_for_bit() {
     let (full, cut, resumed) = (dir.join("full"), dir.join("cut"), dir.join("resumed"));
     let p = |d: &PathBuf| d.to_str().expect("utf-8").to_string();
     let common =
-        ["--set", "enrichment.enabled=false", "--end-time", "0.01", "--vtk-every", "0", "--quiet", "--threads", "1"];
+        ["--set", "crack.enabled=false", "--end-time", "0.01", "--vtk-every", "0", "--quiet", "--threads", "1"];
     let mut args = vec!["run", "jointed_bars", "--out"];
     let full_s = p(&full);
     args.push(&full_s);
@@ -304,8 +309,7 @@ fn a_recording_over_ranks_holds_what_one_process_logs() {
     let p = |d: PathBuf| d.to_str().expect("utf-8").to_string();
     let (one, two) = (p(dir.join("one.rrd")), p(dir.join("two.rrd")));
     let (out_one, out_two) = (p(dir.join("one")), p(dir.join("two")));
-    let common =
-        ["jointed_bars", "--set", "enrichment.enabled=false", "--end-time", "0.004", "--vtk-every", "0", "--quiet"];
+    let common = ["jointed_bars", "--set", "crack.enabled=false", "--end-time", "0.006", "--vtk-every", "0", "--quiet"];
     let mut args = vec!["run"];
     args.extend_from_slice(&common);
     args.extend_from_slice(&["--out", &out_one, "--rerun-save", &one]);

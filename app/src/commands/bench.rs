@@ -174,7 +174,7 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     if let Some(w) = crate::distributed::world().filter(|w| w.size > 1) {
         if args.particles.is_some() || args.subcycling.is_some() {
             anyhow::bail!(
-                "--particles, --subcycling: SPG patches are not distributed across {} MPI ranks yet (bench them on one rank)",
+                "--particles, --subcycling: these benchmarks run on one process only, not over {} MPI ranks (bench them without mpirun)",
                 w.size
             );
         }

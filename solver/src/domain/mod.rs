@@ -17,12 +17,20 @@
 //!   the whole model ([`Simulation::gather`]) and writes the same outputs a
 //!   one-rank run writes.
 //!
+//! - SPG patches live on their element's domain (`simulation/adapt_domains.rs`):
+//!   the domains trade their due elements, so every domain knows every patch
+//!   in the one-domain order (`Link::patch_elements`), applies the mass
+//!   changes of the others' patches at its own nodes, and counts their
+//!   corners as fine nodes; a halo node then sums its hexahedron slots by
+//!   element, then its patch slots by patch, as a one-domain run
+//!   (`Plan::rekey`). Particles belong to one domain and need no halo.
+//!
 //! The communication is behind [`Comm`]: the app implements it with MPI,
 //! [`threads::ThreadComm`] with threads in one process (for tests). Not yet
-//! distributed: SPG enrichment and so cracks (refused with more than one
-//! domain), and the mesh itself (every rank builds the whole model before
-//! keeping its part). A domain's checkpoint is its own snapshot; the app
-//! writes one per rank and a manifest.
+//! distributed: cracks (refused with more than one domain), and the mesh
+//! itself (every rank builds the whole model before keeping its part). A
+//! domain's checkpoint is its own snapshot, with its record of the run's
+//! patches; the app writes one per rank and a manifest.
 
 mod gather;
 mod plan;
@@ -31,6 +39,7 @@ pub mod threads;
 pub use plan::Plan;
 pub(crate) use plan::REMOTE;
 
+use crate::element::kernel::KernelOut;
 use crate::exact::ExactSum;
 use crate::model::Model;
 
@@ -53,6 +62,8 @@ pub trait Comm: Send {
     /// Domain 0 gets every domain's bytes, in domain order (its own first);
     /// the others get nothing.
     fn gather(&mut self, bytes: Vec<u8>) -> Vec<Vec<u8>>;
+    /// Every domain gets every domain's bytes, in domain order.
+    fn all_gather(&mut self, bytes: Vec<u8>) -> Vec<Vec<u8>>;
 }
 
 /// A domain's tie to the others: its plan, its communicator, and buffers
@@ -66,14 +77,47 @@ pub(crate) struct Link {
     /// What comes back, flat: triplets, the peers' in peer order.
     recv: Vec<f64>,
     recv_lens: Vec<usize>,
+    /// The global element of every patch of the run, in patch order (the
+    /// order a one-domain run installs them): the same on every domain.
+    pub patch_elements: Vec<u32>,
+    /// Every global element's index in `patch_elements`, or `NO_PATCH`.
+    pub global_patch: Vec<u32>,
+    /// Local nodes that are corners of other domains' patches: fine nodes
+    /// here too, in the order their patches came.
+    pub remote_corners: Vec<u32>,
+    /// Nodes of the whole mesh (particles not counted).
+    pub global_nodes: usize,
 }
 
 impl Link {
-    pub fn new(plan: Plan, comm: Box<dyn Comm>) -> Self {
+    /// The tie of `plan`'s domain, of a mesh of `elements` elements and
+    /// `nodes` nodes in all.
+    pub fn new(plan: Plan, comm: Box<dyn Comm>, elements: usize, nodes: usize) -> Self {
         let send = plan.send_slots.iter().map(|s| vec![0.0; 3 * s.len()]).collect();
         let recv = vec![0.0; 3 * plan.received()];
         let recv_lens = plan.recv_counts.iter().map(|&c| 3 * c).collect();
-        Link { plan, comm: std::sync::Mutex::new(comm), send, recv, recv_lens }
+        Link {
+            plan,
+            comm: std::sync::Mutex::new(comm),
+            send,
+            recv,
+            recv_lens,
+            patch_elements: Vec::new(),
+            global_patch: vec![crate::simulation::NO_PATCH; elements],
+            remote_corners: Vec::new(),
+            global_nodes: nodes,
+        }
+    }
+
+    /// Records the run's patches (global elements in patch order) and this
+    /// domain's corners of the others' (local nodes), as after a restore.
+    pub(crate) fn set_patches(&mut self, patch_elements: Vec<u32>, remote_corners: Vec<u32>) {
+        self.global_patch.fill(crate::simulation::NO_PATCH);
+        for (i, &e) in patch_elements.iter().enumerate() {
+            self.global_patch[e as usize] = i as u32;
+        }
+        self.patch_elements = patch_elements;
+        self.remote_corners = remote_corners;
     }
 
     /// The communicator.
@@ -86,9 +130,11 @@ impl Link {
     }
 
     /// Sends the force slots of the shared nodes and sets each halo node's
-    /// force from all its slots in global order. `slot(i)` is local slot `i`'s
-    /// force.
-    pub fn halo_forces<'a>(&mut self, slot: impl Fn(usize) -> &'a [f64; 3], force: &mut [[f64; 3]]) {
+    /// force from all its slots in global order: the hexahedra's `elem_out`,
+    /// then the patches' `patch_force` (local slots as in `State::node_entries`).
+    pub fn halo_forces(&mut self, elem_out: &[KernelOut], patch_force: &[[f64; 3]], force: &mut [[f64; 3]]) {
+        let fe_slots = 8 * elem_out.len();
+        let slot = |s: usize| if s < fe_slots { &elem_out[s / 8].force[s % 8] } else { &patch_force[s - fe_slots] };
         for (buf, slots) in self.send.iter_mut().zip(&self.plan.send_slots) {
             for (b, &s) in buf.chunks_exact_mut(3).zip(slots) {
                 b.copy_from_slice(slot(s as usize));
@@ -203,8 +249,7 @@ impl crate::Simulation {
     /// bench` under mpirun). Nothing without a domain link.
     pub fn exchange_halo(&mut self) {
         if let Some(link) = &mut self.link {
-            let elem_out = &self.elem_out;
-            link.halo_forces(|slot| &elem_out[slot / 8].force[slot % 8], &mut self.state.force);
+            link.halo_forces(&self.elem_out, &self.patch_force, &mut self.state.force);
         }
     }
 }
@@ -223,8 +268,17 @@ impl crate::Simulation {
         let mut sums: Vec<ExactSum> = (self.model.reaction_sets.iter())
             .flat_map(|set| self.reaction_sums(set).unwrap_or([ExactSum::new(); 3]))
             .collect();
-        let max_eps = crate::history_header(self).iter().position(|h| h == "max_plastic_strain");
+        let header = crate::history_header(self);
+        let column = |name: &str| header.iter().position(|h| h == name);
+        let (max_eps, enriched, particles) =
+            (column("max_plastic_strain"), column("enriched_elements"), column("particles"));
+        let np = self.model.particles_per_axis.pow(3);
         let Some(link) = &mut self.link else { return row };
+        // Every domain knows every patch (uncut patches all have n^3 particles).
+        let patches = link.patch_elements.len();
+        if let (Some(e), Some(p)) = (enriched, particles) {
+            (row[e], row[p]) = (patches as f64, (patches * np) as f64);
+        }
         let comm = link.comm();
         comm.sum_exact(&mut sums.iter_mut().collect::<Vec<_>>());
         for (i, s) in sums.iter().enumerate() {

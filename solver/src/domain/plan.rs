@@ -43,6 +43,13 @@ pub struct Plan {
     pub halo_offsets: Vec<u32>,
     /// See `halo_offsets`.
     pub halo_sources: Vec<u32>,
+    /// `send_slots` as they are without patches: the hexahedron slots. The
+    /// slots sent never change, only where their forces are kept.
+    hex_send_slots: Vec<Vec<u32>>,
+    /// Per entry of `halo_sources` (in the order it has without patches): the
+    /// global slot `8 * global element + corner` and the source without
+    /// patches (a local hexahedron slot, or remote).
+    hex_sources: Vec<(u32, u32)>,
 }
 
 impl Plan {
@@ -101,7 +108,7 @@ impl Plan {
         for list in send.iter_mut().chain(recv.iter_mut()) {
             list.sort_unstable();
         }
-        let send_slots = send
+        let send_slots: Vec<Vec<u32>> = send
             .iter()
             .map(|l| l.iter().map(|&(_, e, a)| 8 * local_element[e as usize] + a as u32).collect())
             .collect();
@@ -134,9 +141,11 @@ impl Plan {
             }
             halo_sources.push(s.3);
         }
+        let hex_sources = sources.iter().map(|&(_, e, a, src)| (8 * e + a as u32, src)).collect();
         if !sources.is_empty() {
             halo_offsets.push(halo_sources.len() as u32);
         }
+        let hex_send_slots = send_slots.clone();
         Plan {
             rank,
             size,
@@ -149,6 +158,45 @@ impl Plan {
             halo_nodes,
             halo_offsets,
             halo_sources,
+            hex_send_slots,
+            hex_sources,
+        }
+    }
+
+    /// Sets the slots after enrichment changed which elements are patches:
+    /// `global_patch` is every global element's patch index in the run (the
+    /// same on every domain, `NO_PATCH` for a hexahedron), `local_patch` every
+    /// local element's index among this domain's patches, `slots` a patch's
+    /// force slots. A patched element's corner `a` sends its patch's slot `a`
+    /// (`8 * local elements + local patch * slots + a`), and each halo node sums
+    /// its slots as a one-domain run does: the hexahedra's by (element, corner),
+    /// then the patches' by (patch, corner).
+    pub(crate) fn rekey(&mut self, global_patch: &[u32], local_patch: &[u32], slots: usize) {
+        let ne = self.elements.len() as u32;
+        let local_slot = |hex_slot: u32| match local_patch[(hex_slot / 8) as usize] {
+            crate::simulation::NO_PATCH => hex_slot,
+            p => 8 * ne + p * slots as u32 + hex_slot % 8,
+        };
+        for (sent, hex) in self.send_slots.iter_mut().zip(&self.hex_send_slots) {
+            for (s, &h) in sent.iter_mut().zip(hex) {
+                *s = local_slot(h);
+            }
+        }
+        let mut keyed: Vec<(u64, u32)> = Vec::with_capacity(8);
+        for i in 0..self.halo_nodes.len() {
+            let range = self.halo_offsets[i] as usize..self.halo_offsets[i + 1] as usize;
+            keyed.clear();
+            keyed.extend(self.hex_sources[range.clone()].iter().map(|&(g, src)| {
+                let src = if src & REMOTE != 0 { src } else { local_slot(src) };
+                match global_patch[(g / 8) as usize] {
+                    crate::simulation::NO_PATCH => (g as u64, src),
+                    p => ((1u64 << 40) + 8 * p as u64 + (g % 8) as u64, src),
+                }
+            }));
+            keyed.sort_unstable();
+            for (s, &(_, src)) in self.halo_sources[range].iter_mut().zip(&keyed) {
+                *s = src;
+            }
         }
     }
 

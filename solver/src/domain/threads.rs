@@ -138,4 +138,18 @@ impl Comm for ThreadComm {
         }
         out
     }
+
+    fn all_gather(&mut self, bytes: Vec<u8>) -> Vec<Vec<u8>> {
+        let all = self.all(Msg::Bytes(bytes), |m| match m {
+            Msg::Bytes(b) => Msg::Bytes(b.clone()),
+            _ => unreachable!(),
+        });
+        all.into_iter()
+            .enumerate()
+            .map(|(d, m)| match m {
+                Msg::Bytes(b) => b,
+                _ => panic!("domain {d} sent something else than its bytes"),
+            })
+            .collect()
+    }
 }

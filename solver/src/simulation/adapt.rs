@@ -17,10 +17,6 @@ impl Simulation {
         if !p.enabled || !self.state.step.is_multiple_of(p.check_interval as u64) {
             return Ok(0);
         }
-        if self.link.is_some() {
-            // Every domain has the same parameters: all stop here together.
-            return Err(SolverError::Distributed { reason: super::NOT_DISTRIBUTED.into() });
-        }
         let threshold = p.adapt_threshold;
         // A buffer kept between calls: checking allocates nothing.
         let mut due = std::mem::take(&mut self.adapt_due);
@@ -29,6 +25,9 @@ impl Simulation {
             (0..self.model.mesh.elements.len())
                 .filter(|&e| self.state.patch_of[e] == NO_PATCH && self.element_plastic_strain(e) >= threshold),
         );
+        if self.link.is_some() {
+            return self.adapt_domains(due);
+        }
         // Shape functions (the costly part) for the shapes not seen before, one
         // element of each (the first in element order) in parallel; every due
         // element then takes its shape's basis. The particles get their global
@@ -61,10 +60,11 @@ impl Simulation {
                 })
             });
             stored.and_then(|()| {
+                let scale = self.momentum_scale();
                 (0..count).try_for_each(|i| {
                     let b = self.bases.get(&keys[i]);
                     let p = self.prepare_patch(due[i], (base + i * np) as u32, b)?;
-                    self.install_patch(due[i], p);
+                    self.install_patch(due[i], p, scale);
                     Ok(())
                 })
             })
@@ -88,15 +88,40 @@ impl Simulation {
             let b = self.prepare_patch(e, 0, None)?.basis();
             self.bases.insert(key, b);
         }
+        if self.link.is_some() {
+            return Err(SolverError::Distributed {
+                reason: "enriching one chosen element is for a whole model, not one domain of many".into(),
+            });
+        }
+        let scale = self.momentum_scale();
         let b = self.bases.get(&key);
         let patch = self.prepare_patch(e, self.state.u.len() as u32, b)?;
-        self.install_patch(e, patch);
+        self.install_patch(e, patch, scale);
         self.rebuild_assembly();
         Ok(())
     }
 
+    /// The body's momentum scale `sum m |v|` (kg m/s) over the nodes, summed
+    /// exactly (over every domain's owned nodes, so every domain calls it
+    /// together): what [`EnrichmentRecord::max_momentum_change`] is relative to.
+    ///
+    /// [`EnrichmentRecord::max_momentum_change`]: super::EnrichmentRecord::max_momentum_change
+    pub(super) fn momentum_scale(&mut self) -> f64 {
+        let owned = self.link.as_ref().map(|l| &l.plan.owned[..]);
+        let mut sum = crate::exact::ExactSum::new();
+        for (n, (m, v)) in self.state.mass.iter().zip(&self.state.v).enumerate() {
+            if owned.is_none_or(|o| o[n]) {
+                sum.add(m * math::norm(*v));
+            }
+        }
+        if let Some(link) = &mut self.link {
+            link.comm().sum_exact(&mut [&mut sum]);
+        }
+        sum.value()
+    }
+
     /// The shape of element `e` for basis reuse.
-    fn basis_key(&self, e: usize) -> BasisKey {
+    pub(super) fn basis_key(&self, e: usize) -> BasisKey {
         let x = self.model.mesh.element_coords(e);
         basis_key(&x, self.model.element_volume(e), self.model.particles_per_axis)
     }
@@ -104,7 +129,7 @@ impl Simulation {
     /// Builds the patch that replaces element `e` (particles from global node index
     /// `first` on), with the element's state transferred, and its shape functions
     /// taken from `basis` (built for an element of the same shape) or built.
-    fn prepare_patch(&self, e: usize, first: u32, basis: Option<&Basis>) -> Result<Patch, SolverError> {
+    pub(super) fn prepare_patch(&self, e: usize, first: u32, basis: Option<&Basis>) -> Result<Patch, SolverError> {
         let n = self.model.particles_per_axis;
         let conn = self.model.mesh.elements[e];
         let corner_x0 = self.model.mesh.element_coords(e);
@@ -126,15 +151,13 @@ impl Simulation {
     }
 
     /// Puts a prepared patch in place of element `e`: particle kinematics, masses,
-    /// momentum correction.
-    fn install_patch(&mut self, e: usize, mut patch: Patch) {
+    /// momentum correction. `scale` (kg m/s) is the body's momentum scale
+    /// ([`Self::momentum_scale`]) before the check that enriches it.
+    pub(super) fn install_patch(&mut self, e: usize, mut patch: Patch, scale: f64) {
         self.state.structure_version += 1;
         patch.revision = self.state.structure_version;
         let conn = self.model.mesh.elements[e];
         debug_assert_eq!(patch.nodes[8] as usize, self.state.u.len());
-        // Momentum before: the corners as they are.
-        let scale_before: f64 = self.state.mass.iter().zip(&self.state.v).map(|(m, v)| m * math::norm(*v)).sum();
-        let body_before = self.momentum();
         let st = &mut self.state;
         let mut p_before = [0.0; 3];
         let mut elem_scale = 0.0;
@@ -175,21 +198,28 @@ impl Simulation {
         for &node in &patch.nodes[8..] {
             st.v[node as usize] = math::add(st.v[node as usize], dv);
         }
-        st.inv_mass = mass.iter().map(|&m| if m > 0.0 { 1.0 / m } else { 0.0 }).collect();
+        // The body's momentum changes at the patch's nodes alone.
+        let mut p_corrected = [0.0; 3];
+        for &node in patch.nodes.iter() {
+            p_corrected = math::add(p_corrected, math::scale(st.v[node as usize], mass[node as usize]));
+        }
+        st.inv_mass.resize(mass.len(), 0.0);
+        for &node in patch.nodes.iter() {
+            let m = mass[node as usize];
+            st.inv_mass[node as usize] = if m > 0.0 { 1.0 / m } else { 0.0 };
+        }
         let rec = &mut st.enrichment;
         if elem_scale > 0.0 {
             rec.max_momentum_defect = rec.max_momentum_defect.max(math::norm(defect) / elem_scale);
+        }
+        if scale > 0.0 {
+            let change = math::norm(math::sub(p_corrected, p_before)) / scale;
+            rec.max_momentum_change = rec.max_momentum_change.max(change);
         }
         rec.first_time.get_or_insert(st.time);
         rec.shepard_points += patch.basis.shepard_points;
         st.patch_of[e] = st.patches.len() as u32;
         st.patches.push(patch);
-        let body_after = self.momentum();
-        if scale_before > 0.0 {
-            let change = math::norm(math::sub(body_after, body_before)) / scale_before;
-            let rec = &mut self.state.enrichment;
-            rec.max_momentum_change = rec.max_momentum_change.max(change);
-        }
     }
 
     /// Shape functions of enriched element `e` at its particle `p`: `(global node,
@@ -275,5 +305,6 @@ impl Simulation {
                 .enumerate()
                 .map(|(e, conn)| patch_of[e] == NO_PATCH && conn.iter().any(|&n| fine[n as usize])),
         );
+        self.relink();
     }
 }

@@ -8,6 +8,7 @@
 //! - [`cracks`]: crack initiation and growth, calling the maths of [`crate::crack`].
 
 mod adapt;
+mod adapt_domains;
 mod cracks;
 mod error;
 mod params;
@@ -31,8 +32,8 @@ use crate::spg::kernel::PatchOut;
 /// Default of `--max-steps`: 1e8 steps, about three days at the plate's 400 steps/s.
 pub const DEFAULT_MAX_STEPS: u64 = 100_000_000;
 
-/// Why a distributed run stops where enrichment would begin.
-const NOT_DISTRIBUTED: &str = "SPG enrichment (and so cracks) is not distributed across MPI ranks yet: run this scenario on one rank, or set enrichment.enabled = false";
+/// Why a distributed run with cracks is refused.
+const NOT_DISTRIBUTED: &str = "cracks are not distributed across MPI ranks yet (SPG enrichment is): run this scenario on one rank, or set crack.enabled = false";
 
 /// Chunk of nodes for deterministic partial sums: fixed, not tied to thread count.
 pub(crate) const NODE_CHUNK: usize = 2048;
@@ -124,7 +125,7 @@ impl Simulation {
     /// model `partition` gives domain `comm.rank()`, stepped with its halo's
     /// forces traded through `comm` every step (`crate::domain`). Its state
     /// gathered with [`Self::gather`] is a one-domain run's, bit for bit.
-    /// SPG enrichment (and so cracks) is not distributed yet: refused.
+    /// Cracks are not distributed yet: refused.
     pub fn distributed(
         whole: &Model,
         params: RunParams,
@@ -132,7 +133,7 @@ impl Simulation {
         partition: &crate::partition::Partition,
         comm: Box<dyn crate::domain::Comm>,
     ) -> Result<Self, SolverError> {
-        if params.enrichment.enabled {
+        if params.enrichment.enabled && params.crack.enabled {
             return Err(SolverError::Distributed { reason: NOT_DISTRIBUTED.into() });
         }
         if partition.part.len() != whole.mesh.elements.len() || partition.parts != comm.size() {
@@ -148,7 +149,12 @@ impl Simulation {
         }
         let plan = crate::domain::Plan::new(&whole.mesh, partition, comm.rank());
         let model = whole.restrict(&plan);
-        Self::from_model_linked(model, params, threads, Some(crate::domain::Link::new(plan, comm)))
+        Self::from_model_linked(
+            model,
+            params,
+            threads,
+            Some(crate::domain::Link::new(plan, comm, whole.mesh.elements.len(), whole.mesh.nodes.len())),
+        )
     }
 
     fn from_model_linked(

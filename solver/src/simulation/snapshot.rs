@@ -25,6 +25,10 @@ pub struct Snapshot {
     shared: Vec<Option<u32>>,
     /// Memory limit of the run (B).
     max_memory: u64,
+    /// One domain of a distributed run: the global element of every patch of
+    /// the run in patch order, and the local nodes that are corners of the
+    /// other domains' patches (`crate::domain::Link`). `None` for a whole model.
+    domain: Option<(Vec<u32>, Vec<u32>)>,
 }
 
 impl Snapshot {
@@ -51,7 +55,8 @@ impl Simulation {
                 Some(i as u32)
             })
             .collect();
-        Snapshot { params: self.params.clone(), state, bases, shared, max_memory: self.max_memory }
+        let domain = self.link.as_ref().map(|l| (l.patch_elements.clone(), l.remote_corners.clone()));
+        Snapshot { params: self.params.clone(), state, bases, shared, max_memory: self.max_memory, domain }
     }
 
     /// Continues from `snap`, taken from a simulation of the same model (same
@@ -59,7 +64,7 @@ impl Simulation {
     /// parameters replace the current ones. Refuses a snapshot whose sizes do not
     /// fit the model.
     pub fn restore(&mut self, snap: Snapshot) -> Result<(), SolverError> {
-        let Snapshot { params, mut state, bases, shared, max_memory } = snap;
+        let Snapshot { params, mut state, bases, shared, max_memory, domain } = snap;
         let (ne, nn) = (self.model.mesh.elements.len(), self.model.mesh.nodes.len());
         let np: usize = state.patches.iter().map(|p| p.particle_count()).sum();
         let misfit = |what: String| SolverError::Snapshot { reason: what };
@@ -83,6 +88,25 @@ impl Simulation {
                 p.basis.psi = Arc::clone(&b.psi);
                 p.basis.grad = Arc::clone(&b.grad);
             }
+        }
+        match (&mut self.link, domain) {
+            (Some(link), Some((patch_elements, remote_corners))) => {
+                let local = state.patches.len();
+                let (ne_all, nn) = (link.global_patch.len(), self.model.mesh.nodes.len());
+                if patch_elements.len() < local
+                    || patch_elements.iter().any(|&e| e as usize >= ne_all)
+                    || remote_corners.iter().any(|&n| n as usize >= nn)
+                {
+                    return Err(misfit(format!(
+                        "its domain record ({} patches in all, {local} here) does not fit the mesh",
+                        patch_elements.len()
+                    )));
+                }
+                link.set_patches(patch_elements, remote_corners);
+            }
+            (None, None) => {}
+            (Some(_), None) => return Err(misfit("it is a whole model's, not a domain's".into())),
+            (None, Some(_)) => return Err(misfit("it is one domain's of a distributed run".into())),
         }
         self.params = params;
         self.state = state;

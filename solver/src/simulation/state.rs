@@ -117,8 +117,10 @@ pub struct EnrichmentRecord {
     /// Largest momentum defect of a switch before its correction, relative to the
     /// enriched element's momentum scale `sum m |v|` (dimensionless).
     pub max_momentum_defect: f64,
-    /// Largest change of total momentum over a switch after the correction, relative
-    /// to the body's momentum scale (dimensionless).
+    /// Largest change of total momentum over a switch after the correction (at
+    /// the patch's nodes, the only ones whose masses or velocities change),
+    /// relative to the body's momentum scale `sum m |v|` before the check that
+    /// made the patch (dimensionless).
     pub max_momentum_change: f64,
     /// Particles whose shape functions fell back to Shepard functions.
     pub shepard_points: usize,

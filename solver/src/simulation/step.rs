@@ -225,15 +225,11 @@ impl Simulation {
     /// (the patches and the hexahedra at their nodes) took substeps of `h`.
     pub(crate) fn compute_forces_over(&mut self, dt: f64, h: f64) -> Result<(), SolverError> {
         self.hex_kernels(dt, h, None);
-        let stab = self.patch_kernels(h)?;
+        self.patch_kernels(h);
         self.assemble(false);
         let lag = if h < dt { 0.5 * (dt - h) * self.interface_power() } else { 0.0 };
-        let (work, len) = self.element_sums(false)?;
+        let Sums { work, stab, len, dt_fine } = self.element_sums(false)?;
         let params = &self.params;
-        let mut dt_fine = f64::INFINITY;
-        for o in &self.patch_out {
-            dt_fine = dt_fine.min(params.enrichment.particle_cfl * o.dt_critical);
-        }
         let dt_hex = params.cfl * len / self.model.material.wave_speed();
         let st = &mut self.state;
         st.dt_fine = dt_fine;
@@ -253,12 +249,13 @@ impl Simulation {
     }
 
     /// The elements' stress work in `elem_out` (all, or with `interface_only`
-    /// the interface hexahedra's) plus the patches' in `patch_out`, summed
-    /// exactly, and the elements' smallest `factor_e L_e` (m): per chunk in
+    /// the interface hexahedra's) plus the patches' in `patch_out`, and the
+    /// patches' stored stabilization energy, summed exactly; the elements'
+    /// smallest `factor_e L_e` (m) and the patches' stable step: per chunk in
     /// parallel, so the same on any number of threads, and across the domains
-    /// of a distributed run. An inverted element is an error (on every domain
-    /// at once: the one with the lowest global index).
-    fn element_sums(&mut self, interface_only: bool) -> Result<(f64, f64), SolverError> {
+    /// of a distributed run. An inverted element or patch is an error (on every
+    /// domain at once: the one with the lowest global index).
+    fn element_sums(&mut self, interface_only: bool) -> Result<Sums, SolverError> {
         let (step_factor, interface) = (&self.model.step_factor, &self.interface);
         self.elem_partial.par_iter_mut().zip(self.elem_out.par_chunks(ELEM_CHUNK)).enumerate().for_each(
             |(c, (p, chunk))| {
@@ -283,16 +280,24 @@ impl Simulation {
             len = len.min(p.len);
             bad = bad.or(p.bad);
         }
-        for o in &self.patch_out {
+        let (mut stab, mut dt_fine) = (ExactSum::new(), f64::INFINITY);
+        let cfl = self.params.enrichment.particle_cfl;
+        for (o, p) in self.patch_out.iter().zip(&self.state.patches) {
             work.add(o.work);
+            stab.add(o.stab_energy);
+            dt_fine = dt_fine.min(cfl * o.dt_critical);
+            let e = p.element as usize;
+            if !(o.min_jacobian > 0.0) && bad.is_none_or(|(b, _)| e < b) {
+                bad = Some((e, o.min_jacobian));
+            }
         }
         if let Some(link) = &mut self.link {
             // The first bad element by global index, then its Jacobian.
             let global = bad.map_or(f64::INFINITY, |(e, _)| link.plan.elements[e] as f64);
-            let mut mins = [len, global];
+            let mut mins = [len, global, dt_fine];
             link.comm().min(&mut mins);
-            link.comm().sum_exact(&mut [&mut work]);
-            len = mins[0];
+            link.comm().sum_exact(&mut [&mut work, &mut stab]);
+            (len, dt_fine) = (mins[0], mins[2]);
             if mins[1].is_finite() {
                 let mut jacobian = [bad.filter(|_| global == mins[1]).map_or(f64::INFINITY, |(_, j)| j)];
                 link.comm().min(&mut jacobian);
@@ -302,7 +307,7 @@ impl Simulation {
         } else if let Some((e, jacobian)) = bad {
             return Err(SolverError::InvertedElement { element: e + 1, time: self.state.time, jacobian });
         }
-        Ok((work.value(), len))
+        Ok(Sums { work: work.value(), stab: stab.value(), len, dt_fine })
     }
 
     /// Adds `work` (J) to the stress work, takes `stab` (J) as the stored
@@ -342,7 +347,11 @@ impl Simulation {
             }
             *p = sum;
         });
-        sum_chunks(&self.partial).value()
+        let mut sum = sum_chunks(&self.partial);
+        if let Some(link) = &mut self.link {
+            link.comm().sum_exact(&mut [&mut sum]);
+        }
+        sum.value()
     }
 
     /// One substep of `h` of the fine part, `back` (s) before the step's end:
@@ -351,9 +360,9 @@ impl Simulation {
     /// nodes' forces.
     fn fine_forces(&mut self, back: f64, h: f64) -> Result<(), SolverError> {
         self.hex_kernels(h, h, Some(back));
-        let stab = self.patch_kernels(h)?;
+        self.patch_kernels(h);
         self.assemble(true);
-        let (work, _) = self.element_sums(true)?;
+        let Sums { work, stab, .. } = self.element_sums(true)?;
         self.book_work(work, stab)
     }
 
@@ -405,10 +414,10 @@ impl Simulation {
         );
     }
 
-    /// The patches' kernels over a step of `dt` (their work and steps in
-    /// `patch_out`, their forces in `patch_force`): the stored stabilization
-    /// energy, summed in patch order.
-    fn patch_kernels(&mut self, dt: f64) -> Result<f64, SolverError> {
+    /// The patches' kernels over a step of `dt`: their work, energies, steps
+    /// and Jacobians in `patch_out` ([`Self::element_sums`] sums them), their
+    /// forces in `patch_force`.
+    fn patch_kernels(&mut self, dt: f64) {
         let (model, st) = (&self.model, &mut self.state);
         let (u, v) = (&st.u, &st.v);
         let slots = model.patch_slots();
@@ -421,15 +430,6 @@ impl Simulation {
             .for_each_init(KernelScratch::default, |scratch, ((p, f), o)| {
                 *o = patch_step(p, u, v, mat, dt, mean_dilatation, scratch, f)
             });
-        let mut stab = 0.0;
-        for (i, o) in self.patch_out.iter().enumerate() {
-            stab += o.stab_energy;
-            if !(o.min_jacobian > 0.0) {
-                let element = st.patches[i].element as usize + 1;
-                return Err(SolverError::InvertedElement { element, time: st.time, jacobian: o.min_jacobian });
-            }
-        }
-        Ok(stab)
     }
 
     /// Sums each node's force over its slots in a fixed order (bitwise the same
@@ -460,8 +460,7 @@ impl Simulation {
             *f = s;
         });
         if let Some(link) = &mut self.link {
-            let elem_out = &self.elem_out;
-            link.halo_forces(|slot| &elem_out[slot / 8].force[slot % 8], &mut self.state.force);
+            link.halo_forces(&self.elem_out, &self.patch_force, &mut self.state.force);
         }
     }
 
@@ -493,6 +492,18 @@ impl Simulation {
         self.state.step += 1;
         self.in_pool(|s| s.compute_forces(dt))
     }
+}
+
+/// What [`Simulation::element_sums`] gives.
+struct Sums {
+    /// Stress work of the elements and patches over the step (J).
+    work: f64,
+    /// Stored stabilization energy of the patches (J).
+    stab: f64,
+    /// The hexahedra's smallest `factor_e L_e` (m).
+    len: f64,
+    /// The patches' stable step, `particle_cfl` included (s; infinite without patches).
+    dt_fine: f64,
 }
 
 /// The kinetic energy `sum m |v|^2 / 2` (J) of the nodes `owned` (all without
