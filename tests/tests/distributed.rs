@@ -1,12 +1,13 @@
 //! The distributed step (issue 20): one domain per thread here, per MPI rank
 //! in a real run (`tests/tests/mpi.rs`). Gathered, the domains' states are the
 //! one-domain run's bit for bit, for any number of domains and any split,
-//! including one that makes every node a halo node.
+//! including one that makes every node a halo node, with SPG enrichment and
+//! cracks crossing the domains.
 
 use solver::domain::threads::ThreadComm;
 use solver::partition::{Partition, centroids, rcb};
 use solver::scenario::LoadedScenario;
-use solver::{Model, RunParams, Simulation, SolverError, history_values};
+use solver::{Model, RunParams, Simulation, history_values};
 
 /// The jointed bars without enrichment (the distributed step has none yet),
 /// to 3 ms (210 steps): the loading wave has crossed the joint and every
@@ -168,18 +169,36 @@ fn enrichment_over_domains_gives_the_one_domain_bits() {
 }
 
 #[test]
-fn cracks_across_domains_are_refused_with_a_clear_error() {
-    let loaded = solver::scenario::load("jointed_bars", &[]).expect("built-in");
+fn cracks_over_domains_grow_as_in_one() {
+    // The notched plate as specified (enriched, subcycled, cracks at both
+    // notches from about 42 ms) to 70 ms.
+    let loaded = solver::scenario::load("notched_plate", &["time.end_time=0.07".to_string()]).expect("built-in");
+    let (reference, sim) = one_domain_run(&loaded, 20);
+    let header = solver::history_header(&sim);
+    let col = |name: &str| header.iter().position(|h| h == name).expect(name);
+    let last = &reference.last().expect("rows").0;
+    let at = |name: &str| f64::from_bits(last[col(name)]);
+    assert!(at("cracks") >= 2.0, "cracks {}", at("cracks"));
+    assert!(at("crack_triangles") >= 20.0, "crack triangles {}", at("crack_triangles"));
+    let cut: Vec<u32> = sim.state.cracks.iter().flat_map(|c| c.elements.iter().copied()).collect();
     let whole = Model::new(&loaded).expect("model");
-    let p = rcb(&centroids(&whole.mesh), &vec![1.0; whole.mesh.elements.len()], 2).expect("partition");
-    let mut comms = ThreadComm::group(2);
-    let comm = comms.swap_remove(0);
-    let err = Simulation::distributed(&whole, RunParams::new(&loaded.scenario), Some(1), &p, Box::new(comm))
-        .err()
-        .expect("refused");
-    assert!(matches!(err, SolverError::Distributed { .. }), "{err}");
-    assert!(err.to_string().contains("crack.enabled = false"), "{err}");
-    // A partition of another mesh is refused too.
+    let ne = whole.mesh.elements.len();
+    let weights = vec![1.0; ne];
+    for parts in [2, 3] {
+        let p = rcb(&centroids(&whole.mesh), &weights, parts).expect("partition");
+        assert_same(&reference, &domains(&loaded, &p, 20), &format!("cracks, {parts} domains by RCB"));
+    }
+    // Dealt round-robin, the elements along a row alternate between domains:
+    // a crack crosses a domain boundary at almost every element it cuts, and
+    // the elements it cuts lie in all three domains.
+    let striped = Partition { part: (0..ne).map(|e| (e % 3) as u32).collect(), parts: 3 };
+    let domains_cut: std::collections::BTreeSet<u32> = cut.iter().map(|&e| striped.part[e as usize]).collect();
+    assert_eq!(domains_cut.len(), 3, "the cracks cut elements of every domain");
+    assert_same(&reference, &domains(&loaded, &striped, 20), "cracks, 3 striped domains");
+}
+
+#[test]
+fn a_partition_of_another_mesh_is_refused_with_a_clear_error() {
     let wrong = Partition { part: vec![0, 1], parts: 2 };
     let loaded = bars();
     let whole = Model::new(&loaded).expect("model");

@@ -1,8 +1,6 @@
 //! `mpirun -np N spgcrack run` (the `mpi` feature; issue 20): the files rank 0
 //! writes are a one-process run's, byte for byte, for 1, 2 and 3 ranks, on
-//! both benchmarks, SPG enrichment included (without cracks: they are not
-//! distributed yet, and a run that needs them is refused with a clear
-//! error). The mesh frames
+//! both benchmarks as specified, SPG enrichment and cracks included. The mesh frames
 //! are `.pvtu` files of one piece per rank, whose cells are the one-process
 //! frame's with the same values; a Rerun recording holds what one process
 //! logs; checkpoints are one file per rank and a manifest, and resume on as
@@ -59,11 +57,11 @@ fn read(path: PathBuf) -> Vec<u8> {
     std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
-/// The scenario `name` without cracks (enriched, subcycled), on 1, 2 and 3
-/// ranks against one process: the same history, summary and VTK frames.
+/// The scenario `name` as specified (enriched, subcycled, cracked), on 1, 2
+/// and 3 ranks against one process: the same history, summary and VTK frames.
 fn same_files_on_any_rank_count(name: &str, end_time: &str, vtk_every: &str) {
     let dir = temp_dir(&format!("mpi-{name}"));
-    let common = ["--set", "crack.enabled=false", "--end-time", end_time, "--vtk-every", vtk_every, "--quiet"];
+    let common = ["--end-time", end_time, "--vtk-every", vtk_every, "--quiet"];
     let reference = dir.join("one-process");
     let mut args = vec!["run", name, "--out", reference.to_str().expect("utf-8")];
     args.extend_from_slice(&common);
@@ -73,8 +71,10 @@ fn same_files_on_any_rank_count(name: &str, end_time: &str, vtk_every: &str) {
     assert!(rows > 10, "{name}: {rows} history lines");
     let (header, table) = tests::read_csv(&reference.join("history.csv"));
     let enriched = header.iter().position(|h| h == "enriched_elements").expect("column");
-    let patches = table.last().expect("rows")[enriched];
+    let cracks = header.iter().position(|h| h == "crack_triangles").expect("column");
+    let (patches, triangles) = (table.last().expect("rows")[enriched], table.last().expect("rows")[cracks]);
     assert!(patches >= 2.0, "{name}: {patches} enriched elements at the end");
+    assert!(triangles >= 2.0, "{name}: {triangles} crack triangles at the end");
     let vtk: Vec<String> = std::fs::read_dir(&reference)
         .expect("out")
         .filter_map(|e| e.ok()?.file_name().into_string().ok())
@@ -167,14 +167,10 @@ fn notched_plate_gives_the_same_files_on_one_two_and_three_ranks() {
 }
 
 #[test]
-fn what_is_not_distributed_is_refused_with_a_clear_error() {
+fn what_cannot_run_over_ranks_is_refused_with_a_clear_error() {
     let dir = temp_dir("mpi-refused");
     let out = dir.join("out");
     let out = out.to_str().expect("utf-8");
-    // Cracks (the benchmarks' default).
-    let o = mpirun(2, &["run", "jointed_bars", "--out", out, "--end-time", "1e-3", "--quiet"]);
-    assert!(!o.status.success(), "cracks over 2 ranks ran");
-    assert!(text(&o).contains("crack.enabled = false"), "{}", text(&o));
     // More ranks than elements: a block of 2 elements on 3 ranks.
     let scenario = dir.join("two.toml");
     let toml = format!(
@@ -215,8 +211,7 @@ fn a_run_over_ranks_checkpoints_and_resumes_bit_for_bit() {
     let dir = temp_dir("mpi-checkpoint");
     let (full, cut, resumed) = (dir.join("full"), dir.join("cut"), dir.join("resumed"));
     let p = |d: &PathBuf| d.to_str().expect("utf-8").to_string();
-    let common =
-        ["--set", "crack.enabled=false", "--end-time", "0.01", "--vtk-every", "0", "--quiet", "--threads", "1"];
+    let common = ["--end-time", "0.01", "--vtk-every", "0", "--quiet", "--threads", "1"];
     let mut args = vec!["run", "jointed_bars", "--out"];
     let full_s = p(&full);
     args.push(&full_s);
@@ -309,7 +304,7 @@ fn a_recording_over_ranks_holds_what_one_process_logs() {
     let p = |d: PathBuf| d.to_str().expect("utf-8").to_string();
     let (one, two) = (p(dir.join("one.rrd")), p(dir.join("two.rrd")));
     let (out_one, out_two) = (p(dir.join("one")), p(dir.join("two")));
-    let common = ["jointed_bars", "--set", "crack.enabled=false", "--end-time", "0.006", "--vtk-every", "0", "--quiet"];
+    let common = ["jointed_bars", "--end-time", "0.0075", "--vtk-every", "0", "--quiet"];
     let mut args = vec!["run"];
     args.extend_from_slice(&common);
     args.extend_from_slice(&["--out", &out_one, "--rerun-save", &one]);

@@ -32,7 +32,7 @@ pub(crate) fn damage_centre(patch: &Patch, tau: f64) -> Vec3 {
 }
 
 /// Spline-weighted particle averages about a point (Eq. 32).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct NonLocal {
     /// Non-local damage: mean effective plastic strain (-).
     pub damage: f64,

@@ -135,6 +135,8 @@ impl Simulation {
         w.last_work = st.last_work;
         w.interface_lag = st.interface_lag;
         w.enrichment = st.enrichment.clone();
+        w.cracks.clone_from(&st.cracks);
+        w.crack_of.clone_from(&link.crack_of);
         w.structure_version = st.structure_version;
         Ok(())
     }

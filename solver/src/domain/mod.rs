@@ -25,10 +25,14 @@
 //!   element, then its patch slots by patch, as a one-domain run
 //!   (`Plan::rekey`). Particles belong to one domain and need no halo.
 //!
+//! - Cracks: every domain runs the same crack pass over the same crack data
+//!   and mesh geometry, the particles' damage traded where it reads them
+//!   (`simulation/crack_domains.rs`).
+//!
 //! The communication is behind [`Comm`]: the app implements it with MPI,
 //! [`threads::ThreadComm`] with threads in one process (for tests). Not yet
-//! distributed: cracks (refused with more than one domain), and the mesh
-//! itself (every rank builds the whole model before keeping its part). A
+//! distributed: the mesh itself (every rank builds the whole model before
+//! keeping its part). A
 //! domain's checkpoint is its own snapshot, with its record of the run's
 //! patches; the app writes one per rank and a manifest.
 
@@ -87,12 +91,18 @@ pub(crate) struct Link {
     pub remote_corners: Vec<u32>,
     /// Nodes of the whole mesh (particles not counted).
     pub global_nodes: usize,
+    /// The whole mesh's geometry, which the crack pass reads on every domain.
+    pub(crate) geometry: crate::simulation::Geometry,
+    /// Every global element's crack, or `NO_CRACK`: the same on every domain.
+    pub crack_of: Vec<u32>,
+    /// Cone points fetched in this crack pass, by global element.
+    pub(crate) cone_cache: std::collections::HashMap<u32, Vec<crate::simulation::ConePoint>>,
 }
 
 impl Link {
-    /// The tie of `plan`'s domain, of a mesh of `elements` elements and
-    /// `nodes` nodes in all.
-    pub fn new(plan: Plan, comm: Box<dyn Comm>, elements: usize, nodes: usize) -> Self {
+    /// The tie of `plan`'s domain of the mesh of `whole`.
+    pub fn new(plan: Plan, comm: Box<dyn Comm>, whole: &Model) -> Self {
+        let elements = whole.mesh.elements.len();
         let send = plan.send_slots.iter().map(|s| vec![0.0; 3 * s.len()]).collect();
         let recv = vec![0.0; 3 * plan.received()];
         let recv_lens = plan.recv_counts.iter().map(|&c| 3 * c).collect();
@@ -105,13 +115,28 @@ impl Link {
             patch_elements: Vec::new(),
             global_patch: vec![crate::simulation::NO_PATCH; elements],
             remote_corners: Vec::new(),
-            global_nodes: nodes,
+            global_nodes: whole.mesh.nodes.len(),
+            geometry: crate::simulation::Geometry::of(whole),
+            crack_of: vec![crate::crack::NO_CRACK; elements],
+            cone_cache: Default::default(),
         }
     }
 
-    /// Records the run's patches (global elements in patch order) and this
-    /// domain's corners of the others' (local nodes), as after a restore.
-    pub(crate) fn set_patches(&mut self, patch_elements: Vec<u32>, remote_corners: Vec<u32>) {
+    /// Records the run's patches (global elements in patch order), this
+    /// domain's corners of the others' (local nodes) and the run's cracks, as
+    /// after a restore.
+    pub(crate) fn set_patches(
+        &mut self,
+        patch_elements: Vec<u32>,
+        remote_corners: Vec<u32>,
+        cracks: &[crate::crack::Crack],
+    ) {
+        self.crack_of.fill(crate::crack::NO_CRACK);
+        for c in cracks {
+            for &e in &c.elements {
+                self.crack_of[e as usize] = c.id;
+            }
+        }
         self.global_patch.fill(crate::simulation::NO_PATCH);
         for (i, &e) in patch_elements.iter().enumerate() {
             self.global_patch[e as usize] = i as u32;
@@ -132,7 +157,15 @@ impl Link {
     /// Sends the force slots of the shared nodes and sets each halo node's
     /// force from all its slots in global order: the hexahedra's `elem_out`,
     /// then the patches' `patch_force` (local slots as in `State::node_entries`).
-    pub fn halo_forces(&mut self, elem_out: &[KernelOut], patch_force: &[[f64; 3]], force: &mut [[f64; 3]]) {
+    /// With `only`, the halo nodes it marks alone (a substep's fine nodes,
+    /// whose slots alone were computed again).
+    pub fn halo_forces(
+        &mut self,
+        elem_out: &[KernelOut],
+        patch_force: &[[f64; 3]],
+        force: &mut [[f64; 3]],
+        only: Option<&[bool]>,
+    ) {
         let fe_slots = 8 * elem_out.len();
         let slot = |s: usize| if s < fe_slots { &elem_out[s / 8].force[s % 8] } else { &patch_force[s - fe_slots] };
         for (buf, slots) in self.send.iter_mut().zip(&self.plan.send_slots) {
@@ -147,6 +180,9 @@ impl Link {
         comm.exchange(&self.plan.peers, &self.send, &mut self.recv, &self.recv_lens);
         let (plan, recv) = (&self.plan, &self.recv);
         for (i, &n) in plan.halo_nodes.iter().enumerate() {
+            if only.is_some_and(|o| !o[n as usize]) {
+                continue;
+            }
             let mut s = [0.0; 3];
             for &src in &plan.halo_sources[plan.halo_offsets[i] as usize..plan.halo_offsets[i + 1] as usize] {
                 let f: &[f64] = if src & REMOTE != 0 {
@@ -169,7 +205,8 @@ impl Model {
     /// nodes, renumbered in global order. Masses are the whole mesh's (a node
     /// on the domain's edge keeps its other elements' shares); node and element
     /// sets keep their members in the domain; a face towards another domain
-    /// counts as free (only cracks read that, and they are not distributed).
+    /// counts as free (the crack pass reads the whole mesh's faces instead,
+    /// `Link::geometry`).
     pub fn restrict(&self, plan: &Plan) -> Model {
         let mut local_node = vec![u32::MAX; self.mesh.nodes.len()];
         for (i, &n) in plan.nodes.iter().enumerate() {
@@ -249,7 +286,7 @@ impl crate::Simulation {
     /// bench` under mpirun). Nothing without a domain link.
     pub fn exchange_halo(&mut self) {
         if let Some(link) = &mut self.link {
-            link.halo_forces(&self.elem_out, &self.patch_force, &mut self.state.force);
+            link.halo_forces(&self.elem_out, &self.patch_force, &mut self.state.force, None);
         }
     }
 }

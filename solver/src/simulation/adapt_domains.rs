@@ -17,7 +17,7 @@ use crate::spg::patch::{Basis, BasisKey};
 
 /// An element due for enrichment, as its domain tells the others.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
-struct Due {
+pub(super) struct Due {
     /// Global element index.
     element: u32,
     /// Its shape, for basis reuse.
@@ -41,20 +41,21 @@ impl Simulation {
         result
     }
 
+    /// What the others need to know of this domain's element `e` due for enrichment.
+    pub(super) fn due_of(&self, e: usize) -> Due {
+        let plan = &self.link.as_ref().expect("a domain").plan;
+        Due {
+            element: plan.elements[e],
+            key: self.basis_key(e),
+            conn: self.model.mesh.elements[e].map(|n| plan.nodes[n as usize]),
+            fe_mass: self.model.element_corner_masses(e),
+        }
+    }
+
     fn adapt_domains_inner(&mut self, due: &[usize]) -> Result<usize, SolverError> {
         let time = self.state.time;
         let np = self.model.particles_per_axis.pow(3);
-        let Some(link) = &self.link else { unreachable!("a domain's adaptivity") };
-        let plan = &link.plan;
-        let mine: Vec<Due> = due
-            .iter()
-            .map(|&e| Due {
-                element: plan.elements[e],
-                key: self.basis_key(e),
-                conn: self.model.mesh.elements[e].map(|n| plan.nodes[n as usize]),
-                fe_mass: self.model.element_corner_masses(e),
-            })
-            .collect();
+        let mine: Vec<Due> = due.iter().map(|&e| self.due_of(e)).collect();
         let particles = (self.state.u.len() - self.model.mesh.nodes.len() + due.len() * np) as u64;
         let needed = crate::memory::estimate(self.model.mesh.elements.len() as u64, particles);
         let what = || format!("{} more SPG patches in this domain ({particles} particles in all)", due.len());
@@ -63,7 +64,16 @@ impl Simulation {
             let reason = memory.err().unwrap_or_else(|| "another domain has too little memory".into());
             return Err(SolverError::Memory { reason, time });
         }
-        let mut all: Vec<Due> = self.trade(&mine)?.into_iter().flatten().collect();
+        self.install_traded(&mine)
+    }
+
+    /// Trades `mine` (this domain's elements due for enrichment) with the
+    /// other domains' and enriches them all, in global order, each domain its
+    /// share; returns how many (every domain calls it together).
+    pub(super) fn install_traded(&mut self, mine: &[Due]) -> Result<usize, SolverError> {
+        let time = self.state.time;
+        let np = self.model.particles_per_axis.pow(3);
+        let mut all: Vec<Due> = self.trade(&mine.to_vec())?.into_iter().flatten().collect();
         all.sort_unstable_by_key(|d| d.element);
         if all.is_empty() {
             return Ok(0);
@@ -156,7 +166,10 @@ impl Simulation {
     }
 
     /// Every domain's `mine`, in domain order (every domain calls it together).
-    fn trade<T: serde::Serialize + serde::de::DeserializeOwned>(&mut self, mine: &T) -> Result<Vec<T>, SolverError> {
+    pub(super) fn trade<T: serde::Serialize + serde::de::DeserializeOwned>(
+        &mut self,
+        mine: &T,
+    ) -> Result<Vec<T>, SolverError> {
         let bad = |e: String| SolverError::Distributed { reason: format!("trading the enrichment: {e}") };
         let bytes = postcard::to_allocvec(mine).map_err(|e| bad(e.to_string()))?;
         let link = self.link.as_mut().expect("a domain");

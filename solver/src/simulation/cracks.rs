@@ -10,7 +10,6 @@
 use super::{NO_PATCH, Simulation, SolverError};
 use crate::crack::damage::{Cone, NonLocal, damage_centre, nonlocal, order_near_ties_by_element};
 use crate::crack::{Crack, CrackFaceStencil, FrontSegment, NO_CRACK, point_segment_distance, stencil_displacement};
-use crate::element::{GAUSS_POINTS, shape_functions};
 use crate::math::{self, Vec3};
 use crate::spg::kernel::patch_defects;
 
@@ -18,17 +17,18 @@ use crate::spg::kernel::patch_defects;
 const INITIATION_SPACING: usize = 3;
 
 impl Simulation {
-    /// Whether an element within `steps` face-neighbour steps of `e` is cut.
+    /// Whether an element within `steps` face-neighbour steps of (global)
+    /// element `e` is cut.
     fn near_a_crack(&self, e: usize, steps: usize) -> bool {
         let mut ring = vec![e];
         let mut seen = vec![e];
         for _ in 0..=steps {
-            if ring.iter().any(|&x| self.state.crack_of[x] != NO_CRACK) {
+            if ring.iter().any(|&x| self.crack_at(x) != NO_CRACK) {
                 return true;
             }
             let mut next = Vec::new();
             for &x in &ring {
-                for &o in &self.model.face_neighbors[x] {
+                for &o in &self.faces_at(x) {
                     if o != u32::MAX && !seen.contains(&(o as usize)) {
                         seen.push(o as usize);
                         next.push(o as usize);
@@ -51,23 +51,15 @@ impl Simulation {
         }
         let threshold = self.params.crack.threshold;
         let mut cut = 0;
+        if let Some(link) = &mut self.link {
+            link.cone_cache.clear();
+        }
         // Initiation: candidates by decreasing non-local damage; a candidate within
         // `INITIATION_SPACING` face-neighbour steps of a cut element is left to that
         // crack's front (otherwise every surface element of a yielding zone would
         // start its own crack at once; the plate is two elements thick, so all its
         // elements are on the free surface).
-        let mut candidates = Vec::new();
-        for i in 0..self.state.patches.len() {
-            let e = self.state.patches[i].element as usize;
-            if self.state.crack_of[e] != NO_CRACK || !self.model.face_neighbors[e].contains(&u32::MAX) {
-                continue;
-            }
-            let xd = self.damage_centre(e);
-            let at = self.nonlocal(e, xd);
-            if at.damage >= threshold {
-                candidates.push((at.damage, e, xd, at));
-            }
-        }
+        let mut candidates = self.initiation_candidates(threshold)?;
         candidates.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
         order_near_ties_by_element(&mut candidates, |c| (c.0, c.1));
         for (_, e, xd, at) in candidates {
@@ -84,7 +76,13 @@ impl Simulation {
                 self.state.cracks.pop();
             }
         }
-        // Growth: every active front segment once per call.
+        // Growth: every active front segment once per call. Over domains, the
+        // cone points of all active fronts come in one trade.
+        if self.link.is_some() {
+            let fronts = self.state.cracks.iter().flat_map(|c| &c.front).filter(|s| s.active);
+            let elements: Vec<u32> = fronts.flat_map(|s| [s.element, s.next]).collect();
+            self.cone_points(&elements)?;
+        }
         for c in 0..self.state.cracks.len() {
             let mut k = 0;
             while k < self.state.cracks[c].front.len() {
@@ -94,7 +92,7 @@ impl Simulation {
                     continue;
                 }
                 let next = s.next as usize;
-                let owner = self.state.crack_of[next];
+                let owner = self.crack_at(next);
                 if owner != NO_CRACK {
                     self.state.cracks[c].front[k - 1].active = false;
                     if owner != c as u32 {
@@ -102,14 +100,14 @@ impl Simulation {
                     }
                     continue;
                 }
-                if self.cone_damage(&s) < threshold {
+                if self.cone_damage(&s)? < threshold {
                     continue;
                 }
-                if self.state.patch_of[next] == NO_PATCH {
-                    self.enrich(next)?;
+                if !self.enriched_at(next) {
+                    self.enrich_at(next)?;
                     cut += 1; // a structure change even if the speed rule holds the cut back
                 }
-                let xd = self.damage_centre(next);
+                let (xd, at) = self.centre_at(next)?;
                 let Some(d) = self.speed_allows(&s, xd) else { continue };
                 let xc = math::scale(math::add(s.a, s.b), 0.5);
                 let mut normal = math::cross(math::sub(xd, xc), math::sub(s.b, s.a));
@@ -117,10 +115,9 @@ impl Simulation {
                     // The damage centre is on the segment's line: keep the crack flat.
                     normal = math::cross(s.outward, math::sub(s.b, s.a));
                 }
-                let at = self.nonlocal(next, xd);
                 let max_kink = self.params.crack.max_kink_deg;
                 let normal = crate::crack::kink::limit_kink(normal, math::sub(s.b, s.a), &at.stress, &at.f, max_kink);
-                let from = self.model.face_neighbors[next].iter().position(|&o| o == s.element);
+                let from = self.faces_at(next).iter().position(|&o| o == s.element);
                 self.state.cracks[c].front[k - 1].active = false;
                 let segments = self.state.cracks[c].front.len();
                 if self.cut_element(c as u32, next, xd, normal, from)? {
@@ -229,10 +226,10 @@ impl Simulation {
         from: Option<usize>,
     ) -> Result<bool, SolverError> {
         self.state.structure_version += 1;
-        let corners = self.model.mesh.element_coords(e);
-        let neighbours = &self.model.face_neighbors[e];
+        let corners = self.corners_at(e);
+        let neighbours = self.faces_at(e);
         let Some(cut) =
-            crate::crack::cut::cut_element(e as u32, &corners, neighbours, centre, normal, from, self.state.time)
+            crate::crack::cut::cut_element(e as u32, &corners, &neighbours, centre, normal, from, self.state.time)
         else {
             return Ok(false);
         };
@@ -241,16 +238,34 @@ impl Simulation {
         crack.triangle_elements.extend(std::iter::repeat_n(e as u32, cut.triangles.len()));
         crack.elements.push(e as u32);
         crack.front.extend(cut.front);
-        self.state.crack_of[e] = id;
-        self.set_patch_cracks(e, cut.triangles)?;
+        self.mark_cut(e, id);
+        self.cut_patch(e, cut.triangles)?;
         Ok(true)
     }
 
     /// Replaces the crack triangles (reference coordinates) cutting enriched element
     /// `e` and rebuilds its shape functions and Eq. 22 masses over what each point
     /// can now see (the visibility hook the crack growth uses).
+    /// A whole model's: one domain of many cuts through its crack pass.
     pub fn set_patch_cracks(&mut self, e: usize, cracks: Vec<[Vec3; 3]>) -> Result<(), SolverError> {
+        if self.link.is_some() {
+            return Err(SolverError::Distributed {
+                reason: "setting a patch's cracks by hand is for a whole model, not one domain of many".into(),
+            });
+        }
         self.state.structure_version += 1;
+        self.recut(e, cracks)?;
+        self.in_pool(|s| s.compute_forces(0.0))
+    }
+
+    /// [`Self::set_patch_cracks`] of this domain's element `e`, without the
+    /// forces: returns the patch's masses at its corners before and after
+    /// (kg) and its new Shepard points.
+    pub(super) fn recut(
+        &mut self,
+        e: usize,
+        cracks: Vec<[Vec3; 3]>,
+    ) -> Result<([f64; 8], [f64; 8], usize), SolverError> {
         let i = self.state.patch_of[e];
         if i == NO_PATCH {
             return Err(SolverError::Approximation {
@@ -261,6 +276,7 @@ impl Simulation {
         let st = &mut self.state;
         let patch = &mut st.patches[i as usize];
         patch.revision = st.structure_version;
+        let before: [f64; 8] = std::array::from_fn(|k| patch.basis.mass[k]);
         for (k, &node) in patch.nodes.iter().enumerate() {
             st.mass[node as usize] -= patch.basis.mass[k];
         }
@@ -286,7 +302,8 @@ impl Simulation {
             st.inv_mass[node as usize] = if m > 0.0 { 1.0 / m } else { 0.0 };
         }
         st.enrichment.shepard_points += patch.basis.shepard_points;
-        self.in_pool(|s| s.compute_forces(0.0))
+        let after: [f64; 8] = std::array::from_fn(|k| patch.basis.mass[k]);
+        Ok((before, after, patch.basis.shepard_points))
     }
 
     /// Every crack triangle with its two faces in the deformed configuration: each
@@ -366,7 +383,7 @@ impl Simulation {
             .cracks
             .iter()
             .flat_map(|c| &c.front)
-            .filter(|s| s.active && self.cone_damage(s) >= t && due(s))
+            .filter(|s| s.active && self.cone_damage_here(s) >= t && due(s))
             .count()
     }
 
@@ -379,8 +396,8 @@ impl Simulation {
         (!limit.is_finite() || (self.state.time - s.born) * limit >= d).then_some(d)
     }
 
-    /// Damage centre of enriched element `e` (Eq. 31).
-    fn damage_centre(&self, e: usize) -> Vec3 {
+    /// Damage centre of this domain's enriched element `e` (Eq. 31).
+    pub(super) fn damage_centre(&self, e: usize) -> Vec3 {
         damage_centre(&self.state.patches[self.state.patch_of[e] as usize], self.params.crack.tau)
     }
 
@@ -395,43 +412,30 @@ impl Simulation {
         out
     }
 
-    /// Non-local damage, stress and deformation gradient at `x` in enriched
-    /// element `e` (Eq. 32), over `nonlocal_radius` x element size.
-    fn nonlocal(&self, e: usize, x: Vec3) -> NonLocal {
+    /// Non-local damage, stress and deformation gradient at `x` in this
+    /// domain's enriched element `e` (Eq. 32), over `nonlocal_radius` x element size.
+    pub(super) fn nonlocal(&self, e: usize, x: Vec3) -> NonLocal {
         let radius = self.params.crack.nonlocal_radius * math::cbrt(self.model.element_volume(e));
         nonlocal(&self.state.patches[self.state.patch_of[e] as usize], radius, x)
     }
 
     /// Mean damage in a front segment's search cone (Eq. 35) over the particles
-    /// (or, in an element not yet enriched, the Gauss points) of its two elements.
-    fn cone_damage(&self, s: &FrontSegment) -> f64 {
+    /// (or, in an element not yet enriched, the Gauss points) of its two
+    /// elements, wherever they are (every domain calls it together).
+    fn cone_damage(&mut self, s: &FrontSegment) -> Result<f64, SolverError> {
+        let points = self.cone_points(&[s.element, s.next])?;
+        Ok(self.cone_of(s).mean_damage(points))
+    }
+
+    /// [`Self::cone_damage`] of a whole model, from its own data.
+    fn cone_damage_here(&self, s: &FrontSegment) -> f64 {
+        let points = [s.element, s.next].into_iter().flat_map(|e| self.own_cone_points(e as usize));
+        self.cone_of(s).mean_damage(points)
+    }
+
+    /// The search cone of front segment `s`.
+    fn cone_of(&self, s: &FrontSegment) -> Cone {
         let p = &self.params.crack;
-        let cone = Cone::of_segment(
-            s,
-            p.cone_angle_deg,
-            p.cone_radius * math::cbrt(self.model.element_volume(s.next as usize)),
-        );
-        let mut points = Vec::new();
-        for e in [s.element as usize, s.next as usize] {
-            match self.state.patch_of[e] {
-                NO_PATCH => {
-                    let x = self.model.mesh.element_coords(e);
-                    let v = self.model.element_volume(e) / 8.0;
-                    points.extend(GAUSS_POINTS.iter().enumerate().map(|(q, xi)| {
-                        let sf = shape_functions(*xi);
-                        let at = (0..8).fold([0.0; 3], |p, a| math::add(p, math::scale(x[a], sf[a])));
-                        (at, self.gauss_plastic_strain(e, q), v)
-                    }));
-                }
-                i => {
-                    let patch = &self.state.patches[i as usize];
-                    points.extend(
-                        (0..patch.particle_count())
-                            .map(|p| (patch.particle_x0(p), patch.particle_plastic_strain(p), patch.cell_volume(p))),
-                    );
-                }
-            }
-        }
-        cone.mean_damage(points)
+        Cone::of_segment(s, p.cone_angle_deg, p.cone_radius * math::cbrt(self.volume_at(s.next as usize)))
     }
 }

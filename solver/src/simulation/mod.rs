@@ -9,6 +9,7 @@
 
 mod adapt;
 mod adapt_domains;
+mod crack_domains;
 mod cracks;
 mod error;
 mod params;
@@ -16,6 +17,7 @@ mod snapshot;
 mod state;
 mod step;
 
+pub(crate) use crack_domains::{ConePoint, Geometry};
 pub use error::SolverError;
 pub use params::RunParams;
 pub use snapshot::Snapshot;
@@ -31,9 +33,6 @@ use crate::spg::kernel::PatchOut;
 
 /// Default of `--max-steps`: 1e8 steps, about three days at the plate's 400 steps/s.
 pub const DEFAULT_MAX_STEPS: u64 = 100_000_000;
-
-/// Why a distributed run with cracks is refused.
-const NOT_DISTRIBUTED: &str = "cracks are not distributed across MPI ranks yet (SPG enrichment is): run this scenario on one rank, or set crack.enabled = false";
 
 /// Chunk of nodes for deterministic partial sums: fixed, not tied to thread count.
 pub(crate) const NODE_CHUNK: usize = 2048;
@@ -125,7 +124,6 @@ impl Simulation {
     /// model `partition` gives domain `comm.rank()`, stepped with its halo's
     /// forces traded through `comm` every step (`crate::domain`). Its state
     /// gathered with [`Self::gather`] is a one-domain run's, bit for bit.
-    /// Cracks are not distributed yet: refused.
     pub fn distributed(
         whole: &Model,
         params: RunParams,
@@ -133,9 +131,6 @@ impl Simulation {
         partition: &crate::partition::Partition,
         comm: Box<dyn crate::domain::Comm>,
     ) -> Result<Self, SolverError> {
-        if params.enrichment.enabled && params.crack.enabled {
-            return Err(SolverError::Distributed { reason: NOT_DISTRIBUTED.into() });
-        }
         if partition.part.len() != whole.mesh.elements.len() || partition.parts != comm.size() {
             return Err(SolverError::Distributed {
                 reason: format!(
@@ -149,12 +144,7 @@ impl Simulation {
         }
         let plan = crate::domain::Plan::new(&whole.mesh, partition, comm.rank());
         let model = whole.restrict(&plan);
-        Self::from_model_linked(
-            model,
-            params,
-            threads,
-            Some(crate::domain::Link::new(plan, comm, whole.mesh.elements.len(), whole.mesh.nodes.len())),
-        )
+        Self::from_model_linked(model, params, threads, Some(crate::domain::Link::new(plan, comm, whole)))
     }
 
     fn from_model_linked(

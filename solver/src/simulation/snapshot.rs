@@ -102,7 +102,7 @@ impl Simulation {
                         patch_elements.len()
                     )));
                 }
-                link.set_patches(patch_elements, remote_corners);
+                link.set_patches(patch_elements, remote_corners, &state.cracks);
             }
             (None, None) => {}
             (Some(_), None) => return Err(misfit("it is a whole model's, not a domain's".into())),

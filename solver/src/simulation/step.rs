@@ -460,7 +460,8 @@ impl Simulation {
             *f = s;
         });
         if let Some(link) = &mut self.link {
-            link.halo_forces(&self.elem_out, &self.patch_force, &mut self.state.force);
+            let only = fine_only.then_some(&self.fine_now[..]);
+            link.halo_forces(&self.elem_out, &self.patch_force, &mut self.state.force, only);
         }
     }
 
