@@ -160,12 +160,20 @@ impl solver::domain::Comm for MpiComm {
 }
 
 /// The domains of `whole` for `world`'s ranks (by cost-weighted recursive
-/// coordinate bisection) and this rank's simulation of its own.
-pub fn domain(whole: &solver::Model, params: solver::RunParams, threads: Option<usize>) -> anyhow::Result<Simulation> {
+/// coordinate bisection) and this rank's simulation of its own, re-balanced
+/// past `rebalance` (`--rebalance`).
+pub fn domain(
+    whole: &solver::Model,
+    params: solver::RunParams,
+    threads: Option<usize>,
+    rebalance: f64,
+) -> anyhow::Result<Simulation> {
     let w = world().ok_or_else(|| anyhow::anyhow!("MPI is not started"))?;
     let weights = vec![1.0; whole.mesh.elements.len()];
     let partition = solver::partition::rcb(&solver::partition::centroids(&whole.mesh), &weights, w.size)?;
-    Ok(Simulation::distributed(whole, params, threads, &partition, Box::new(MpiComm::new()?))?)
+    let mut sim = Simulation::distributed(whole, params, threads, &partition, Box::new(MpiComm::new()?))?;
+    sim.set_rebalance(rebalance);
+    Ok(sim)
 }
 
 /// Rank 0 of a distributed run: its own domain, and the whole model the
@@ -363,7 +371,8 @@ pub fn bench(elements: u64, steps: u64, repeat: u32, threads: usize, json: bool)
     idle_barrier();
     let whole = solver::Model::new(&loaded)?;
     let ne = whole.mesh.elements.len();
-    let mut local = domain(&whole, solver::RunParams::new(&loaded.scenario), Some(threads))?;
+    // No patches, so nothing to re-balance.
+    let mut local = domain(&whole, solver::RunParams::new(&loaded.scenario), Some(threads), 0.0)?;
     drop(whole);
     set_plastic_flow(&mut local, rate);
     let many = time_steps(&mut local, steps, repeat, true)?;

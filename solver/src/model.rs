@@ -20,7 +20,7 @@ pub(crate) struct Prescribed {
 }
 
 /// The run's fixed data.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct Model {
     /// The mesh in the reference configuration.
     pub mesh: Mesh,

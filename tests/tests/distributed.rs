@@ -45,6 +45,12 @@ fn one_domain_run(loaded: &LoadedScenario, every: u64) -> (Trace, Simulation) {
 /// Runs `partition`'s domains on threads, gathering into domain 0's whole
 /// model where [`one_domain`] records.
 fn domains(loaded: &LoadedScenario, partition: &Partition, every: u64) -> Trace {
+    domains_rebalanced(loaded, partition, every, 0.0).0
+}
+
+/// [`domains`] re-partitioned whenever a domain's cost passes `above` times
+/// the mean; with the re-partitions made.
+fn domains_rebalanced(loaded: &LoadedScenario, partition: &Partition, every: u64, above: f64) -> (Trace, usize) {
     let whole = Model::new(loaded).expect("model");
     let params = RunParams::new(&loaded.scenario);
     let comms = ThreadComm::group(partition.parts);
@@ -57,6 +63,7 @@ fn domains(loaded: &LoadedScenario, partition: &Partition, every: u64) -> Trace 
                     let rank = solver::domain::Comm::rank(&comm);
                     let mut local = Simulation::distributed(whole, params.clone(), Some(1), partition, Box::new(comm))
                         .expect("domain");
+                    local.set_rebalance(above);
                     let mut mirror = (rank == 0).then(|| {
                         Simulation::from_model(Model::new(loaded).expect("model"), params, Some(1)).expect("whole")
                     });
@@ -80,13 +87,14 @@ fn domains(loaded: &LoadedScenario, partition: &Partition, every: u64) -> Trace 
                             sample(&mut local, &mut mirror, &mut trace);
                         }
                     }
-                    trace
+                    (trace, local.rebalances())
                 })
             })
             .collect();
-        let mut traces: Vec<Trace> = handles.into_iter().map(|h| h.join().expect("domain thread")).collect();
-        assert!(traces[1..].iter().all(Vec::is_empty), "only domain 0 gathers");
-        traces.swap_remove(0)
+        let mut runs: Vec<(Trace, usize)> = handles.into_iter().map(|h| h.join().expect("domain thread")).collect();
+        assert!(runs[1..].iter().all(|r| r.0.is_empty()), "only domain 0 gathers");
+        assert!(runs.iter().all(|r| r.1 == runs[0].1), "every domain re-partitioned as often");
+        runs.swap_remove(0)
     })
 }
 
@@ -166,6 +174,13 @@ fn enrichment_over_domains_gives_the_one_domain_bits() {
     }
     let striped = Partition { part: (0..ne).map(|e| (e % 3) as u32).collect(), parts: 3 };
     assert_same(&reference, &domains(&loaded, &striped, 10), "enriched, 3 striped domains");
+    // Re-partitioned as the patches come (the most loaded domain over 1.1
+    // times the mean): the elements, nodes, patches and particles move
+    // between domains, and the bits stay.
+    let p = rcb(&centroids(&whole.mesh), &weights, 2).expect("partition");
+    let (trace, rebalances) = domains_rebalanced(&loaded, &p, 10, 1.1);
+    assert!(rebalances >= 2, "{rebalances} re-partitions");
+    assert_same(&reference, &trace, "enriched, 2 domains re-balanced");
 }
 
 #[test]
@@ -195,6 +210,11 @@ fn cracks_over_domains_grow_as_in_one() {
     let domains_cut: std::collections::BTreeSet<u32> = cut.iter().map(|&e| striped.part[e as usize]).collect();
     assert_eq!(domains_cut.len(), 3, "the cracks cut elements of every domain");
     assert_same(&reference, &domains(&loaded, &striped, 20), "cracks, 3 striped domains");
+    // Re-partitioned on the way, the cracks included.
+    let p = rcb(&centroids(&whole.mesh), &weights, 3).expect("partition");
+    let (trace, rebalances) = domains_rebalanced(&loaded, &p, 20, 1.1);
+    assert!(rebalances >= 1, "{rebalances} re-partitions");
+    assert_same(&reference, &trace, "cracks, 3 domains re-balanced");
 }
 
 #[test]

@@ -47,7 +47,7 @@ fn summary(dir: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let mut v: serde_json::Value = serde_json::from_str(&text).expect("json");
     let run = v["run"].as_object_mut().expect("run");
-    for key in ["wall_time_s", "steps_per_second", "threads", "mpi_ranks"] {
+    for key in ["wall_time_s", "steps_per_second", "threads", "mpi_ranks", "mpi_rebalances"] {
         assert!(run.remove(key).is_some(), "summary.json has run.{key}");
     }
     v
@@ -59,7 +59,9 @@ fn read(path: PathBuf) -> Vec<u8> {
 
 /// The scenario `name` as specified (enriched, subcycled, cracked), on 1, 2
 /// and 3 ranks against one process: the same history, summary and VTK frames.
-fn same_files_on_any_rank_count(name: &str, end_time: &str, vtk_every: &str) {
+/// On the rank counts `rebalanced_on` the ranks re-partition the mesh on the
+/// way (by the default `--rebalance`), which changes nothing either.
+fn same_files_on_any_rank_count(name: &str, end_time: &str, vtk_every: &str, rebalanced_on: &[usize]) {
     let dir = temp_dir(&format!("mpi-{name}"));
     let common = ["--end-time", end_time, "--vtk-every", vtk_every, "--quiet"];
     let reference = dir.join("one-process");
@@ -91,6 +93,9 @@ fn same_files_on_any_rank_count(name: &str, end_time: &str, vtk_every: &str) {
         assert_eq!(summary(&out), summary(&reference), "{name}: summary.json differs on {ranks} ranks");
         let s: serde_json::Value = serde_json::from_slice(&read(out.join("summary.json"))).expect("json");
         assert_eq!(s["run"]["mpi_ranks"], ranks, "{name}: mpi_ranks");
+        let rebalances = s["run"]["mpi_rebalances"].as_u64().expect("mpi_rebalances");
+        let expected = rebalanced_on.contains(&ranks);
+        assert_eq!(rebalances > 0, expected, "{name}: {rebalances} re-partitions on {ranks} ranks");
         for f in &vtk {
             let piecewise = ranks > 1 && f.starts_with("frame_");
             if !piecewise {
@@ -158,12 +163,13 @@ fn cells(bytes: &[u8]) -> std::collections::HashMap<Vec<String>, Vec<String>> {
 
 #[test]
 fn jointed_bars_give_the_same_files_on_one_two_and_three_ranks() {
-    same_files_on_any_rank_count("jointed_bars", "0.01", "100");
+    same_files_on_any_rank_count("jointed_bars", "0.01", "100", &[2, 3]);
 }
 
 #[test]
 fn notched_plate_gives_the_same_files_on_one_two_and_three_ranks() {
-    same_files_on_any_rank_count("notched_plate", "0.07", "20");
+    // Symmetric about the cut between 2 ranks, so balanced as it is; not on 3.
+    same_files_on_any_rank_count("notched_plate", "0.07", "20", &[3]);
 }
 
 #[test]
@@ -244,6 +250,13 @@ fn a_run_over_ranks_checkpoints_and_resumes_bit_for_bit() {
     let (a, b) = (summary(&resumed), summary(&full));
     assert_eq!(a["run"]["state_digest"], b["run"]["state_digest"], "resumed digest");
     assert_eq!(a["final"], b["final"], "resumed final state");
+    // The checkpoint was taken on a re-partitioned mesh (the bars re-balance
+    // from about 2 ms), and the resumed ranks took that split back.
+    let raw =
+        |d: &PathBuf| -> serde_json::Value { serde_json::from_slice(&read(d.join("summary.json"))).expect("json") };
+    let (ra, rb) = (raw(&resumed)["run"]["mpi_rebalances"].clone(), raw(&full)["run"]["mpi_rebalances"].clone());
+    assert_eq!(ra, rb, "re-partitions of the resumed and the full run");
+    assert!(rb.as_u64().is_some_and(|n| n > 0), "the full run re-partitioned: {rb}");
     // Its history is the uninterrupted run's from the checkpoint on, row for row.
     let rows = |d: &PathBuf| -> Vec<String> {
         let text = String::from_utf8(read(d.join("history.csv"))).expect("utf-8");

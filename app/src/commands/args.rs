@@ -31,11 +31,34 @@ pub struct RunControlArgs {
     /// No progress line.
     #[arg(long)]
     pub quiet: bool,
+    /// Over MPI ranks: split the mesh again by cost once the most loaded rank
+    /// costs more than RATIO times the mean (SPG patches and their substeps
+    /// cost more than hexahedra). 0: never. Results are the same either way.
+    #[arg(long, default_value_t = DEFAULT_REBALANCE, value_name = "RATIO", value_parser = rebalance_ratio)]
+    pub rebalance: f64,
 }
+
+/// Default of `--rebalance`: a rank 20 % over the mean.
+pub const DEFAULT_REBALANCE: f64 = 1.2;
 
 impl Default for RunControlArgs {
     fn default() -> Self {
-        RunControlArgs { end_time: None, out: None, vtk_every: 10, threads: ThreadsArg::default(), quiet: false }
+        RunControlArgs {
+            end_time: None,
+            out: None,
+            vtk_every: 10,
+            threads: ThreadsArg::default(),
+            quiet: false,
+            rebalance: DEFAULT_REBALANCE,
+        }
+    }
+}
+
+/// `--rebalance`'s value: 0 (never) or a finite ratio >= 1.
+pub fn rebalance_ratio(v: &str) -> Result<f64, String> {
+    match v.trim().parse::<f64>() {
+        Ok(r) if r == 0.0 || (r >= 1.0 && r.is_finite()) => Ok(r),
+        _ => Err(format!("{v:?}: give 0 (never) or a ratio of at least 1, such as 1.2")),
     }
 }
 

@@ -75,7 +75,7 @@ fn restore_checked(
     changed: bool,
     file: &std::path::Path,
 ) -> anyhow::Result<()> {
-    let digest = sim.model.mesh_digest();
+    let digest = sim.mesh_digest();
     if digest != ck.mesh_digest {
         bail!(
             "{}: the mesh of {} is not the one the checkpoint was taken on (digest {digest:016x}, the checkpoint's {:016x}): was the mesh file changed?",
@@ -141,7 +141,7 @@ fn resume_domain(
     let whole = Model::new(&loaded)?;
     let threads = args.control.threads.count();
     let params = RunParams::new(&loaded.scenario);
-    let mut local = crate::distributed::domain(&whole, params.clone(), threads)?;
+    let mut local = crate::distributed::domain(&whole, params.clone(), threads, args.control.rebalance)?;
     restore_checked(&mut local, ck, changed, &piece)?;
     let (t, step) = (local.state.time, local.state.step);
     if t != manifest.time || step != manifest.step {

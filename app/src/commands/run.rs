@@ -152,7 +152,7 @@ fn run_distributed(
     let max_memory = args.max_memory.unwrap_or_else(solver::memory::default_limit);
     let whole = solver::Model::new_within(loaded, max_memory)?;
     let params = solver::RunParams::new(&loaded.scenario);
-    let local = crate::distributed::domain(&whole, params.clone(), threads)
+    let local = crate::distributed::domain(&whole, params.clone(), threads, args.control.rebalance)
         .map_err(|e| anyhow::anyhow!("{}: {e:#}", loaded.origin))?;
     // Every rank decides alike: the stable step is global.
     local.check_steps(args.max_steps).map_err(|e| anyhow::anyhow!("{}: {e}", loaded.origin))?;
@@ -344,7 +344,13 @@ pub(crate) fn drive(stepper: &mut dyn Stepper, loaded: &LoadedScenario, leg: &Le
         loaded,
         sim,
         frames,
-        crate::outputs::summary::Speed { steps: sim.state.step - first_step, wall_secs, threads, ranks: leg.ranks },
+        crate::outputs::summary::Speed {
+            steps: sim.state.step - first_step,
+            wall_secs,
+            threads,
+            ranks: leg.ranks,
+            rebalances: stepper.piece().map_or(0, |p| p.rebalances()),
+        },
         &status,
     )?;
     if let Some(r) = recorder {
@@ -441,7 +447,7 @@ impl Checkpoints {
             scenario_text: loaded.text.clone(),
             origin: loaded.origin.clone(),
             base_dir: loaded.base_dir.clone(),
-            mesh_digest: sim.model.mesh_digest(),
+            mesh_digest: sim.mesh_digest(),
             snapshot: sim.snapshot(),
         };
         let bytes = solver::io::checkpoint::write(&path, &checkpoint)?;

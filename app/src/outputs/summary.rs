@@ -15,6 +15,8 @@ pub(crate) struct Speed {
     pub threads: Option<usize>,
     /// MPI ranks it ran over.
     pub ranks: usize,
+    /// Times the ranks re-partitioned the mesh (`--rebalance`).
+    pub rebalances: usize,
 }
 
 /// Writes `summary.json` of `sim` at `path`.
@@ -26,7 +28,7 @@ pub(crate) fn write(
     speed: Speed,
     status: &str,
 ) -> anyhow::Result<()> {
-    let Speed { steps, wall_secs, threads, ranks } = speed;
+    let Speed { steps, wall_secs, threads, ranks, rebalances } = speed;
     let e = sim.state.energy;
     let reactions: serde_json::Map<String, serde_json::Value> =
         sim.model.reaction_sets.iter().map(|s| (s.clone(), json!(sim.reaction(s).unwrap_or([f64::NAN; 3])))).collect();
@@ -58,6 +60,7 @@ pub(crate) fn write(
             "steps_per_second": steps as f64 / wall_secs.max(1e-9),
             "threads": threads.unwrap_or_else(rayon_threads),
             "mpi_ranks": ranks,
+            "mpi_rebalances": rebalances,
             "state_digest": format!("{:016x}", sim.state_digest()),
             "program": crate::VERSION,
         },

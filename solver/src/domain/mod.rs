@@ -28,6 +28,9 @@
 //! - Cracks: every domain runs the same crack pass over the same crack data
 //!   and mesh geometry, the particles' damage traded where it reads them
 //!   (`simulation/crack_domains.rs`).
+//! - Re-balance: when enrichment has made one domain too costly, the domains
+//!   split the mesh again by cost and trade their states
+//!   (`simulation/rebalance.rs`).
 //!
 //! The communication is behind [`Comm`]: the app implements it with MPI,
 //! [`threads::ThreadComm`] with threads in one process (for tests). Not yet
@@ -40,6 +43,7 @@ mod gather;
 mod plan;
 pub mod threads;
 
+pub(crate) use gather::merge;
 pub use plan::Plan;
 pub(crate) use plan::REMOTE;
 
@@ -91,8 +95,14 @@ pub(crate) struct Link {
     pub remote_corners: Vec<u32>,
     /// Nodes of the whole mesh (particles not counted).
     pub global_nodes: usize,
-    /// The whole mesh's geometry, which the crack pass reads on every domain.
-    pub(crate) geometry: crate::simulation::Geometry,
+    /// The whole model: its mesh's geometry is what the crack pass reads on
+    /// every domain, and a re-balance cuts the new domains from it.
+    pub(crate) whole: std::sync::Arc<Model>,
+    /// Re-partition when the most loaded domain costs more than this times
+    /// the mean (-; below 1: never). See `simulation/rebalance.rs`.
+    pub rebalance_above: f64,
+    /// Re-partitions so far.
+    pub rebalances: usize,
     /// Every global element's crack, or `NO_CRACK`: the same on every domain.
     pub crack_of: Vec<u32>,
     /// Cone points fetched in this crack pass, by global element.
@@ -103,23 +113,32 @@ impl Link {
     /// The tie of `plan`'s domain of the mesh of `whole`.
     pub fn new(plan: Plan, comm: Box<dyn Comm>, whole: &Model) -> Self {
         let elements = whole.mesh.elements.len();
-        let send = plan.send_slots.iter().map(|s| vec![0.0; 3 * s.len()]).collect();
-        let recv = vec![0.0; 3 * plan.received()];
-        let recv_lens = plan.recv_counts.iter().map(|&c| 3 * c).collect();
-        Link {
-            plan,
+        let mut link = Link {
+            plan: plan.clone(),
             comm: std::sync::Mutex::new(comm),
-            send,
-            recv,
-            recv_lens,
+            send: Vec::new(),
+            recv: Vec::new(),
+            recv_lens: Vec::new(),
             patch_elements: Vec::new(),
             global_patch: vec![crate::simulation::NO_PATCH; elements],
             remote_corners: Vec::new(),
             global_nodes: whole.mesh.nodes.len(),
-            geometry: crate::simulation::Geometry::of(whole),
+            whole: std::sync::Arc::new(whole.clone()),
+            rebalance_above: 0.0,
+            rebalances: 0,
             crack_of: vec![crate::crack::NO_CRACK; elements],
             cone_cache: Default::default(),
-        }
+        };
+        link.set_plan(plan);
+        link
+    }
+
+    /// Makes `plan` this domain's, with buffers for its exchange.
+    pub(crate) fn set_plan(&mut self, plan: Plan) {
+        self.send = plan.send_slots.iter().map(|s| vec![0.0; 3 * s.len()]).collect();
+        self.recv = vec![0.0; 3 * plan.received()];
+        self.recv_lens = plan.recv_counts.iter().map(|&c| 3 * c).collect();
+        self.plan = plan;
     }
 
     /// Records the run's patches (global elements in patch order), this
@@ -206,7 +225,7 @@ impl Model {
     /// on the domain's edge keeps its other elements' shares); node and element
     /// sets keep their members in the domain; a face towards another domain
     /// counts as free (the crack pass reads the whole mesh's faces instead,
-    /// `Link::geometry`).
+    /// `Link::whole`).
     pub fn restrict(&self, plan: &Plan) -> Model {
         let mut local_node = vec![u32::MAX; self.mesh.nodes.len()];
         for (i, &n) in plan.nodes.iter().enumerate() {
@@ -277,6 +296,28 @@ impl crate::Simulation {
     /// This simulation's domain when it is one of a distributed run.
     pub fn domain_plan(&self) -> Option<&Plan> {
         self.link.as_ref().map(|l| &l.plan)
+    }
+
+    /// Re-partitions the run (after a structure change, when due) once the
+    /// most loaded domain costs more than `above` times the mean (-, at
+    /// least 1; below 1: never, the default). Every domain must be given the
+    /// same. Nothing the run computes changes, only where. A whole model
+    /// ignores it.
+    pub fn set_rebalance(&mut self, above: f64) {
+        if let Some(link) = &mut self.link {
+            link.rebalance_above = above;
+        }
+    }
+
+    /// [`Model::mesh_digest`] of the run's whole mesh (a domain's too, whatever
+    /// part of it the domain has now): what a checkpoint records.
+    pub fn mesh_digest(&self) -> u64 {
+        self.link.as_ref().map_or(&self.model, |l| &*l.whole).mesh_digest()
+    }
+
+    /// Re-partitions so far (0 for a whole model).
+    pub fn rebalances(&self) -> usize {
+        self.link.as_ref().map_or(0, |l| l.rebalances)
     }
 }
 

@@ -166,7 +166,7 @@ impl Simulation {
     }
 
     /// Every domain's `mine`, in domain order (every domain calls it together).
-    pub(super) fn trade<T: serde::Serialize + serde::de::DeserializeOwned>(
+    pub(crate) fn trade<T: serde::Serialize + serde::de::DeserializeOwned>(
         &mut self,
         mine: &T,
     ) -> Result<Vec<T>, SolverError> {

@@ -5,7 +5,7 @@
 //!
 //! - The cracks (`State::cracks`, global element indices throughout) and the
 //!   crack cutting each element (`Link::crack_of`) are the same on every
-//!   domain; so is the mesh geometry the pass reads (`Link::geometry`).
+//!   domain; so is the mesh geometry the pass reads (`Link::whole`).
 //! - What only an element's domain has, its particles' damage and stress, that
 //!   domain computes and all-gathers when the pass needs it: its patches'
 //!   initiation candidates; the cone points of the fronts' elements (for all
@@ -27,7 +27,6 @@ use crate::crack::NO_CRACK;
 use crate::crack::damage::NonLocal;
 use crate::element::{GAUSS_POINTS, shape_functions};
 use crate::math::{self, Vec3};
-use crate::model::Model;
 
 /// A point of an element for a search cone: reference position (m), damage
 /// (-) and volume (m^3).
@@ -36,31 +35,6 @@ pub(crate) type ConePoint = (Vec3, f64, f64);
 /// An initiation candidate: non-local damage (-), global element, damage
 /// centre (m) and the non-local averages there.
 pub(crate) type Candidate = (f64, usize, Vec3, NonLocal);
-
-/// The whole mesh's geometry, which the crack pass reads on every domain.
-#[derive(Clone, Debug)]
-pub(crate) struct Geometry {
-    /// Reference node positions (m).
-    nodes: Vec<Vec3>,
-    /// Element corners.
-    elements: Vec<[u32; 8]>,
-    /// Face neighbours (`u32::MAX` on the body's surface).
-    faces: Vec<[u32; 6]>,
-    /// Reference volumes (m^3).
-    volumes: Vec<f64>,
-}
-
-impl Geometry {
-    /// The geometry of `model`'s mesh.
-    pub fn of(model: &Model) -> Self {
-        Geometry {
-            nodes: model.mesh.nodes.clone(),
-            elements: model.mesh.elements.clone(),
-            faces: model.face_neighbors.clone(),
-            volumes: (0..model.mesh.elements.len()).map(|e| model.element_volume(e)).collect(),
-        }
-    }
-}
 
 /// What a cut changes on the other domains: the patch's Eq. 22 masses at its
 /// corners before and after (kg), and its Shepard points after.
@@ -100,26 +74,20 @@ impl Simulation {
 
     /// Face neighbours of global element `e` (global; `u32::MAX` on the surface).
     pub(super) fn faces_at(&self, e: usize) -> [u32; 6] {
-        match self.link.as_ref().map(|l| &l.geometry) {
-            Some(g) => g.faces[e],
-            None => self.model.face_neighbors[e],
-        }
+        let model = self.link.as_ref().map_or(&self.model, |l| &l.whole);
+        model.face_neighbors[e]
     }
 
     /// Reference corner positions of global element `e` (m).
     pub(super) fn corners_at(&self, e: usize) -> [Vec3; 8] {
-        match self.link.as_ref().map(|l| &l.geometry) {
-            Some(g) => g.elements[e].map(|n| g.nodes[n as usize]),
-            None => self.model.mesh.element_coords(e),
-        }
+        let model = self.link.as_ref().map_or(&self.model, |l| &l.whole);
+        model.mesh.element_coords(e)
     }
 
     /// Reference volume of global element `e` (m^3).
     pub(super) fn volume_at(&self, e: usize) -> f64 {
-        match self.link.as_ref().map(|l| &l.geometry) {
-            Some(g) => g.volumes[e],
-            None => self.model.element_volume(e),
-        }
+        let model = self.link.as_ref().map_or(&self.model, |l| &l.whole);
+        model.element_volume(e)
     }
 
     /// Whether global element `e` is enriched.
@@ -259,9 +227,8 @@ impl Simulation {
         let (before, after, shepard) = theirs.map_err(|reason| SolverError::Approximation { reason, time })?;
         if here.is_none() {
             let link = self.link.as_ref().expect("a domain");
-            let geometry = &link.geometry;
             let st = &mut self.state;
-            for (a, &n) in geometry.elements[e].iter().enumerate() {
+            for (a, &n) in link.whole.mesh.elements[e].iter().enumerate() {
                 if let Ok(n) = link.plan.nodes.binary_search(&n) {
                     st.mass[n] -= before[a];
                     st.mass[n] += after[a];

@@ -13,11 +13,12 @@ mod crack_domains;
 mod cracks;
 mod error;
 mod params;
+mod rebalance;
 mod snapshot;
 mod state;
 mod step;
 
-pub(crate) use crack_domains::{ConePoint, Geometry};
+pub(crate) use crack_domains::ConePoint;
 pub use error::SolverError;
 pub use params::RunParams;
 pub use snapshot::Snapshot;

@@ -25,10 +25,21 @@ pub struct Snapshot {
     shared: Vec<Option<u32>>,
     /// Memory limit of the run (B).
     max_memory: u64,
-    /// One domain of a distributed run: the global element of every patch of
-    /// the run in patch order, and the local nodes that are corners of the
-    /// other domains' patches (`crate::domain::Link`). `None` for a whole model.
-    domain: Option<(Vec<u32>, Vec<u32>)>,
+    /// One domain of a distributed run: what its link knows. `None` for a whole model.
+    domain: Option<DomainRecord>,
+}
+
+/// What a domain's snapshot adds to its state (`crate::domain::Link`).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct DomainRecord {
+    /// The global element of every patch of the run, in patch order.
+    patch_elements: Vec<u32>,
+    /// The local nodes that are corners of the other domains' patches.
+    remote_corners: Vec<u32>,
+    /// The domain's elements (global): re-balances move them.
+    elements: Vec<u32>,
+    /// Re-partitions so far.
+    rebalances: usize,
 }
 
 impl Snapshot {
@@ -55,16 +66,30 @@ impl Simulation {
                 Some(i as u32)
             })
             .collect();
-        let domain = self.link.as_ref().map(|l| (l.patch_elements.clone(), l.remote_corners.clone()));
+        let domain = self.link.as_ref().map(|l| DomainRecord {
+            patch_elements: l.patch_elements.clone(),
+            remote_corners: l.remote_corners.clone(),
+            elements: l.plan.elements.clone(),
+            rebalances: l.rebalances,
+        });
         Snapshot { params: self.params.clone(), state, bases, shared, max_memory: self.max_memory, domain }
     }
 
     /// Continues from `snap`, taken from a simulation of the same model (same
     /// mesh, material and boundary conditions; the caller checks the mesh). Its
     /// parameters replace the current ones. Refuses a snapshot whose sizes do not
-    /// fit the model.
+    /// fit the model. One domain of a distributed run takes the part it had
+    /// when the snapshot was taken (a re-balance may have moved it): every
+    /// domain restores its own snapshot together.
     pub fn restore(&mut self, snap: Snapshot) -> Result<(), SolverError> {
         let Snapshot { params, mut state, bases, shared, max_memory, domain } = snap;
+        if self.link.is_some() {
+            let parts = self.trade(&domain.as_ref().map(|d| d.elements.clone()))?;
+            let parts: Option<Vec<Vec<u32>>> = parts.into_iter().collect();
+            if let Some(plan) = parts.and_then(|p| self.plan_of_parts(&p)) {
+                self.adopt_plan(plan);
+            }
+        }
         let (ne, nn) = (self.model.mesh.elements.len(), self.model.mesh.nodes.len());
         let np: usize = state.patches.iter().map(|p| p.particle_count()).sum();
         let misfit = |what: String| SolverError::Snapshot { reason: what };
@@ -90,7 +115,7 @@ impl Simulation {
             }
         }
         match (&mut self.link, domain) {
-            (Some(link), Some((patch_elements, remote_corners))) => {
+            (Some(link), Some(DomainRecord { patch_elements, remote_corners, rebalances, .. })) => {
                 let local = state.patches.len();
                 let (ne_all, nn) = (link.global_patch.len(), self.model.mesh.nodes.len());
                 if patch_elements.len() < local
@@ -103,6 +128,7 @@ impl Simulation {
                     )));
                 }
                 link.set_patches(patch_elements, remote_corners, &state.cracks);
+                link.rebalances = rebalances;
             }
             (None, None) => {}
             (Some(_), None) => return Err(misfit("it is a whole model's, not a domain's".into())),

@@ -99,6 +99,7 @@ impl Simulation {
         let changed = self.adapt()? + self.grow_cracks()?;
         if changed > 0 {
             self.compute_forces(0.0)?;
+            self.rebalance_if_due()?;
         }
         Ok(())
     }

@@ -44,6 +44,7 @@ pub fn convergence(args: &ConvergenceArgs) -> anyhow::Result<()> {
             vtk_every: 0,
             threads: args.threads,
             quiet: args.quiet,
+            ..RunControlArgs::default()
         };
         let run = RunArgs { control, ..RunArgs::new("jointed_bars") }.with_overrides([format!("mesh.k={k}")]);
         let report = crate::commands::run::run(&run).with_context(|| format!("jointed bars, k = {k}"))?;
