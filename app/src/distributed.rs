@@ -135,13 +135,7 @@ impl solver::domain::Comm for MpiComm {
         }
         let mut lens = vec![0 as Count; self.world.size];
         root.gather_into_root(&len, &mut lens[..]);
-        let displs: Vec<Count> = lens.iter().scan(0, |at, &l| Some(std::mem::replace(at, *at + l))).collect();
-        let mut all = vec![0u8; lens.iter().map(|&l| l as usize).sum()];
-        {
-            let mut partition = PartitionMut::new(&mut all[..], &lens[..], &displs[..]);
-            root.gather_varcount_into_root(&bytes[..], &mut partition);
-        }
-        displs.iter().zip(&lens).map(|(&d, &l)| all[d as usize..(d + l) as usize].to_vec()).collect()
+        receive_pieces(&lens, |partition| root.gather_varcount_into_root(&bytes[..], partition))
     }
 
     fn all_gather(&mut self, bytes: Vec<u8>) -> Vec<Vec<u8>> {
@@ -149,14 +143,20 @@ impl solver::domain::Comm for MpiComm {
         let len = bytes.len() as Count;
         let mut lens = vec![0 as Count; self.world.size];
         w.all_gather_into(&len, &mut lens[..]);
-        let displs: Vec<Count> = lens.iter().scan(0, |at, &l| Some(std::mem::replace(at, *at + l))).collect();
-        let mut all = vec![0u8; lens.iter().map(|&l| l as usize).sum()];
-        {
-            let mut partition = PartitionMut::new(&mut all[..], &lens[..], &displs[..]);
-            w.all_gather_varcount_into(&bytes[..], &mut partition);
-        }
-        displs.iter().zip(&lens).map(|(&d, &l)| all[d as usize..(d + l) as usize].to_vec()).collect()
+        receive_pieces(&lens, |partition| w.all_gather_varcount_into(&bytes[..], partition))
     }
+}
+
+/// Pieces of `lens` bytes each, one per rank, that `receive` puts end to end
+/// into the buffer it is given, cut apart.
+fn receive_pieces(
+    lens: &[Count],
+    receive: impl FnOnce(&mut PartitionMut<'_, [u8], &[Count], &[Count]>),
+) -> Vec<Vec<u8>> {
+    let displs: Vec<Count> = lens.iter().scan(0, |at, &l| Some(std::mem::replace(at, *at + l))).collect();
+    let mut all = vec![0u8; lens.iter().map(|&l| l as usize).sum()];
+    receive(&mut PartitionMut::new(&mut all[..], lens, &displs[..]));
+    displs.iter().zip(lens).map(|(&d, &l)| all[d as usize..(d + l) as usize].to_vec()).collect()
 }
 
 /// The domains of `whole` for `world`'s ranks (by cost-weighted recursive

@@ -165,22 +165,35 @@ fn enrichment_over_domains_gives_the_one_domain_bits() {
     let counts: std::collections::BTreeSet<u64> = enriched.iter().map(|&c| c as u64).collect();
     assert!(at(last, "enriched_elements") >= 4.0, "enriched {}", at(last, "enriched_elements"));
     assert!(counts.len() >= 3, "patch counts seen {counts:?}");
-    let whole = Model::new(&loaded).expect("model");
+    let rebalances = every_split_is_the_reference(&loaded, &reference, 10, 2, "enriched");
+    assert!(rebalances >= 2, "{rebalances} re-partitions");
+}
+
+/// Asserts that `loaded` run over RCB into 2 and 3 domains, a round-robin
+/// split into 3, and RCB into `rebalanced` domains re-partitioned as the
+/// work moves (the most loaded domain over 1.1 times the mean: elements,
+/// nodes, patches and particles move between domains) gives `reference`'s
+/// rows every `every` steps; returns the re-partitions of the last.
+fn every_split_is_the_reference(
+    loaded: &LoadedScenario,
+    reference: &Trace,
+    every: u64,
+    rebalanced: usize,
+    what: &str,
+) -> usize {
+    let whole = Model::new(loaded).expect("model");
     let ne = whole.mesh.elements.len();
     let weights = vec![1.0; ne];
     for parts in [2, 3] {
         let p = rcb(&centroids(&whole.mesh), &weights, parts).expect("partition");
-        assert_same(&reference, &domains(&loaded, &p, 10), &format!("enriched, {parts} domains by RCB"));
+        assert_same(reference, &domains(loaded, &p, every), &format!("{what}, {parts} domains by RCB"));
     }
     let striped = Partition { part: (0..ne).map(|e| (e % 3) as u32).collect(), parts: 3 };
-    assert_same(&reference, &domains(&loaded, &striped, 10), "enriched, 3 striped domains");
-    // Re-partitioned as the patches come (the most loaded domain over 1.1
-    // times the mean): the elements, nodes, patches and particles move
-    // between domains, and the bits stay.
-    let p = rcb(&centroids(&whole.mesh), &weights, 2).expect("partition");
-    let (trace, rebalances) = domains_rebalanced(&loaded, &p, 10, 1.1);
-    assert!(rebalances >= 2, "{rebalances} re-partitions");
-    assert_same(&reference, &trace, "enriched, 2 domains re-balanced");
+    assert_same(reference, &domains(loaded, &striped, every), &format!("{what}, 3 striped domains"));
+    let p = rcb(&centroids(&whole.mesh), &weights, rebalanced).expect("partition");
+    let (trace, rebalances) = domains_rebalanced(loaded, &p, every, 1.1);
+    assert_same(reference, &trace, &format!("{what}, {rebalanced} domains re-balanced"));
+    rebalances
 }
 
 #[test]
@@ -195,26 +208,14 @@ fn cracks_over_domains_grow_as_in_one() {
     let at = |name: &str| f64::from_bits(last[col(name)]);
     assert!(at("cracks") >= 2.0, "cracks {}", at("cracks"));
     assert!(at("crack_triangles") >= 20.0, "crack triangles {}", at("crack_triangles"));
-    let cut: Vec<u32> = sim.state.cracks.iter().flat_map(|c| c.elements.iter().copied()).collect();
-    let whole = Model::new(&loaded).expect("model");
-    let ne = whole.mesh.elements.len();
-    let weights = vec![1.0; ne];
-    for parts in [2, 3] {
-        let p = rcb(&centroids(&whole.mesh), &weights, parts).expect("partition");
-        assert_same(&reference, &domains(&loaded, &p, 20), &format!("cracks, {parts} domains by RCB"));
-    }
     // Dealt round-robin, the elements along a row alternate between domains:
     // a crack crosses a domain boundary at almost every element it cuts, and
     // the elements it cuts lie in all three domains.
-    let striped = Partition { part: (0..ne).map(|e| (e % 3) as u32).collect(), parts: 3 };
-    let domains_cut: std::collections::BTreeSet<u32> = cut.iter().map(|&e| striped.part[e as usize]).collect();
+    let domains_cut: std::collections::BTreeSet<u32> =
+        sim.state.cracks.iter().flat_map(|c| c.elements.iter().map(|&e| e % 3)).collect();
     assert_eq!(domains_cut.len(), 3, "the cracks cut elements of every domain");
-    assert_same(&reference, &domains(&loaded, &striped, 20), "cracks, 3 striped domains");
-    // Re-partitioned on the way, the cracks included.
-    let p = rcb(&centroids(&whole.mesh), &weights, 3).expect("partition");
-    let (trace, rebalances) = domains_rebalanced(&loaded, &p, 20, 1.1);
+    let rebalances = every_split_is_the_reference(&loaded, &reference, 20, 3, "cracks");
     assert!(rebalances >= 1, "{rebalances} re-partitions");
-    assert_same(&reference, &trace, "cracks, 3 domains re-balanced");
 }
 
 #[test]

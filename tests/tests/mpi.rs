@@ -80,7 +80,7 @@ fn same_files_on_any_rank_count(name: &str, end_time: &str, vtk_every: &str, reb
     let vtk: Vec<String> = std::fs::read_dir(&reference)
         .expect("out")
         .filter_map(|e| e.ok()?.file_name().into_string().ok())
-        .filter(|f| f.ends_with(".vtu") || f.ends_with(".pvd"))
+        .filter(|f| f.ends_with(".vtu") || f.ends_with(".pvd") || f.ends_with(".obj"))
         .collect();
     assert!(vtk.len() > 2, "{name}: VTK files {vtk:?}");
     for ranks in [1, 2, 3] {
