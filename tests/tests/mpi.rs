@@ -177,6 +177,15 @@ fn what_cannot_run_over_ranks_is_refused_with_a_clear_error() {
     let dir = temp_dir("mpi-refused");
     let out = dir.join("out");
     let out = out.to_str().expect("utf-8");
+    // Enrichment past --max-memory, which holds for each rank: room for its
+    // half of the plate and the whole model it keeps, not for a patch.
+    let limit = solver::memory::estimate(1564 + 782, 0) + 1000;
+    let limit = limit.to_string();
+    let o = mpirun(2, &["run", "notched_plate", "--out", out, "--end-time", "0.04", "--max-memory", &limit, "--quiet"]);
+    assert!(!o.status.success(), "enrichment past the limit ran");
+    assert!(text(&o).contains("more than --max-memory"), "{}", text(&o));
+    let summary = std::fs::read_to_string(Path::new(out).join("summary.json")).expect("summary.json is written");
+    assert!(summary.contains("failed: enrichment at t"), "{summary}");
     // More ranks than elements: a block of 2 elements on 3 ranks.
     let scenario = dir.join("two.toml");
     let toml = format!(

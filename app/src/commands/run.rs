@@ -152,8 +152,10 @@ fn run_distributed(
     let max_memory = args.max_memory.unwrap_or_else(solver::memory::default_limit);
     let whole = solver::Model::new_within(loaded, max_memory)?;
     let params = solver::RunParams::new(&loaded.scenario);
-    let local = crate::distributed::domain(&whole, params.clone(), threads, args.control.rebalance)
+    let mut local = crate::distributed::domain(&whole, params.clone(), threads, args.control.rebalance)
         .map_err(|e| anyhow::anyhow!("{}: {e:#}", loaded.origin))?;
+    // Each rank's enrichment is checked against it (its checkpoints keep it).
+    local.max_memory = max_memory;
     // Every rank decides alike: the stable step is global.
     local.check_steps(args.max_steps).map_err(|e| anyhow::anyhow!("{}: {e}", loaded.origin))?;
     let leg = Leg::new(out, &args.control, world.size, args.checkpoints, &args.rerun);

@@ -107,8 +107,8 @@ impl Simulation {
         let merged = merge(&pieces, nn, ne, total, np)?;
         let w = &mut whole.state;
         let structure_changed = w.patches.len() != total;
-        (w.u, w.v, w.force, w.mass, w.gauss, w.patches) =
-            (merged.u, merged.v, merged.force, merged.mass, merged.gauss, merged.patches);
+        (w.u, w.v, w.force, w.mass, w.fine, w.gauss, w.patches) =
+            (merged.u, merged.v, merged.force, merged.mass, merged.fine, merged.gauss, merged.patches);
         w.patch_of.fill(NO_PATCH);
         for (i, p) in w.patches.iter().enumerate() {
             w.patch_of[p.element as usize] = i as u32;

@@ -57,11 +57,13 @@ impl Simulation {
         let np = self.model.particles_per_axis.pow(3);
         let mine: Vec<Due> = due.iter().map(|&e| self.due_of(e)).collect();
         let particles = (self.state.u.len() - self.model.mesh.nodes.len() + due.len() * np) as u64;
-        let needed = crate::memory::estimate(self.model.mesh.elements.len() as u64, particles);
+        // A domain holds its part and the whole model (`Link::whole`).
+        let whole = self.link.as_ref().map_or(0, |l| l.whole.mesh.elements.len());
+        let needed = crate::memory::estimate((self.model.mesh.elements.len() + whole) as u64, particles);
         let what = || format!("{} more SPG patches in this domain ({particles} particles in all)", due.len());
-        let memory = crate::memory::check(what, needed, self.max_memory);
-        if self.any_domain(memory.is_err()) {
-            let reason = memory.err().unwrap_or_else(|| "another domain has too little memory".into());
+        let memory = crate::memory::check(what, needed, self.max_memory).err();
+        // Every domain stops with the first domain's reason.
+        if let Some(reason) = self.trade(&memory)?.into_iter().flatten().next() {
             return Err(SolverError::Memory { reason, time });
         }
         self.install_traded(&mine)
