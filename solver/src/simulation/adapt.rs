@@ -295,6 +295,10 @@ impl Simulation {
                 self.fine_now[n as usize] = true;
             }
         }
+        // In a domain, the corners of the other domains' patches too.
+        for &n in self.link.iter().flat_map(|l| &l.remote_corners) {
+            self.fine_now[n as usize] = true;
+        }
         let (fine, patch_of) = (&self.fine_now, &self.state.patch_of);
         self.interface.clear();
         self.interface.extend(

@@ -12,7 +12,7 @@
 //!   masses at its corners here (`-=` the element's share, `+=` the patch's,
 //!   as a one-domain run does them), which become fine nodes.
 
-use super::{NO_PATCH, Simulation, SolverError};
+use super::{Simulation, SolverError};
 use crate::spg::patch::{Basis, BasisKey};
 
 /// An element due for enrichment, as its domain tells the others.
@@ -182,21 +182,14 @@ impl Simulation {
 
 impl Simulation {
     /// A domain's assembly after its patches or its share of the others'
-    /// changed: particles are owned by their patch's domain, the corners of
-    /// the other domains' patches are fine, and the halo's slots follow the
-    /// patches (`Plan::rekey`).
+    /// changed: particles are owned by their patch's domain, and the halo's
+    /// slots follow the patches (`Plan::rekey`). The corners of the other
+    /// domains' patches are fine nodes (`resize_scratch`).
     pub(super) fn relink(&mut self) {
         let slots = self.model.patch_slots();
         let Some(link) = &mut self.link else { return };
         link.plan.owned.resize(self.state.u.len(), true);
-        for &n in &link.remote_corners {
-            self.fine_now[n as usize] = true;
-        }
         let (global, local) = (&link.global_patch, &self.state.patch_of);
         link.plan.rekey(global, local, slots);
-        let (fine, patch_of) = (&self.fine_now, &self.state.patch_of);
-        for (e, conn) in self.model.mesh.elements.iter().enumerate() {
-            self.interface[e] = patch_of[e] == NO_PATCH && conn.iter().any(|&n| fine[n as usize]);
-        }
     }
 }
