@@ -299,6 +299,14 @@ impl Simulation {
         for &n in self.link.iter().flat_map(|l| &l.remote_corners) {
             self.fine_now[n as usize] = true;
         }
+        self.fine_nodes.clear();
+        self.fine_nodes.extend((0..nn as u32).filter(|&n| self.fine_now[n as usize]));
+        self.fine_chunks.clear();
+        let fine_nodes = &self.fine_nodes;
+        self.fine_chunks.extend(
+            (0..=nn.div_ceil(super::NODE_CHUNK))
+                .map(|c| fine_nodes.partition_point(|&n| (n as usize) < c * super::NODE_CHUNK) as u32),
+        );
         let (fine, patch_of) = (&self.fine_now, &self.state.patch_of);
         self.interface.clear();
         self.interface.extend(

@@ -79,6 +79,12 @@ pub struct Simulation {
     /// Whether each node is fine: a patch's node, which takes the substeps of a
     /// subcycled step (set with the patches, [`Self::resize_scratch`]).
     pub(crate) fine_now: Vec<bool>,
+    /// The fine nodes' indices, ascending (set with `fine_now`): a substep
+    /// visits these alone.
+    pub(crate) fine_nodes: Vec<u32>,
+    /// Where each chunk of `NODE_CHUNK` nodes starts in `fine_nodes`, and its
+    /// end (`chunks + 1` entries).
+    pub(crate) fine_chunks: Vec<u32>,
     /// Whether each element is a hexahedron with a fine node: it takes the
     /// substeps too.
     pub(crate) interface: Vec<bool>,
@@ -208,6 +214,8 @@ impl Simulation {
             patch_out: Vec::new(),
             adapt_due: Vec::with_capacity(ne),
             fine_now: vec![false; nn],
+            fine_nodes: Vec::new(),
+            fine_chunks: Vec::new(),
             interface: vec![false; ne],
             max_memory: u64::MAX,
             bases: Default::default(),

@@ -125,17 +125,22 @@ impl Simulation {
             0.5 * (before + step_of(n))
         };
         let due = |n: usize| !fine_only || fine[n];
+        // A substep visits the fine nodes alone, by chunks of the node arrays.
+        let (fine_nodes, fine_chunks) = (&self.fine_nodes, &self.fine_chunks);
+        let fine_in = |c: usize| &fine_nodes[fine_chunks[c] as usize..fine_chunks[c + 1] as usize];
         let (inv_mass, force) = (&st.inv_mass, &st.force);
         st.v.par_chunks_mut(NODE_CHUNK).enumerate().for_each(|(c, vc)| {
             let base = c * NODE_CHUNK;
-            for (i, vi) in vc.iter_mut().enumerate() {
-                let n = base + i;
-                if due(n) {
-                    let dt_c = dt_c_of(n);
-                    for k in 0..3 {
-                        vi[k] -= dt_c * inv_mass[n] * force[n][k];
-                    }
+            let kick = |n: usize, vi: &mut Vec3| {
+                let dt_c = dt_c_of(n);
+                for k in 0..3 {
+                    vi[k] -= dt_c * inv_mass[n] * force[n][k];
                 }
+            };
+            if fine_only {
+                fine_in(c).iter().for_each(|&n| kick(n as usize, &mut vc[n as usize - base]));
+            } else {
+                vc.iter_mut().enumerate().for_each(|(i, vi)| kick(base + i, vi));
             }
         });
         let mut w_ext = ExactSum::new();
@@ -157,22 +162,25 @@ impl Simulation {
         let (v, mass) = (&st.v, &st.mass);
         st.u.par_chunks_mut(NODE_CHUNK).zip(self.partial.par_iter_mut()).enumerate().for_each(|(c, (uc, ke))| {
             let base = c * NODE_CHUNK;
+            let drift = |n: usize, ui: &mut Vec3| {
+                let step = step_of(n);
+                for k in 0..3 {
+                    ui[k] += step * v[n][k];
+                }
+            };
+            if fine_only {
+                fine_in(c).iter().for_each(|&n| drift(n as usize, &mut uc[n as usize - base]));
+                return;
+            }
             let mut sum = ExactSum::new();
             for (i, ui) in uc.iter_mut().enumerate() {
                 let n = base + i;
-                if due(n) {
-                    let step = step_of(n);
-                    for k in 0..3 {
-                        ui[k] += step * v[n][k];
-                    }
-                    if !fine_only && owns(n) {
-                        sum.add(node_kinetic_energy(mass[n], &v[n]));
-                    }
+                drift(n, ui);
+                if owns(n) {
+                    sum.add(node_kinetic_energy(mass[n], &v[n]));
                 }
             }
-            if !fine_only {
-                *ke = sum;
-            }
+            *ke = sum;
         });
         w_ext
     }
@@ -440,11 +448,8 @@ impl Simulation {
         let fe_slots = 8 * self.model.mesh.elements.len();
         let st = &mut self.state;
         let (offsets, entries) = (&st.node_offsets, &st.node_entries);
-        let (elem_out, patch_force, fine) = (&self.elem_out, &self.patch_force, &self.fine_now);
-        st.force.par_iter_mut().enumerate().with_min_len(256).for_each(|(n, f)| {
-            if fine_only && !fine[n] {
-                return;
-            }
+        let (elem_out, patch_force) = (&self.elem_out, &self.patch_force);
+        let sum_slots = |n: usize, f: &mut Vec3| {
             let mut s = [0.0; 3];
             let (a, b) = (offsets[n] as usize, offsets[n + 1] as usize);
             for &entry in &entries[a..b] {
@@ -459,7 +464,19 @@ impl Simulation {
                 s[2] += fe[2];
             }
             *f = s;
-        });
+        };
+        if fine_only {
+            // The fine nodes alone, by chunks of the node array.
+            let (fine_nodes, fine_chunks) = (&self.fine_nodes, &self.fine_chunks);
+            st.force.par_chunks_mut(NODE_CHUNK).enumerate().for_each(|(c, fc)| {
+                let base = c * NODE_CHUNK;
+                for &n in &fine_nodes[fine_chunks[c] as usize..fine_chunks[c + 1] as usize] {
+                    sum_slots(n as usize, &mut fc[n as usize - base]);
+                }
+            });
+        } else {
+            st.force.par_iter_mut().enumerate().with_min_len(256).for_each(|(n, f)| sum_slots(n, f));
+        }
         if let Some(link) = &mut self.link {
             let only = fine_only.then_some(&self.fine_now[..]);
             link.halo_forces(&self.elem_out, &self.patch_force, &mut self.state.force, only);

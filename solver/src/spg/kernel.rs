@@ -231,22 +231,23 @@ fn group_gradients(
     scratch: &mut KernelScratch,
 ) {
     if let Some(h_prev) = h_prev {
-        let mut sd = [[[0.0; 8]; 3]; 3];
-        for (gk, vk) in grad.chunks_exact(3).zip(vl) {
-            for j in 0..3 {
+        // One gradient direction at a time: its three sums (six AVX2
+        // registers) stay in registers over the nodes instead of spilling all
+        // nine; each sum takes the same terms in the same order either way.
+        for j in 0..3 {
+            let mut sd = [[0.0; 8]; 3];
+            for (gk, vk) in grad.chunks_exact(3).zip(vl) {
                 let gr = &gk[j];
                 for i in 0..3 {
                     for q in 0..8 {
-                        sd[i][j][q] = madd(vk[i], gr[q], sd[i][j][q]);
+                        sd[i][q] = madd(vk[i], gr[q], sd[i][q]);
                     }
                 }
             }
-        }
-        for i in 0..3 {
-            for j in 0..3 {
+            for i in 0..3 {
                 let hn = &h_prev[i][j];
-                scratch.h[i][j] = std::array::from_fn(|q| madd(dt, sd[i][j][q], hn[q]));
-                scratch.hd[i][j] = sd[i][j];
+                scratch.h[i][j] = std::array::from_fn(|q| madd(dt, sd[i][q], hn[q]));
+                scratch.hd[i][j] = sd[i];
             }
         }
     } else {
@@ -299,14 +300,23 @@ fn accumulate_forces(
     t: &[Lanes; 3],
     fll: &mut [[Lanes; 3]; MAX_NODES],
 ) {
-    for ((gk, pk), fk) in grad.chunks_exact(3).zip(psi).zip(fll.iter_mut()) {
-        for i in 0..3 {
-            let acc = &mut fk[i];
-            for q in 0..8 {
-                acc[q] = madd(pw[i][0][q], gk[0][q], acc[q]);
-                acc[q] = madd(pw[i][1][q], gk[1][q], acc[q]);
-                acc[q] = madd(pw[i][2][q], gk[2][q], acc[q]);
-                acc[q] = madd(-pk[q], t[i][q], acc[q]);
+    // Half a group (4 lanes, one AVX2 register) at a time, so that its
+    // stresses and tractions stay in registers over the nodes; each lane's
+    // sum takes the same terms in the same order either way.
+    for half in [0, 4] {
+        let p: [[[f64; 4]; 3]; 3] =
+            std::array::from_fn(|i| std::array::from_fn(|j| std::array::from_fn(|q| pw[i][j][half + q])));
+        let th: [[f64; 4]; 3] = std::array::from_fn(|i| std::array::from_fn(|q| t[i][half + q]));
+        for ((gk, pk), fk) in grad.chunks_exact(3).zip(psi).zip(fll.iter_mut()) {
+            for i in 0..3 {
+                let acc = &mut fk[i];
+                for q in 0..4 {
+                    let a = &mut acc[half + q];
+                    *a = madd(p[i][0][q], gk[0][half + q], *a);
+                    *a = madd(p[i][1][q], gk[1][half + q], *a);
+                    *a = madd(p[i][2][q], gk[2][half + q], *a);
+                    *a = madd(-pk[half + q], th[i][q], *a);
+                }
             }
         }
     }
