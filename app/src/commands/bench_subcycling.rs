@@ -49,17 +49,61 @@ pub fn subcycling_pair(k: u8, end_time: Option<f64>, threads: usize) -> anyhow::
     Ok([run(false)?, run(true)?])
 }
 
+/// The pair's wall times split by a two-cost model: the single-step run
+/// costs `N_s (H + P)` and the subcycled one `N_c H + N_f P` (steps `N`,
+/// substeps `N_f`), `H` a step of everything that takes one step per coarse
+/// step (the hexahedra away from the patches) and `P` one of everything a
+/// fine substep repeats (patch kernels, interface hexahedra, fine nodes).
+/// A model: the steps before the first enrichment cost `H` alone in both runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CostSplit {
+    /// `H` (s).
+    pub coarse_s: f64,
+    /// `P` (s).
+    pub substep_s: f64,
+    /// The speed-up if a substep cost nothing: `N_s / N_c`.
+    pub limit: f64,
+}
+
+impl CostSplit {
+    /// Solves the model for the pair; `None` without substeps beyond the
+    /// steps, or when the wall times fit no positive `H` and `P` (noise).
+    pub fn of(pair: &[SubcyclingRun; 2]) -> Option<Self> {
+        let [one, sub] = pair;
+        let (n_s, n_c, n_f) = (one.steps as f64, sub.steps as f64, sub.substeps as f64);
+        if !(n_f > n_c && n_c > 0.0 && n_s > 0.0) {
+            return None;
+        }
+        let per_step = one.wall_s / n_s;
+        let substep_s = (sub.wall_s - n_c * per_step) / (n_f - n_c);
+        let coarse_s = per_step - substep_s;
+        (substep_s > 0.0 && coarse_s > 0.0).then_some(CostSplit { coarse_s, substep_s, limit: n_s / n_c })
+    }
+
+    /// The substep cost `P` (s) at which the speed-up would be `goal`
+    /// (`None` above [`Self::limit`]): `P / H = (N_s - goal N_c) / (goal N_f - N_s)`.
+    pub fn substep_for(&self, pair: &[SubcyclingRun; 2], goal: f64) -> Option<f64> {
+        let (n_s, n_c, n_f) = (pair[0].steps as f64, pair[1].steps as f64, pair[1].substeps as f64);
+        let ratio = (n_s - goal * n_c) / (goal * n_f - n_s);
+        (goal < self.limit && ratio > 0.0).then_some(ratio * self.coarse_s)
+    }
+}
+
 /// Prints the pair as text or JSON.
 pub fn report(k: u8, threads: usize, pair: &[SubcyclingRun; 2], as_json: bool) -> anyhow::Result<()> {
     let speedup = pair[0].wall_s / pair[1].wall_s;
+    let split = CostSplit::of(pair);
+    let for_5x = split.and_then(|c| c.substep_for(pair, 5.0));
     if as_json {
         let run = |r: &SubcyclingRun| json!({ "steps": r.steps, "substeps": r.substeps, "wall_s": r.wall_s, "energy_balance": r.energy_balance, "enriched_elements": r.enriched });
+        let model = split.map(|c| json!({ "coarse_step_s": c.coarse_s, "substep_s": c.substep_s, "speedup_limit": c.limit, "substep_s_for_5x": for_5x }));
         let v = json!({
             "case": format!("jointed_bars, mesh.k = {k}"),
             "threads": threads,
             "single_step": run(&pair[0]),
             "subcycled": run(&pair[1]),
             "speedup": speedup,
+            "model": model,
         });
         println!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(());
@@ -77,5 +121,44 @@ pub fn report(k: u8, threads: usize, pair: &[SubcyclingRun; 2], as_json: bool) -
         );
     }
     println!("  speed-up {speedup:.2}x (wall time, one run each: compare on a quiet machine)");
+    if let Some(c) = split {
+        println!(
+            "  model N_s (H + P) and N_c H + N_f P: H = {:.3} ms a coarse step, P = {:.3} ms a substep; {:.1}x if a substep cost nothing",
+            1e3 * c.coarse_s,
+            1e3 * c.substep_s,
+            c.limit
+        );
+        match for_5x {
+            Some(p) => println!("  5x needs P <= {:.3} ms ({:.2}x less)", 1e3 * p, c.substep_s / p),
+            None => println!("  5x is out of reach at these step counts"),
+        }
+    }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(subcycling: bool, steps: u64, substeps: u64, wall_s: f64) -> SubcyclingRun {
+        SubcyclingRun { subcycling, steps, substeps, wall_s, energy_balance: 0.0, enriched: 1 }
+    }
+
+    #[test]
+    fn the_cost_split_recovers_the_costs_a_pair_was_made_from() {
+        // Made from H = 5 ms and P = 2 ms: 1000 (H + P) and 100 H + 1500 P.
+        let (h, p) = (5e-3, 2e-3);
+        let pair = [run(false, 1000, 1000, 1000.0 * (h + p)), run(true, 100, 1500, 100.0 * h + 1500.0 * p)];
+        let c = CostSplit::of(&pair).expect("a split");
+        assert!((c.coarse_s - h).abs() < 1e-12 && (c.substep_s - p).abs() < 1e-12, "{c:?}");
+        assert_eq!(c.limit, 10.0);
+        // At the P it names, the model's speed-up is the goal.
+        let p5 = c.substep_for(&pair, 5.0).expect("reachable");
+        let speedup = 1000.0 * (h + p5) / (100.0 * h + 1500.0 * p5);
+        assert!((speedup - 5.0).abs() < 1e-9, "{speedup}");
+        assert_eq!(c.substep_for(&pair, 10.0), None, "the limit itself needs P = 0");
+        // Without substeps, or with times no positive costs fit, there is none.
+        assert_eq!(CostSplit::of(&[run(false, 1000, 1000, 7.0), run(true, 100, 100, 0.7)]), None);
+        assert_eq!(CostSplit::of(&[run(false, 1000, 1000, 1.0), run(true, 100, 1500, 9.0)]), None);
+    }
 }
