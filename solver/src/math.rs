@@ -17,6 +17,13 @@ pub fn madd(a: f64, b: f64, c: f64) -> f64 {
     a * b + c
 }
 
+/// `1 / m` for a mass `m` (kg), 0 for a massless node (one no element or
+/// particle gives mass, so no force moves it).
+#[inline]
+pub fn inverse_mass(m: f64) -> f64 {
+    if m > 0.0 { 1.0 / m } else { 0.0 }
+}
+
 // Transcendental functions from the `libm` crate, a pure-Rust port of musl's:
 // the same bits on every target. `f64::exp` and friends call the platform's
 // libm instead (glibc on Linux, compiler-builtins' on wasm32), and those differ

@@ -40,12 +40,17 @@ fn text(o: &Output) -> String {
     format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
 }
 
-/// `summary.json` without what may differ between runs of the same steps:
-/// wall time, speed, threads and ranks.
-fn summary(dir: &Path) -> serde_json::Value {
+/// `summary.json` of the run in `dir`, whole.
+fn raw_summary(dir: &Path) -> serde_json::Value {
     let path = dir.join("summary.json");
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut v: serde_json::Value = serde_json::from_str(&text).expect("json");
+    serde_json::from_str(&text).expect("json")
+}
+
+/// `summary.json` without what may differ between runs of the same steps:
+/// wall time, speed, threads, ranks and re-partitions.
+fn summary(dir: &Path) -> serde_json::Value {
+    let mut v = raw_summary(dir);
     let run = v["run"].as_object_mut().expect("run");
     for key in ["wall_time_s", "steps_per_second", "threads", "mpi_ranks", "mpi_rebalances"] {
         assert!(run.remove(key).is_some(), "summary.json has run.{key}");
@@ -91,7 +96,7 @@ fn same_files_on_any_rank_count(name: &str, end_time: &str, vtk_every: &str, reb
         assert!(o.status.success(), "{name} on {ranks} ranks: {}", text(&o));
         assert!(read(out.join("history.csv")) == history, "{name}: history.csv differs on {ranks} ranks");
         assert_eq!(summary(&out), summary(&reference), "{name}: summary.json differs on {ranks} ranks");
-        let s: serde_json::Value = serde_json::from_slice(&read(out.join("summary.json"))).expect("json");
+        let s = raw_summary(&out);
         assert_eq!(s["run"]["mpi_ranks"], ranks, "{name}: mpi_ranks");
         let rebalances = s["run"]["mpi_rebalances"].as_u64().expect("mpi_rebalances");
         let expected = rebalanced_on.contains(&ranks);
@@ -261,9 +266,8 @@ fn a_run_over_ranks_checkpoints_and_resumes_bit_for_bit() {
     assert_eq!(a["final"], b["final"], "resumed final state");
     // The checkpoint was taken on a re-partitioned mesh (the bars re-balance
     // from about 2 ms), and the resumed ranks took that split back.
-    let raw =
-        |d: &PathBuf| -> serde_json::Value { serde_json::from_slice(&read(d.join("summary.json"))).expect("json") };
-    let (ra, rb) = (raw(&resumed)["run"]["mpi_rebalances"].clone(), raw(&full)["run"]["mpi_rebalances"].clone());
+    let (ra, rb) =
+        (raw_summary(&resumed)["run"]["mpi_rebalances"].clone(), raw_summary(&full)["run"]["mpi_rebalances"].clone());
     assert_eq!(ra, rb, "re-partitions of the resumed and the full run");
     assert!(rb.as_u64().is_some_and(|n| n > 0), "the full run re-partitioned: {rb}");
     // Its history is the uninterrupted run's from the checkpoint on, row for row.

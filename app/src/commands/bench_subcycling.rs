@@ -63,6 +63,8 @@ pub struct CostSplit {
     pub substep_s: f64,
     /// The speed-up if a substep cost nothing: `N_s / N_c`.
     pub limit: f64,
+    /// `N_s`, `N_c` and `N_f`.
+    counts: [f64; 3],
 }
 
 impl CostSplit {
@@ -77,13 +79,18 @@ impl CostSplit {
         let per_step = one.wall_s / n_s;
         let substep_s = (sub.wall_s - n_c * per_step) / (n_f - n_c);
         let coarse_s = per_step - substep_s;
-        (substep_s > 0.0 && coarse_s > 0.0).then_some(CostSplit { coarse_s, substep_s, limit: n_s / n_c })
+        (substep_s > 0.0 && coarse_s > 0.0).then_some(CostSplit {
+            coarse_s,
+            substep_s,
+            limit: n_s / n_c,
+            counts: [n_s, n_c, n_f],
+        })
     }
 
     /// The substep cost `P` (s) at which the speed-up would be `goal`
     /// (`None` above [`Self::limit`]): `P / H = (N_s - goal N_c) / (goal N_f - N_s)`.
-    pub fn substep_for(&self, pair: &[SubcyclingRun; 2], goal: f64) -> Option<f64> {
-        let (n_s, n_c, n_f) = (pair[0].steps as f64, pair[1].steps as f64, pair[1].substeps as f64);
+    pub fn substep_for(&self, goal: f64) -> Option<f64> {
+        let [n_s, n_c, n_f] = self.counts;
         let ratio = (n_s - goal * n_c) / (goal * n_f - n_s);
         (goal < self.limit && ratio > 0.0).then_some(ratio * self.coarse_s)
     }
@@ -93,7 +100,7 @@ impl CostSplit {
 pub fn report(k: u8, threads: usize, pair: &[SubcyclingRun; 2], as_json: bool) -> anyhow::Result<()> {
     let speedup = pair[0].wall_s / pair[1].wall_s;
     let split = CostSplit::of(pair);
-    let for_5x = split.and_then(|c| c.substep_for(pair, 5.0));
+    let for_5x = split.and_then(|c| c.substep_for(5.0));
     if as_json {
         let run = |r: &SubcyclingRun| json!({ "steps": r.steps, "substeps": r.substeps, "wall_s": r.wall_s, "energy_balance": r.energy_balance, "enriched_elements": r.enriched });
         let model = split.map(|c| json!({ "coarse_step_s": c.coarse_s, "substep_s": c.substep_s, "speedup_limit": c.limit, "substep_s_for_5x": for_5x }));
@@ -153,10 +160,10 @@ mod tests {
         assert!((c.coarse_s - h).abs() < 1e-12 && (c.substep_s - p).abs() < 1e-12, "{c:?}");
         assert_eq!(c.limit, 10.0);
         // At the P it names, the model's speed-up is the goal.
-        let p5 = c.substep_for(&pair, 5.0).expect("reachable");
+        let p5 = c.substep_for(5.0).expect("reachable");
         let speedup = 1000.0 * (h + p5) / (100.0 * h + 1500.0 * p5);
         assert!((speedup - 5.0).abs() < 1e-9, "{speedup}");
-        assert_eq!(c.substep_for(&pair, 10.0), None, "the limit itself needs P = 0");
+        assert_eq!(c.substep_for(10.0), None, "the limit itself needs P = 0");
         // Without substeps, or with times no positive costs fit, there is none.
         assert_eq!(CostSplit::of(&[run(false, 1000, 1000, 7.0), run(true, 100, 100, 0.7)]), None);
         assert_eq!(CostSplit::of(&[run(false, 1000, 1000, 1.0), run(true, 100, 1500, 9.0)]), None);

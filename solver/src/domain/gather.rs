@@ -113,7 +113,7 @@ impl Simulation {
         for (i, p) in w.patches.iter().enumerate() {
             w.patch_of[p.element as usize] = i as u32;
         }
-        w.inv_mass = w.mass.iter().map(|&m| if m > 0.0 { 1.0 / m } else { 0.0 }).collect();
+        w.inv_mass = w.mass.iter().map(|&m| crate::math::inverse_mass(m)).collect();
         if structure_changed {
             whole.rebuild_assembly();
         }

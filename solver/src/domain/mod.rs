@@ -114,7 +114,7 @@ impl Link {
     pub fn new(plan: Plan, comm: Box<dyn Comm>, whole: &Model) -> Self {
         let elements = whole.mesh.elements.len();
         let mut link = Link {
-            plan: plan.clone(),
+            plan,
             comm: std::sync::Mutex::new(comm),
             send: Vec::new(),
             recv: Vec::new(),
@@ -129,16 +129,22 @@ impl Link {
             crack_of: vec![crate::crack::NO_CRACK; elements],
             cone_cache: Default::default(),
         };
-        link.set_plan(plan);
+        link.size_exchange();
         link
     }
 
     /// Makes `plan` this domain's, with buffers for its exchange.
     pub(crate) fn set_plan(&mut self, plan: Plan) {
+        self.plan = plan;
+        self.size_exchange();
+    }
+
+    /// Sizes the exchange buffers for `self.plan`.
+    fn size_exchange(&mut self) {
+        let plan = &self.plan;
         self.send = plan.send_slots.iter().map(|s| vec![0.0; 3 * s.len()]).collect();
         self.recv = vec![0.0; 3 * plan.received()];
         self.recv_lens = plan.recv_counts.iter().map(|&c| 3 * c).collect();
-        self.plan = plan;
     }
 
     /// Records the run's patches (global elements in patch order), this
@@ -312,7 +318,13 @@ impl crate::Simulation {
     /// [`Model::mesh_digest`] of the run's whole mesh (a domain's too, whatever
     /// part of it the domain has now): what a checkpoint records.
     pub fn mesh_digest(&self) -> u64 {
-        self.link.as_ref().map_or(&self.model, |l| &*l.whole).mesh_digest()
+        self.whole_model().mesh_digest()
+    }
+
+    /// The run's whole model: a domain's copy of it ([`Link::whole`]), or
+    /// the simulation's own model when it is not a domain.
+    pub(crate) fn whole_model(&self) -> &Model {
+        self.link.as_ref().map_or(&self.model, |l| &l.whole)
     }
 
     /// Re-partitions so far (0 for a whole model).

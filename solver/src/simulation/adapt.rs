@@ -206,7 +206,7 @@ impl Simulation {
         st.inv_mass.resize(mass.len(), 0.0);
         for &node in patch.nodes.iter() {
             let m = mass[node as usize];
-            st.inv_mass[node as usize] = if m > 0.0 { 1.0 / m } else { 0.0 };
+            st.inv_mass[node as usize] = crate::math::inverse_mass(m);
         }
         let rec = &mut st.enrichment;
         if elem_scale > 0.0 {
@@ -299,14 +299,7 @@ impl Simulation {
         for &n in self.link.iter().flat_map(|l| &l.remote_corners) {
             self.fine_now[n as usize] = true;
         }
-        self.fine_nodes.clear();
-        self.fine_nodes.extend((0..nn as u32).filter(|&n| self.fine_now[n as usize]));
-        self.fine_chunks.clear();
-        let fine_nodes = &self.fine_nodes;
-        self.fine_chunks.extend(
-            (0..=nn.div_ceil(super::NODE_CHUNK))
-                .map(|c| fine_nodes.partition_point(|&n| (n as usize) < c * super::NODE_CHUNK) as u32),
-        );
+        self.fine_nodes.set(&self.fine_now);
         let (fine, patch_of) = (&self.fine_now, &self.state.patch_of);
         self.interface.clear();
         self.interface.extend(

@@ -158,7 +158,7 @@ impl Simulation {
             if let Ok(n) = link.plan.nodes.binary_search(&d.conn[a]) {
                 st.mass[n] -= d.fe_mass[a];
                 st.mass[n] += basis.mass[a];
-                st.inv_mass[n] = if st.mass[n] > 0.0 { 1.0 / st.mass[n] } else { 0.0 };
+                st.inv_mass[n] = crate::math::inverse_mass(st.mass[n]);
                 link.remote_corners.push(n as u32);
             }
         }

@@ -74,20 +74,17 @@ impl Simulation {
 
     /// Face neighbours of global element `e` (global; `u32::MAX` on the surface).
     pub(super) fn faces_at(&self, e: usize) -> [u32; 6] {
-        let model = self.link.as_ref().map_or(&self.model, |l| &l.whole);
-        model.face_neighbors[e]
+        self.whole_model().face_neighbors[e]
     }
 
     /// Reference corner positions of global element `e` (m).
     pub(super) fn corners_at(&self, e: usize) -> [Vec3; 8] {
-        let model = self.link.as_ref().map_or(&self.model, |l| &l.whole);
-        model.mesh.element_coords(e)
+        self.whole_model().mesh.element_coords(e)
     }
 
     /// Reference volume of global element `e` (m^3).
     pub(super) fn volume_at(&self, e: usize) -> f64 {
-        let model = self.link.as_ref().map_or(&self.model, |l| &l.whole);
-        model.element_volume(e)
+        self.whole_model().element_volume(e)
     }
 
     /// Whether global element `e` is enriched.
@@ -232,7 +229,7 @@ impl Simulation {
                 if let Ok(n) = link.plan.nodes.binary_search(&n) {
                     st.mass[n] -= before[a];
                     st.mass[n] += after[a];
-                    st.inv_mass[n] = if st.mass[n] > 0.0 { 1.0 / st.mass[n] } else { 0.0 };
+                    st.inv_mass[n] = math::inverse_mass(st.mass[n]);
                 }
             }
             st.enrichment.shepard_points += shepard;

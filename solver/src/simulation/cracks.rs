@@ -299,7 +299,7 @@ impl Simulation {
         patch.basis.dt_critical = patch.stable_step(mat.lambda, mat.mu);
         for &node in &patch.nodes {
             let m = st.mass[node as usize];
-            st.inv_mass[node as usize] = if m > 0.0 { 1.0 / m } else { 0.0 };
+            st.inv_mass[node as usize] = crate::math::inverse_mass(m);
         }
         st.enrichment.shepard_points += patch.basis.shepard_points;
         let after: [f64; 8] = std::array::from_fn(|k| patch.basis.mass[k]);

@@ -58,6 +58,34 @@ struct ElemPartial {
     bad: Option<(usize, f64)>,
 }
 
+/// The fine nodes' indices by chunk of `NODE_CHUNK` nodes: what a substep visits.
+#[derive(Debug, Default)]
+pub(crate) struct FineNodes {
+    /// The fine nodes, ascending.
+    nodes: Vec<u32>,
+    /// Where each chunk starts in `nodes`, then the end (`chunks + 1` entries).
+    chunks: Vec<u32>,
+}
+
+impl FineNodes {
+    /// The nodes whose `fine` flag is set.
+    pub fn set(&mut self, fine: &[bool]) {
+        self.nodes.clear();
+        self.nodes.extend((0..fine.len() as u32).filter(|&n| fine[n as usize]));
+        let nodes = &self.nodes;
+        self.chunks.clear();
+        self.chunks.extend(
+            (0..=fine.len().div_ceil(NODE_CHUNK))
+                .map(|c| nodes.partition_point(|&n| (n as usize) < c * NODE_CHUNK) as u32),
+        );
+    }
+
+    /// The fine nodes of chunk `c` (nodes `c * NODE_CHUNK ..`).
+    pub fn in_chunk(&self, c: usize) -> &[u32] {
+        &self.nodes[self.chunks[c] as usize..self.chunks[c + 1] as usize]
+    }
+}
+
 /// A simulation: model, run parameters, state and scratch.
 pub struct Simulation {
     /// The fixed data.
@@ -79,12 +107,8 @@ pub struct Simulation {
     /// Whether each node is fine: a patch's node, which takes the substeps of a
     /// subcycled step (set with the patches, [`Self::resize_scratch`]).
     pub(crate) fine_now: Vec<bool>,
-    /// The fine nodes' indices, ascending (set with `fine_now`): a substep
-    /// visits these alone.
-    pub(crate) fine_nodes: Vec<u32>,
-    /// Where each chunk of `NODE_CHUNK` nodes starts in `fine_nodes`, and its
-    /// end (`chunks + 1` entries).
-    pub(crate) fine_chunks: Vec<u32>,
+    /// The fine nodes by chunk (set with `fine_now`): a substep visits these alone.
+    pub(crate) fine_nodes: FineNodes,
     /// Whether each element is a hexahedron with a fine node: it takes the
     /// substeps too.
     pub(crate) interface: Vec<bool>,
@@ -198,7 +222,7 @@ impl Simulation {
             enrichment: EnrichmentRecord::default(),
             cracks: Vec::new(),
             crack_of: vec![crate::crack::NO_CRACK; ne],
-            inv_mass: model.base_mass.iter().map(|&m| if m > 0.0 { 1.0 / m } else { 0.0 }).collect(),
+            inv_mass: model.base_mass.iter().map(|&m| crate::math::inverse_mass(m)).collect(),
             mass: model.base_mass.clone(),
             node_offsets: Vec::new(),
             node_entries: Vec::new(),
@@ -214,8 +238,7 @@ impl Simulation {
             patch_out: Vec::new(),
             adapt_due: Vec::with_capacity(ne),
             fine_now: vec![false; nn],
-            fine_nodes: Vec::new(),
-            fine_chunks: Vec::new(),
+            fine_nodes: FineNodes::default(),
             interface: vec![false; ne],
             max_memory: u64::MAX,
             bases: Default::default(),

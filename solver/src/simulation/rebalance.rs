@@ -99,7 +99,7 @@ impl Simulation {
         st.force = order.iter().map(|&g| m.force[g]).collect();
         st.mass = order.iter().map(|&g| m.mass[g]).collect();
         st.fine = order.iter().map(|&g| m.fine[g]).collect();
-        st.inv_mass = st.mass.iter().map(|&x| if x > 0.0 { 1.0 / x } else { 0.0 }).collect();
+        st.inv_mass = st.mass.iter().map(|&m| crate::math::inverse_mass(m)).collect();
         st.gauss = plan.elements.iter().map(|&e| m.gauss[e as usize].clone()).collect();
         st.crack_of = plan.elements.iter().map(|&e| link.crack_of[e as usize]).collect();
         st.patch_of = patch_of;

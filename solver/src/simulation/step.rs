@@ -126,8 +126,7 @@ impl Simulation {
         };
         let due = |n: usize| !fine_only || fine[n];
         // A substep visits the fine nodes alone, by chunks of the node arrays.
-        let (fine_nodes, fine_chunks) = (&self.fine_nodes, &self.fine_chunks);
-        let fine_in = |c: usize| &fine_nodes[fine_chunks[c] as usize..fine_chunks[c + 1] as usize];
+        let fine_nodes = &self.fine_nodes;
         let (inv_mass, force) = (&st.inv_mass, &st.force);
         st.v.par_chunks_mut(NODE_CHUNK).enumerate().for_each(|(c, vc)| {
             let base = c * NODE_CHUNK;
@@ -138,7 +137,7 @@ impl Simulation {
                 }
             };
             if fine_only {
-                fine_in(c).iter().for_each(|&n| kick(n as usize, &mut vc[n as usize - base]));
+                fine_nodes.in_chunk(c).iter().for_each(|&n| kick(n as usize, &mut vc[n as usize - base]));
             } else {
                 vc.iter_mut().enumerate().for_each(|(i, vi)| kick(base + i, vi));
             }
@@ -169,7 +168,7 @@ impl Simulation {
                 }
             };
             if fine_only {
-                fine_in(c).iter().for_each(|&n| drift(n as usize, &mut uc[n as usize - base]));
+                fine_nodes.in_chunk(c).iter().for_each(|&n| drift(n as usize, &mut uc[n as usize - base]));
                 return;
             }
             let mut sum = ExactSum::new();
@@ -467,10 +466,10 @@ impl Simulation {
         };
         if fine_only {
             // The fine nodes alone, by chunks of the node array.
-            let (fine_nodes, fine_chunks) = (&self.fine_nodes, &self.fine_chunks);
+            let fine_nodes = &self.fine_nodes;
             st.force.par_chunks_mut(NODE_CHUNK).enumerate().for_each(|(c, fc)| {
                 let base = c * NODE_CHUNK;
-                for &n in &fine_nodes[fine_chunks[c] as usize..fine_chunks[c + 1] as usize] {
+                for &n in fine_nodes.in_chunk(c) {
                     sum_slots(n as usize, &mut fc[n as usize - base]);
                 }
             });

@@ -594,7 +594,7 @@ impl Patch {
             }
             let mut norm2 = 0.0;
             for k in 0..nn {
-                let inv = if self.basis.mass[k] > 0.0 { 1.0 / self.basis.mass[k] } else { 0.0 };
+                let inv = math::inverse_mass(self.basis.mass[k]);
                 y[k] = math::scale(y[k], inv);
                 norm2 += math::dot(y[k], y[k]);
             }
