@@ -104,7 +104,15 @@ fn a_checkerboard_velocity_decays() {
     let loaded = solver::scenario::from_text(&text, "t".into(), None, &[]).expect("valid");
     let mut sim = simulation(&loaded, Some(1));
     sim.enrich_element(0).expect("enrich");
-    let pattern: Vec<f64> = (0..64).map(|p| if (p % 4 + (p / 4) % 4 + p / 16) % 2 == 0 { 1.0 } else { -1.0 }).collect();
+    // The checkerboard over the 4 x 4 x 4 lattice of particles, read from their
+    // positions (at (2 i + 1) / 8 in the unit cube), not from their order.
+    let pattern: Vec<f64> = sim
+        .particles()
+        .iter()
+        .map(|(x, _, _)| if x.iter().map(|c| (4.0 * c).floor() as usize).sum::<usize>() % 2 == 0 { 1.0 } else { -1.0 })
+        .collect();
+    assert_eq!(pattern.len(), 64);
+    assert_eq!(pattern.iter().sum::<f64>(), 0.0, "half the particles each way");
     for (p, sign) in pattern.iter().enumerate() {
         sim.state.v[8 + p] = [0.01 * sign, 0.0, 0.0];
     }

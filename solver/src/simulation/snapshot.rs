@@ -63,6 +63,7 @@ impl Simulation {
                 let i = bases.iter().position(|(_, b)| Arc::ptr_eq(&b.psi, &p.basis.psi))?;
                 p.basis.psi = Arc::default();
                 p.basis.grad = Arc::default();
+                p.basis.symmetry = None;
                 Some(i as u32)
             })
             .collect();
@@ -112,6 +113,7 @@ impl Simulation {
                 let (_, b) = bases.get(i as usize).ok_or_else(|| misfit(format!("basis {i} of {}", bases.len())))?;
                 p.basis.psi = Arc::clone(&b.psi);
                 p.basis.grad = Arc::clone(&b.grad);
+                p.basis.symmetry.clone_from(&b.symmetry);
             }
         }
         match (&mut self.link, domain) {

@@ -16,7 +16,7 @@ use crate::element::kernel::{KernelOut, KernelScratch, hex8_step};
 use crate::exact::ExactSum;
 use crate::math::Vec3;
 use crate::par::*;
-use crate::spg::kernel::{patch_defects, patch_step};
+use crate::spg::kernel::{PatchScratch, patch_defects, patch_step};
 
 /// The most levels a step is split into: at most `2^20` substeps.
 const MAX_SUBSTEP_LOG2: u32 = 20;
@@ -435,7 +435,7 @@ impl Simulation {
             .par_iter_mut()
             .zip(self.patch_force.par_chunks_mut(slots))
             .zip(self.patch_out.par_iter_mut())
-            .for_each_init(KernelScratch::default, |scratch, ((p, f), o)| {
+            .for_each_init(PatchScratch::default, |scratch, ((p, f), o)| {
                 *o = patch_step(p, u, v, mat, dt, mean_dilatation, scratch, f)
             });
     }

@@ -44,7 +44,7 @@ pub(crate) fn patch_step(
     mat: &J2,
     dt: f64,
     mean_dilatation: bool,
-    scratch: &mut KernelScratch,
+    scratch: &mut PatchScratch,
     force: &mut [Vec3],
 ) -> PatchOut {
     #[cfg(target_arch = "x86_64")]
@@ -66,7 +66,7 @@ fn patch_step_portable(
     mat: &J2,
     dt: f64,
     mean_dilatation: bool,
-    scratch: &mut KernelScratch,
+    scratch: &mut PatchScratch,
     force: &mut [Vec3],
 ) -> PatchOut {
     patch_step_body(patch, u, v, mat, dt, mean_dilatation, scratch, force)
@@ -84,7 +84,7 @@ fn patch_step_avx512(
     mat: &J2,
     dt: f64,
     mean_dilatation: bool,
-    scratch: &mut KernelScratch,
+    scratch: &mut PatchScratch,
     force: &mut [Vec3],
 ) -> PatchOut {
     patch_step_body(patch, u, v, mat, dt, mean_dilatation, scratch, force)
@@ -98,7 +98,7 @@ fn patch_step_body(
     mat: &J2,
     dt: f64,
     mean_dilatation: bool,
-    scratch: &mut KernelScratch,
+    scratch: &mut PatchScratch,
     force: &mut [Vec3],
 ) -> PatchOut {
     let nn = patch.nodes.len();
@@ -109,28 +109,50 @@ fn patch_step_body(
         vl[k] = v[n as usize];
     }
     let mut fl = [[0.0; 3]; MAX_NODES];
-    // Force accumulators with the 8 lanes kept over all groups: one horizontal sum
-    // per node and component at the end instead of one per group.
-    let mut fll = [[[0.0; 8]; 3]; MAX_NODES];
     let np = patch.particle_count();
+    let groups = patch.state.len();
+    let PatchScratch { kernel: scratch, kin, sums_v, sums_u, pw_all, t_all } = scratch;
+    // The symmetric path's stencil sums, all groups at once: of the velocities
+    // (`Hdot` and `sum Psi v`), and of the displacements where `H` or the
+    // defect must be summed afresh.
+    let sym = patch.basis.symmetry.as_deref();
+    if let Some(sym) = sym {
+        sym.stencil_sums(&vl[..nn], &mut sums_v.grads[..groups], &mut sums_v.sums[..groups]);
+        if !patch.h_valid || !patch.defect_valid {
+            sym.stencil_sums(&ul[..nn], &mut sums_u.grads[..groups], &mut sums_u.sums[..groups]);
+        }
+    }
     let mut out = PatchOut { min_jacobian: f64::INFINITY, ..Default::default() };
     let (k_s, c_s) = (patch.basis.stab_k, patch.basis.stab_c);
     let h_valid = patch.h_valid;
-    let groups = patch.state.len();
     // Pass 1, per group: H, Hdot and the point kinematics, kept for the later
     // passes; the patch's volume-averaged dilatation (mean dilatation over the
     // whole element, as the hexahedra do, so the patch carries one volumetric
     // constraint like the element it replaces).
-    let mut kin = [Kinematics::default(); MAX_GROUPS];
     let (mut vol_m, mut dil) = (0.0, 0.0);
     for g in 0..groups {
         let psi = &patch.basis.psi[g * nn..(g + 1) * nn];
         let grad = &patch.basis.grad[g * nn * 3..(g + 1) * nn * 3];
-        group_gradients(grad, &ul[..nn], &vl[..nn], h_valid.then_some(&patch.h[g]), dt, scratch);
+        if sym.is_some() {
+            scratch.hd = sums_v.grads[g];
+            scratch.h = if h_valid {
+                let hn = &patch.h[g];
+                std::array::from_fn(|i| {
+                    std::array::from_fn(|j| std::array::from_fn(|q| madd(dt, scratch.hd[i][j][q], hn[i][j][q])))
+                })
+            } else {
+                sums_u.grads[g]
+            };
+        } else {
+            group_gradients(grad, &ul[..nn], &vl[..nn], h_valid.then_some(&patch.h[g]), dt, scratch);
+        }
         patch.h[g] = scratch.h;
         // The defect's rate `d_dot = v_N - sum Psi_J v_J`; the defect advances
         // by `dt d_dot` (it is set from the displacements once, METHOD.md 8.2).
-        let dd = group_defect(psi, &vl[..nn], g, np);
+        let dd = match sym {
+            Some(_) => own_minus(&vl[..nn], &sums_v.sums[g], g, np),
+            None => group_defect(psi, &vl[..nn], g, np),
+        };
         let e = &mut patch.defect[g];
         if patch.defect_valid {
             for i in 0..3 {
@@ -138,6 +160,8 @@ fn patch_step_body(
                     e[i][q] = madd(dt, dd[i][q], e[i][q]);
                 }
             }
+        } else if sym.is_some() {
+            *e = own_minus(&ul[..nn], &sums_u.sums[g], g, np);
         } else {
             *e = group_defect(psi, &ul[..nn], g, np);
         }
@@ -161,7 +185,14 @@ fn patch_step_body(
         pres += p;
     }
     let p_avg = mean_dilatation.then(|| pres / (3.0 * vol));
-    // Pass 3, per group: nominal stress, stabilization, forces.
+    // Pass 3, per group: nominal stress, stabilization, forces. The dense path
+    // keeps the force accumulators' 8 lanes over all groups (one horizontal sum
+    // per node and component at the end instead of one per group); the
+    // symmetric one collects the groups' stresses and tractions and sums them
+    // all at once.
+    // (A local array: with the accumulators in `PatchScratch` the force loop
+    // was not vectorised, 2.7x slower.)
+    let mut fll = if sym.is_none() { Some([[[0.0; 8]; 3]; MAX_NODES]) } else { None };
     for g in 0..groups {
         let psi = &patch.basis.psi[g * nn..(g + 1) * nn];
         let grad = &patch.basis.grad[g * nn * 3..(g + 1) * nn * 3];
@@ -186,13 +217,20 @@ fn patch_step_body(
                 }
             }
         }
-        accumulate_forces(grad, psi, &scratch.pw, &t, &mut fll);
-    }
-    for (fk, acc) in fl[..nn].iter_mut().zip(&fll) {
-        for i in 0..3 {
-            let a = &acc[i];
-            fk[i] += ((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7]));
+        match &mut fll {
+            Some(fll) => accumulate_forces(grad, psi, &scratch.pw, &t, fll),
+            None => (pw_all[g], t_all[g]) = (scratch.pw, t),
         }
+    }
+    if let Some(fll) = &fll {
+        for (fk, acc) in fl[..nn].iter_mut().zip(fll) {
+            for i in 0..3 {
+                let a = &acc[i];
+                fk[i] += ((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7]));
+            }
+        }
+    } else if let Some(sym) = sym {
+        sym.add_forces(&pw_all[..groups], &t_all[..groups], &mut fl[..nn]);
     }
     patch.h_valid = true;
     out.dt_critical = patch.basis.dt_critical * crate::math::cbrt(out.min_jacobian.clamp(0.0, 1.0));
@@ -288,6 +326,54 @@ fn group_defect(psi: &[Lanes], x: &[Vec3], g: usize, np: usize) -> [Lanes; 3] {
     let own: [Lanes; 3] =
         std::array::from_fn(|i| std::array::from_fn(|q| if 8 * g + q < np { x[8 + 8 * g + q][i] } else { 0.0 }));
     std::array::from_fn(|i| std::array::from_fn(|q| own[i][q] - s[i][q]))
+}
+
+/// `x_N - s_N` at group `g`'s particles (lanes; padding lanes 0) for a nodal
+/// field `x` and its stencil sums `s = sum_J Psi_J(X_N) x_J` (the symmetric
+/// path's [`group_defect`]).
+#[inline(always)]
+fn own_minus(x: &[Vec3], s: &[Lanes; 3], g: usize, np: usize) -> [Lanes; 3] {
+    std::array::from_fn(|i| std::array::from_fn(|q| if 8 * g + q < np { x[8 + 8 * g + q][i] - s[i][q] } else { 0.0 }))
+}
+
+/// The patch kernel's working arrays, made once per thread's run of patches
+/// (not per patch: zeroing them for every patch was a few percent of a step);
+/// each patch overwrites what it reads.
+pub(crate) struct PatchScratch {
+    /// The point kernel's scratch.
+    pub kernel: KernelScratch,
+    /// Each group's point kinematics, from the first pass to the others.
+    kin: [Kinematics; MAX_GROUPS],
+    /// The symmetric path's stencil sums of the velocities.
+    sums_v: StencilSums,
+    /// The symmetric path's stencil sums of the displacements.
+    sums_u: StencilSums,
+    /// The symmetric path's weighted nominal stresses, per group.
+    pw_all: [[[Lanes; 3]; 3]; MAX_GROUPS],
+    /// The symmetric path's stabilization tractions, per group.
+    t_all: [[Lanes; 3]; MAX_GROUPS],
+}
+
+impl Default for PatchScratch {
+    fn default() -> Self {
+        PatchScratch {
+            kernel: KernelScratch::default(),
+            kin: [Kinematics::default(); MAX_GROUPS],
+            sums_v: StencilSums::default(),
+            sums_u: StencilSums::default(),
+            pw_all: [[[[0.0; 8]; 3]; 3]; MAX_GROUPS],
+            t_all: [[[0.0; 8]; 3]; MAX_GROUPS],
+        }
+    }
+}
+
+/// The symmetric path's stencil sums of one nodal field over all groups.
+#[derive(Default)]
+struct StencilSums {
+    /// `sum_J x_J (x) grad Psi_J` per group.
+    grads: [[[Lanes; 3]; 3]; MAX_GROUPS],
+    /// `sum_J Psi_J x_J` per group.
+    sums: [[Lanes; 3]; MAX_GROUPS],
 }
 
 /// Adds one group's nodal forces `f_k = sum_q (pw_q grad_k,q - Psi_k,q t_q)` to

@@ -5,4 +5,5 @@
 
 pub(crate) mod kernel;
 pub(crate) mod patch;
+pub(crate) mod symmetry;
 pub(crate) mod visibility;

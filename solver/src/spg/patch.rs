@@ -2,6 +2,7 @@
 //! GMF shape functions over the element's corner nodes and particles, their material
 //! state, and their share of the lumped masses (Eq. 22).
 
+use super::symmetry::Symmetry;
 use super::visibility::visible;
 use crate::element::kernel::{GaussState, Lanes};
 use crate::element::{NODE_XI, shape_functions};
@@ -100,6 +101,10 @@ pub(crate) struct Basis {
     pub psi: Arc<Vec<Lanes>>,
     /// The smoothed gradients, laid out as `psi` with 3 rows per node (1/m).
     pub grad: Arc<Vec<Lanes>>,
+    /// The tables' mirror-symmetric form, for an uncut box patch with an even
+    /// particle count per axis: the kernel then sums its stencils through it
+    /// (METHOD.md 8.2, "The kernel's symmetric path").
+    pub symmetry: Option<Arc<Symmetry>>,
     /// Reference volume of each particle's cell (m^3).
     pub cell_volume: Vec<f64>,
     /// The patch's Eq. 22 mass on each local node (kg).
@@ -115,6 +120,24 @@ pub(crate) struct Basis {
     pub stab_k: f64,
     /// Stabilization damping per particle (N s/m).
     pub stab_c: f64,
+}
+
+/// The lattice indices `[i, j, k]` of an element's `n^3` particles, in particle
+/// order: for even `n` by mirror orbits (group `o` of 8 particles is orbit `o`,
+/// lane `t` its member mirrored by `t`, bit `b` flipping axis `b`: the layout
+/// of the kernel's symmetric path, `super::symmetry`), for odd `n` row by row.
+pub(crate) fn lattice_order(n: usize) -> Vec<[usize; 3]> {
+    if n % 2 == 1 {
+        return (0..n * n * n).map(|p| [p % n, (p / n) % n, p / (n * n)]).collect();
+    }
+    let h = n / 2;
+    let flip = |i: usize, t: usize, b: usize| if t >> b & 1 == 1 { n - 1 - i } else { i };
+    (0..h * h * h)
+        .flat_map(|o| {
+            let r = [o % h, (o / h) % h, o / (h * h)];
+            (0..8).map(move |t| std::array::from_fn(|b| flip(r[b], t, b)))
+        })
+        .collect()
 }
 
 /// An element's shape and size for [`Basis`] reuse: the particle count per axis,
@@ -212,20 +235,16 @@ impl Patch {
         let mut nodes: Vec<u32> = corners.to_vec();
         let mut x0: Vec<Vec3> = corner_x0.to_vec();
         let mut xi = Vec::with_capacity(np);
-        for k in 0..n {
-            for j in 0..n {
-                for i in 0..n {
-                    let c = [i, j, k].map(|m| -1.0 + (2 * m + 1) as f64 / n as f64);
-                    let sf = shape_functions(c);
-                    let mut p = [0.0; 3];
-                    for a in 0..8 {
-                        p = math::add(p, math::scale(corner_x0[a], sf[a]));
-                    }
-                    nodes.push(first_particle + xi.len() as u32);
-                    x0.push(p);
-                    xi.push(c);
-                }
+        for [i, j, k] in lattice_order(n) {
+            let c = [i, j, k].map(|m| -1.0 + (2 * m + 1) as f64 / n as f64);
+            let sf = shape_functions(c);
+            let mut p = [0.0; 3];
+            for a in 0..8 {
+                p = math::add(p, math::scale(corner_x0[a], sf[a]));
             }
+            nodes.push(first_particle + xi.len() as u32);
+            x0.push(p);
+            xi.push(c);
         }
         let volume = element_volume / np as f64;
         let groups = np.div_ceil(8);
@@ -312,6 +331,8 @@ impl Patch {
             self.dv0[p / 8][p % 8] = self.basis.cell_volume[p];
         }
         self.prune_weak_nodes(density, &mut psi, &mut grad);
+        let uncut = self.cracks.is_empty() && self.basis.weak_nodes == 0;
+        self.basis.symmetry = uncut.then(|| Symmetry::find(n, &self.x0, &psi, &grad)).flatten().map(Arc::new);
         self.basis.psi = Arc::new(psi);
         self.basis.grad = Arc::new(grad);
         Ok(())
