@@ -323,22 +323,20 @@ fn group_defect(psi: &[Lanes], x: &[Vec3], g: usize, np: usize) -> [Lanes; 3] {
             }
         }
     }
-    let own: [Lanes; 3] =
-        std::array::from_fn(|i| std::array::from_fn(|q| if 8 * g + q < np { x[8 + 8 * g + q][i] } else { 0.0 }));
-    std::array::from_fn(|i| std::array::from_fn(|q| own[i][q] - s[i][q]))
+    own_minus(x, &s, g, np)
 }
 
 /// `x_N - s_N` at group `g`'s particles (lanes; padding lanes 0) for a nodal
-/// field `x` and its stencil sums `s = sum_J Psi_J(X_N) x_J` (the symmetric
-/// path's [`group_defect`]).
+/// field `x` and its stencil sums `s = sum_J Psi_J(X_N) x_J`, summed densely
+/// ([`group_defect`]) or through the symmetry.
 #[inline(always)]
 fn own_minus(x: &[Vec3], s: &[Lanes; 3], g: usize, np: usize) -> [Lanes; 3] {
     std::array::from_fn(|i| std::array::from_fn(|q| if 8 * g + q < np { x[8 + 8 * g + q][i] - s[i][q] } else { 0.0 }))
 }
 
 /// The patch kernel's working arrays, made once per thread's run of patches
-/// (not per patch: zeroing them for every patch was a few percent of a step);
-/// each patch overwrites what it reads.
+/// (not per patch: zeroed for every patch, memset was 5 % of `bench
+/// --particles 4`'s samples); each patch overwrites what it reads.
 pub(crate) struct PatchScratch {
     /// The point kernel's scratch.
     pub kernel: KernelScratch,

@@ -331,7 +331,7 @@ impl Patch {
             self.dv0[p / 8][p % 8] = self.basis.cell_volume[p];
         }
         self.prune_weak_nodes(density, &mut psi, &mut grad);
-        let uncut = self.cracks.is_empty() && self.basis.weak_nodes == 0;
+        let uncut = self.cracks.is_empty();
         self.basis.symmetry = uncut.then(|| Symmetry::find(n, &self.x0, &psi, &grad)).flatten().map(Arc::new);
         self.basis.psi = Arc::new(psi);
         self.basis.grad = Arc::new(grad);

@@ -24,8 +24,9 @@ use crate::math::Vec3;
 
 /// Largest deviation from symmetry the tables may show, relative to their
 /// largest entry (gradients) or to 1 (shape functions): the GMF solves are
-/// symmetric to round-off (about 1e-15 on the benchmarks' elements); a table
-/// further off is not treated as symmetric.
+/// symmetric to round-off (measured on the benchmarks' elements: at most
+/// 2.7e-13 in the gradients, 4.6e-14 in the values, the bars with k = 6); a
+/// table further off is not treated as symmetric.
 const TOLERANCE: f64 = 1e-9;
 
 /// The symmetric form of an uncut box patch's tables.
@@ -70,13 +71,12 @@ impl Symmetry {
         // The particles are in mirror-orbit order (`super::patch::lattice_order`):
         // member t of orbit o is particle 8 o + t.
         let orbits = h * h * h;
-        let particle: Vec<[u8; 8]> = (0..orbits).map(|o| std::array::from_fn(|t| (8 * o + t) as u8)).collect();
         let corner = |t: usize| {
             let xi: [f64; 3] = std::array::from_fn(|b| if t >> b & 1 == 1 { 1.0 } else { -1.0 });
             NODE_XI.iter().position(|c| *c == xi).expect("a corner") as u8
         };
         let mut node = vec![std::array::from_fn(corner)];
-        node.extend(particle.iter().map(|p| p.map(|q| q + 8)));
+        node.extend((0..orbits).map(|o| std::array::from_fn(|t| (8 + 8 * o + t) as u8)));
         // The mirror in the element's axis b must be the mirror in one global
         // axis: the element's edges along b parallel to it.
         let size = (0..3).map(|j| (x0[node[0][7] as usize][j] - x0[node[0][0] as usize][j]).abs()).fold(0.0, f64::max);
@@ -105,12 +105,13 @@ impl Symmetry {
                 }
             }
         }
-        let at = |table: &[Lanes], rows: usize, row: usize, p: usize| table[((p / 8) * nn) * rows + row][p % 8];
+        // Entry `row` of the table with `rows` rows per node at lane t of group o.
+        let at = |table: &[Lanes], rows: usize, row: usize, o: usize, t: usize| table[o * nn * rows + row][t];
         let g_max = grad.iter().flatten().fold(0.0f64, |m, g| m.max(g.abs()));
         let m_count = node.len();
-        let mut ghat = Vec::with_capacity(particle.len() * m_count * 3);
-        let mut phat = Vec::with_capacity(particle.len() * m_count);
-        for po in &particle {
+        let mut ghat = Vec::with_capacity(orbits * m_count * 3);
+        let mut phat = Vec::with_capacity(orbits * m_count);
+        for o in 0..orbits {
             for no in &node {
                 // The symmetrised g_u and p_u: the mean of the 8 entries the
                 // symmetry says are equal.
@@ -118,19 +119,20 @@ impl Symmetry {
                 let mut p = [0.0; 8];
                 for u in 0..8 {
                     for t in 0..8 {
-                        let (k, q) = (no[u ^ t] as usize, po[t] as usize);
+                        let k = no[u ^ t] as usize;
                         for j in 0..3 {
-                            g[j][u] += sign[j][t] * at(grad, 3, k * 3 + j, q) / 8.0;
+                            g[j][u] += sign[j][t] * at(grad, 3, k * 3 + j, o, t) / 8.0;
                         }
-                        p[u] += at(psi, 1, k, q) / 8.0;
+                        p[u] += at(psi, 1, k, o, t) / 8.0;
                     }
                 }
                 for s in 0..8 {
                     for t in 0..8 {
-                        let (k, q) = (no[s] as usize, po[t] as usize);
-                        let off_g = (0..3)
-                            .any(|j| (at(grad, 3, k * 3 + j, q) - sign[j][t] * g[j][s ^ t]).abs() > TOLERANCE * g_max);
-                        if off_g || (at(psi, 1, k, q) - p[s ^ t]).abs() > TOLERANCE {
+                        let k = no[s] as usize;
+                        let off_g = (0..3).any(|j| {
+                            (at(grad, 3, k * 3 + j, o, t) - sign[j][t] * g[j][s ^ t]).abs() > TOLERANCE * g_max
+                        });
+                        if off_g || (at(psi, 1, k, o, t) - p[s ^ t]).abs() > TOLERANCE {
                             return None;
                         }
                     }
@@ -161,8 +163,8 @@ impl Symmetry {
         for (o, (grads, sums)) in grads.iter_mut().zip(sums.iter_mut()).enumerate().take(self.orbits) {
             let rows = &self.ghat[o * m_count * 3..(o + 1) * m_count * 3];
             let phat = &self.phat[o * m_count..(o + 1) * m_count];
-            // One component of `x` at a time: its 4 transformed sums (8
-            // registers) stay in registers over the node orbits.
+            // One component of `x` at a time: its 4 transformed sums (8 AVX2
+            // registers' worth) can stay in registers over the node orbits.
             for i in 0..3 {
                 let mut sg = [[0.0; 8]; 3];
                 let mut sp = [0.0; 8];
