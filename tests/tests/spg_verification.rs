@@ -443,10 +443,12 @@ fn a_cut_stores_no_stabilization_energy() {
     let after = sim.state.energy.internal;
     assert!(((after - before) / before).abs() < 1e-9, "internal energy {before} J before the cut, {after} J after");
     // Cut again with the same triangles: still the same energy, and moving the
-    // body on as a whole (a rigid translation) stores none either.
+    // body on as a whole (a rigid translation) stores none either. (A cut
+    // orders the particles by side, their nodal data with them: the field is
+    // taken from the state, not from `u`.)
     sim.set_patch_cracks(0, cracks).expect("cut again");
     assert!(((sim.state.energy.internal - before) / before).abs() < 1e-9);
-    let shifted: Vec<[f64; 3]> = u.iter().map(|p| [p[0] + 0.01, p[1] - 0.02, p[2] + 0.03]).collect();
+    let shifted: Vec<[f64; 3]> = sim.state.u.iter().map(|p| [p[0] + 0.01, p[1] - 0.02, p[2] + 0.03]).collect();
     sim.drive(&shifted, &v, 1e-9).expect("drive");
     let moved = sim.state.energy.internal;
     assert!(((moved - before) / before).abs() < 1e-9, "a translation moved the energy from {before} J to {moved} J");

@@ -75,8 +75,7 @@ impl Simulation {
                 *n = if k < 8 { plan.nodes[*n as usize] } else { (first + k - 8) as u32 };
             }
             if !tables || p.cracks.is_empty() {
-                p.basis.psi = Default::default();
-                p.basis.grad = Default::default();
+                p.basis.stencils = Default::default();
             }
             piece.patches.push((index, p));
         }

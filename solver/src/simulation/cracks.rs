@@ -289,6 +289,17 @@ impl Simulation {
             patch.defect_valid = true;
         }
         patch.cracks = cracks;
+        // Particles by the nodes they see, so the stencils skip the hidden
+        // ones (`spg::stencils`); their nodes' data moves with them, so a
+        // patch's particle `p` stays node `nodes[8 + p]`.
+        if let Some(order) = patch.order_by_visibility() {
+            let nodes: Vec<usize> = patch.nodes[8..].iter().map(|&n| n as usize).collect();
+            permute(&mut st.u, &nodes, &order);
+            permute(&mut st.v, &nodes, &order);
+            permute(&mut st.force, &nodes, &order);
+            permute(&mut st.mass, &nodes, &order);
+            permute(&mut st.fine, &nodes, &order);
+        }
         patch
             .build_shape_functions(&self.params.enrichment, self.model.material.density)
             .map_err(|reason| SolverError::Approximation { reason, time: st.time })?;
@@ -437,5 +448,14 @@ impl Simulation {
     fn cone_of(&self, s: &FrontSegment) -> Cone {
         let p = &self.params.crack;
         Cone::of_segment(s, p.cone_angle_deg, p.cone_radius * math::cbrt(self.volume_at(s.next as usize)))
+    }
+}
+
+/// Moves the nodal values `x` of `nodes` by `order` (`order[i]`: the node now
+/// `nodes[i]` takes the value of `nodes[order[i]]`).
+fn permute<T: Copy>(x: &mut [T], nodes: &[usize], order: &[usize]) {
+    let old: Vec<T> = nodes.iter().map(|&n| x[n]).collect();
+    for (&n, &o) in nodes.iter().zip(order) {
+        x[n] = old[o];
     }
 }

@@ -108,8 +108,7 @@ impl Simulation {
         for p in patches.iter_mut().filter(|p| p.cracks.is_empty()) {
             let key = self.basis_key(p.element as usize);
             let b = self.bases.get(&key).ok_or_else(|| bad(format!("no basis for element {}", p.element + 1)))?;
-            p.basis.psi = Arc::clone(&b.psi);
-            p.basis.grad = Arc::clone(&b.grad);
+            p.basis.stencils = Arc::clone(&b.stencils);
         }
         self.state.patches = patches;
         let link = self.link.as_mut().expect("a domain");

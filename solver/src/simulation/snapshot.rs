@@ -60,9 +60,8 @@ impl Simulation {
             .patches
             .iter_mut()
             .map(|p| {
-                let i = bases.iter().position(|(_, b)| Arc::ptr_eq(&b.psi, &p.basis.psi))?;
-                p.basis.psi = Arc::default();
-                p.basis.grad = Arc::default();
+                let i = bases.iter().position(|(_, b)| Arc::ptr_eq(&b.stencils, &p.basis.stencils))?;
+                p.basis.stencils = Arc::default();
                 p.basis.symmetry = None;
                 Some(i as u32)
             })
@@ -111,8 +110,7 @@ impl Simulation {
         for (p, link) in state.patches.iter_mut().zip(&shared) {
             if let Some(i) = *link {
                 let (_, b) = bases.get(i as usize).ok_or_else(|| misfit(format!("basis {i} of {}", bases.len())))?;
-                p.basis.psi = Arc::clone(&b.psi);
-                p.basis.grad = Arc::clone(&b.grad);
+                p.basis.stencils = Arc::clone(&b.stencils);
                 p.basis.symmetry.clone_from(&b.symmetry);
             }
         }

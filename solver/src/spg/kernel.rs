@@ -14,6 +14,7 @@
 //! passes over its groups of 8 particles: kinematics, stress update, forces.
 
 use super::patch::{MAX_NODES, MAX_PER_AXIS, Patch};
+use super::stencils::Group;
 use crate::element::kernel::{
     KernelScratch, Lanes, PointJacobians, dilatation_sums, kinematics, nominal_stress, pressure_sums, update_stress,
 };
@@ -130,9 +131,9 @@ fn patch_step_body(
     // whole element, as the hexahedra do, so the patch carries one volumetric
     // constraint like the element it replaces).
     let (mut vol_m, mut dil) = (0.0, 0.0);
+    let stencils = &*patch.basis.stencils;
     for g in 0..groups {
-        let psi = &patch.basis.psi[g * nn..(g + 1) * nn];
-        let grad = &patch.basis.grad[g * nn * 3..(g + 1) * nn * 3];
+        let cols = stencils.group(g);
         if sym.is_some() {
             scratch.hd = sums_v.grads[g];
             scratch.h = if h_valid {
@@ -144,14 +145,14 @@ fn patch_step_body(
                 sums_u.grads[g]
             };
         } else {
-            group_gradients(grad, &ul[..nn], &vl[..nn], h_valid.then_some(&patch.h[g]), dt, scratch);
+            group_gradients(&cols, &ul, &vl, h_valid.then_some(&patch.h[g]), dt, scratch);
         }
         patch.h[g] = scratch.h;
         // The defect's rate `d_dot = v_N - sum Psi_J v_J`; the defect advances
         // by `dt d_dot` (it is set from the displacements once, METHOD.md 8.2).
         let dd = match sym {
             Some(_) => own_minus(&vl[..nn], &sums_v.sums[g], g, np),
-            None => group_defect(psi, &vl[..nn], g, np),
+            None => group_defect(&cols, &vl, g, np),
         };
         let e = &mut patch.defect[g];
         if patch.defect_valid {
@@ -163,7 +164,7 @@ fn patch_step_body(
         } else if sym.is_some() {
             *e = own_minus(&ul[..nn], &sums_u.sums[g], g, np);
         } else {
-            *e = group_defect(psi, &ul[..nn], g, np);
+            *e = group_defect(&cols, &ul, g, np);
         }
         let jacobians = kinematics(scratch, dt);
         let (vm, di) = dilatation_sums(&scratch.de, &patch.dv0[g], &jacobians.jm);
@@ -194,8 +195,6 @@ fn patch_step_body(
     // was not vectorised, 2.7x slower.)
     let mut fll = if sym.is_none() { Some([[[0.0; 8]; 3]; MAX_NODES]) } else { None };
     for g in 0..groups {
-        let psi = &patch.basis.psi[g * nn..(g + 1) * nn];
-        let grad = &patch.basis.grad[g * nn * 3..(g + 1) * nn * 3];
         nominal_stress(&mut scratch.pw, &kin[g].cof, &patch.dv0[g], &patch.state[g], p_avg);
         let mut t = [[0.0; 8]; 3];
         if k_s > 0.0 || c_s > 0.0 {
@@ -218,7 +217,7 @@ fn patch_step_body(
             }
         }
         match &mut fll {
-            Some(fll) => accumulate_forces(grad, psi, &scratch.pw, &t, fll),
+            Some(fll) => accumulate_forces(&stencils.group(g), &scratch.pw, &t, fll),
             None => (pw_all[g], t_all[g]) = (scratch.pw, t),
         }
     }
@@ -243,16 +242,17 @@ fn patch_step_body(
 /// particles (m) with its current shape functions, per group (lanes), from the
 /// global nodal displacements `u`.
 pub(crate) fn patch_defects(patch: &Patch, u: &[Vec3]) -> Vec<[Lanes; 3]> {
-    let nn = patch.nodes.len();
-    let ul: Vec<Vec3> = patch.nodes.iter().map(|&n| u[n as usize]).collect();
-    (0..patch.state.len())
-        .map(|g| group_defect(&patch.basis.psi[g * nn..(g + 1) * nn], &ul, g, patch.particle_count()))
-        .collect()
+    let mut ul = [[0.0; 3]; MAX_NODES];
+    for (k, &n) in patch.nodes.iter().enumerate() {
+        ul[k] = u[n as usize];
+    }
+    let stencils = &patch.basis.stencils;
+    (0..patch.state.len()).map(|g| group_defect(&stencils.group(g), &ul, g, patch.particle_count())).collect()
 }
 
 /// The displacement gradient `H` and its rate `Hdot` at the 8 particles of a
-/// group (lanes) into `scratch.h` and `scratch.hd`, from the group's gradient
-/// rows `grad` and the patch's nodal displacements `ul` and velocities `vl`.
+/// group (lanes) into `scratch.h` and `scratch.hd`, from the group's columns
+/// `cols` and the patch's nodal displacements `ul` and velocities `vl`.
 /// With the group's `H` of the last step (`h_prev`), `H_{n+1} = H_n + dt Hdot`
 /// (as `u^{n+1} = u^n + dt v`) halves the work, and the nine components of
 /// `Hdot` accumulate at once (nine independent chains keep the floating-point
@@ -261,9 +261,9 @@ pub(crate) fn patch_defects(patch: &Patch, u: &[Vec3]) -> Vec<[Lanes; 3]> {
 /// AVX-512).
 #[inline(always)]
 fn group_gradients(
-    grad: &[Lanes],
-    ul: &[Vec3],
-    vl: &[Vec3],
+    cols: &Group,
+    ul: &[Vec3; MAX_NODES],
+    vl: &[Vec3; MAX_NODES],
     h_prev: Option<&[[Lanes; 3]; 3]>,
     dt: f64,
     scratch: &mut KernelScratch,
@@ -274,8 +274,8 @@ fn group_gradients(
         // nine; each sum takes the same terms in the same order either way.
         for j in 0..3 {
             let mut sd = [[0.0; 8]; 3];
-            for (gk, vk) in grad.chunks_exact(3).zip(vl) {
-                let gr = &gk[j];
+            for (gk, &k) in cols.grad.chunks_exact(3).zip(cols.node) {
+                let (gr, vk) = (&gk[j], &vl[k as usize]);
                 for i in 0..3 {
                     for q in 0..8 {
                         sd[i][q] = madd(vk[i], gr[q], sd[i][q]);
@@ -292,8 +292,8 @@ fn group_gradients(
         for j in 0..3 {
             let mut sh = [[0.0; 8]; 3];
             let mut sd = [[0.0; 8]; 3];
-            for ((gk, uk), vk) in grad.chunks_exact(3).zip(ul).zip(vl) {
-                let gr = &gk[j];
+            for (gk, &k) in cols.grad.chunks_exact(3).zip(cols.node) {
+                let (gr, uk, vk) = (&gk[j], &ul[k as usize], &vl[k as usize]);
                 for i in 0..3 {
                     for q in 0..8 {
                         sh[i][q] = madd(uk[i], gr[q], sh[i][q]);
@@ -310,20 +310,31 @@ fn group_gradients(
 }
 
 /// `x_N - sum_J Psi_J(X_N) x_J` at group `g`'s particles (lanes; padding lanes
-/// 0) for a nodal field `x` over the patch's nodes, `np` particles in the
-/// patch: the stabilization defect for the displacements, its rate for the
-/// velocities.
+/// 0; the group's columns `cols`) for a nodal field `x` over the patch's
+/// nodes, `np` particles in the patch: the stabilization defect for the
+/// displacements, its rate for the velocities.
 #[inline(always)]
-fn group_defect(psi: &[Lanes], x: &[Vec3], g: usize, np: usize) -> [Lanes; 3] {
+fn group_defect(cols: &Group, x: &[Vec3; MAX_NODES], g: usize, np: usize) -> [Lanes; 3] {
+    own_minus(x, &value_sums(cols, x), g, np)
+}
+
+/// `sum_J Psi_J(X_N) x_J` at a group's particles (lanes) over its columns
+/// `cols`. (Its own function, returning the sums by value: with the sums
+/// borrowed in the same function the loop kept them in memory and ran scalar;
+/// on the bars, k = 6, the defect sums took 26 % of the kernel's samples
+/// instead of 10 %.)
+#[inline(always)]
+fn value_sums(cols: &Group, x: &[Vec3; MAX_NODES]) -> [Lanes; 3] {
     let mut s = [[0.0; 8]; 3];
-    for (pk, xk) in psi.iter().zip(x) {
+    for (pk, &k) in cols.psi.iter().zip(cols.node) {
+        let xk = &x[k as usize];
         for i in 0..3 {
             for q in 0..8 {
                 s[i][q] = madd(xk[i], pk[q], s[i][q]);
             }
         }
     }
-    own_minus(x, &s, g, np)
+    s
 }
 
 /// `x_N - s_N` at group `g`'s particles (lanes; padding lanes 0) for a nodal
@@ -375,15 +386,10 @@ struct StencilSums {
 }
 
 /// Adds one group's nodal forces `f_k = sum_q (pw_q grad_k,q - Psi_k,q t_q)` to
-/// the lane accumulators `fll` (nominal stress `pw`, stabilization traction `t`).
+/// the lane accumulators `fll` (the group's columns `cols`, nominal stress `pw`,
+/// stabilization traction `t`).
 #[inline(always)]
-fn accumulate_forces(
-    grad: &[Lanes],
-    psi: &[Lanes],
-    pw: &[[Lanes; 3]; 3],
-    t: &[Lanes; 3],
-    fll: &mut [[Lanes; 3]; MAX_NODES],
-) {
+fn accumulate_forces(cols: &Group, pw: &[[Lanes; 3]; 3], t: &[Lanes; 3], fll: &mut [[Lanes; 3]; MAX_NODES]) {
     // Half a group (4 lanes, one AVX2 register) at a time, so that its
     // stresses and tractions stay in registers over the nodes; each lane's
     // sum takes the same terms in the same order either way.
@@ -391,7 +397,8 @@ fn accumulate_forces(
         let p: [[[f64; 4]; 3]; 3] =
             std::array::from_fn(|i| std::array::from_fn(|j| std::array::from_fn(|q| pw[i][j][half + q])));
         let th: [[f64; 4]; 3] = std::array::from_fn(|i| std::array::from_fn(|q| t[i][half + q]));
-        for ((gk, pk), fk) in grad.chunks_exact(3).zip(psi).zip(fll.iter_mut()) {
+        for ((gk, pk), &k) in cols.grad.chunks_exact(3).zip(cols.psi).zip(cols.node) {
+            let fk = &mut fll[k as usize];
             for i in 0..3 {
                 let acc = &mut fk[i];
                 for q in 0..4 {

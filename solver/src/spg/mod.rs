@@ -5,5 +5,6 @@
 
 pub(crate) mod kernel;
 pub(crate) mod patch;
+pub(crate) mod stencils;
 pub(crate) mod symmetry;
 pub(crate) mod visibility;

@@ -2,6 +2,7 @@
 //! GMF shape functions over the element's corner nodes and particles, their material
 //! state, and their share of the lumped masses (Eq. 22).
 
+use super::stencils::Stencils;
 use super::symmetry::Symmetry;
 use super::visibility::visible;
 use crate::element::kernel::{GaussState, Lanes};
@@ -91,16 +92,14 @@ struct ParticleCell {
 /// has few shapes), which saves the GMF solves and lets patches share tables.
 #[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Basis {
-    /// Shape functions at the particles, dense, with the 8 particles of a group as
-    /// lanes (padding lanes 0): `psi[g * nodes + k][q] = Psi_k(X_{8g+q})` and
-    /// `grad[(g * nodes + k) * 3 + j][q]` its smoothed gradient (1/m). Dense lanes let
-    /// the kernel vectorise like the hexahedron's; every node of an element is in
-    /// every particle's stencil anyway (Gaussian prior). Shared (`Arc`) by the
-    /// uncut patches of elements of the same shape, so the kernel streams one
-    /// table through the cache instead of one per patch.
-    pub psi: Arc<Vec<Lanes>>,
-    /// The smoothed gradients, laid out as `psi` with 3 rows per node (1/m).
-    pub grad: Arc<Vec<Lanes>>,
+    /// Shape functions and smoothed gradients at the particles, with the 8
+    /// particles of a group as lanes (padding lanes 0), each group over the
+    /// nodes its particles see: in an uncut patch every node (Gaussian prior),
+    /// in a cut one about half. Lanes let the kernel vectorise like the
+    /// hexahedron's. Shared (`Arc`) by the uncut patches of elements of the
+    /// same shape, so the kernel streams one table through the cache instead
+    /// of one per patch.
+    pub stencils: Arc<Stencils>,
     /// The tables' mirror-symmetric form, for an uncut box patch with an even
     /// particle count per axis: the kernel then sums its stencils through it
     /// (METHOD.md 8.2, "The kernel's symmetric path").
@@ -217,7 +216,7 @@ impl Patch {
 
     /// Shape function `Psi_k` of local node `k` at particle `p`.
     pub fn psi(&self, p: usize, k: usize) -> f64 {
-        self.basis.psi[(p / 8) * self.nodes.len() + k][p % 8]
+        self.basis.stencils.value(p, k)
     }
 
     /// A patch for an element with corner nodes `corners` at reference positions
@@ -333,9 +332,41 @@ impl Patch {
         self.prune_weak_nodes(density, &mut psi, &mut grad);
         let uncut = self.cracks.is_empty();
         self.basis.symmetry = uncut.then(|| Symmetry::find(n, &self.x0, &psi, &grad)).flatten().map(Arc::new);
-        self.basis.psi = Arc::new(psi);
-        self.basis.grad = Arc::new(grad);
+        self.basis.stencils = Arc::new(Stencils::from_dense(&psi, &grad, nn, groups));
         Ok(())
+    }
+
+    /// Orders the particles by the nodes they see past the cracks (a stable
+    /// sort of their visibility, node by node), so that the groups of 8 of a
+    /// cut patch lie on one side of its cracks wherever the counts allow and
+    /// their stencils ([`Stencils`]) hold that side's nodes alone: a crack
+    /// through the element halves them. Moves the particles' positions and
+    /// state; their global nodes stay, so the caller moves the nodal data
+    /// (`order[i]`: the particle now `i` was `order[i]`). `None` when the
+    /// order is kept. Shape functions must be built again after it.
+    pub fn order_by_visibility(&mut self) -> Option<Vec<usize>> {
+        let np = self.particle_count();
+        let masks: Vec<Vec<bool>> = (0..np).map(|p| self.seen_from(self.x0[8 + p])).collect();
+        let mut order: Vec<usize> = (0..np).collect();
+        order.sort_by(|&a, &b| masks[a].cmp(&masks[b]));
+        if order.iter().enumerate().all(|(i, &p)| i == p) {
+            return None;
+        }
+        let x0: Vec<Vec3> = order.iter().map(|&p| self.x0[8 + p]).collect();
+        self.x0.splice(8.., x0);
+        self.xi = order.iter().map(|&p| self.xi[p]).collect();
+        let (state, defect) = (self.state.clone(), self.defect.clone());
+        for (p, &o) in order.iter().enumerate() {
+            let (g, q, go, qo) = (p / 8, p % 8, o / 8, o % 8);
+            for c in 0..6 {
+                self.state[g].stress[c][q] = state[go].stress[c][qo];
+            }
+            self.state[g].eps_p[q] = state[go].eps_p[qo];
+            for i in 0..3 {
+                self.defect[g][i][q] = defect[go][i][qo];
+            }
+        }
+        Some(order)
     }
 
     /// Every particle's shape functions at its position, and the flux
@@ -578,10 +609,12 @@ impl Patch {
             y.iter_mut().for_each(|v| *v = [0.0; 3]);
             for p in 0..np {
                 let (g, q) = (p / 8, p % 8);
-                let grad = |k: usize| [0, 1, 2].map(|j| self.basis.grad[(g * nn + k) * 3 + j][q]);
+                let group = self.basis.stencils.group(g);
+                let columns = || group.node.iter().enumerate().map(|(c, &k)| (c, k as usize));
+                let grad = |c: usize| [0, 1, 2].map(|j| group.grad[3 * c + j][q]);
                 let mut h = [[0.0; 3]; 3];
-                for k in 0..nn {
-                    let gk = grad(k);
+                for (c, k) in columns() {
+                    let gk = grad(c);
                     for i in 0..3 {
                         for j in 0..3 {
                             h[i][j] += x[k][i] * gk[j];
@@ -596,21 +629,19 @@ impl Patch {
                     }
                 }
                 let v = self.basis.cell_volume[p];
-                for k in 0..nn {
-                    let gk = grad(k);
+                for (c, k) in columns() {
+                    let gk = grad(c);
                     for i in 0..3 {
                         y[k][i] += v * (sig[i][0] * gk[0] + sig[i][1] * gk[1] + sig[i][2] * gk[2]);
                     }
                 }
                 let mut d = x[8 + p];
-                for k in 0..nn {
-                    let psi = self.basis.psi[g * nn + k][q];
-                    d = math::sub(d, math::scale(x[k], psi));
+                for (c, k) in columns() {
+                    d = math::sub(d, math::scale(x[k], group.psi[c][q]));
                 }
                 y[8 + p] = math::add(y[8 + p], math::scale(d, self.basis.stab_k));
-                for k in 0..nn {
-                    let psi = self.basis.psi[g * nn + k][q];
-                    y[k] = math::sub(y[k], math::scale(d, self.basis.stab_k * psi));
+                for (c, k) in columns() {
+                    y[k] = math::sub(y[k], math::scale(d, self.basis.stab_k * group.psi[c][q]));
                 }
             }
             let mut norm2 = 0.0;
@@ -695,14 +726,16 @@ mod tests {
         let worst = |x: &[Lanes], y: &[Lanes]| {
             x.iter().zip(y).flat_map(|(u, v)| u.iter().zip(v).map(|(p, q)| (p - q).abs())).fold(0.0, f64::max)
         };
-        let (dpsi, dgrad) = (worst(&pa.basis.psi, &pb.basis.psi), worst(&pa.basis.grad, &pb.basis.grad));
+        let (sa, sb) = (&pa.basis.stencils, &pb.basis.stencils);
+        assert_eq!(sa.node, sb.node, "the same columns");
+        let (dpsi, dgrad) = (worst(&sa.psi, &sb.psi), worst(&sa.grad, &sb.grad));
         assert!(dpsi < 1e-10 && dgrad < 1e-8, "psi differs by {dpsi:e}, gradients by {dgrad:e} (1/m)");
         let dm = pa.basis.mass.iter().zip(&pb.basis.mass).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
         assert!(dm < 1e-10 * 7800.0, "masses differ by {dm:e} kg");
         // Taking the basis gives the same tables without building them.
         let mut pc = Patch::new(1, &[0, 1, 2, 3, 4, 5, 6, 7], &b, 1.0, 3, 8);
         pc.use_basis(&pa.basis());
-        assert!(Arc::ptr_eq(&pc.basis.psi, &pa.basis.psi) && Arc::ptr_eq(&pc.basis.grad, &pa.basis.grad));
+        assert!(Arc::ptr_eq(&pc.basis.stencils, &pa.basis.stencils));
         assert_eq!(pc.basis.mass, pa.basis.mass);
         assert_eq!(pc.basis.cell_volume, pa.basis.cell_volume);
     }

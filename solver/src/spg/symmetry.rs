@@ -279,7 +279,10 @@ mod tests {
             let mut grads = vec![[[[0.0; 8]; 3]; 3]; groups];
             let mut sums = vec![[[0.0; 8]; 3]; groups];
             sym.stencil_sums(&x, &mut grads, &mut sums);
-            let (psi, grad) = (&p.basis.psi, &p.basis.grad);
+            let (stencils, np) = (&p.basis.stencils, p.particle_count());
+            assert_eq!(stencils.columns(), groups * nn, "an uncut patch's groups see every node");
+            let (psi, grad) = (&stencils.psi, &stencils.grad);
+            assert_eq!(np.div_ceil(8), groups);
             let gmax = grad.iter().flatten().fold(0.0f64, |m, g| m.max(g.abs()));
             for particle in 0..p.particle_count() {
                 let (g, q) = (particle / 8, particle % 8);
