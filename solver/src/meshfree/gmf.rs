@@ -226,6 +226,12 @@ fn shepard(y: &[Vec3], wg: &[(f64, f64)], active: [bool; 3], iterations: usize) 
 /// Newton), on a face (the certificate), on an edge or a face Newton is slow
 /// at (checked after it), or outside.
 pub fn gmf(nodes: &[Vec3], x: Vec3, prior: Prior) -> Result<Gmf, GmfError> {
+    solve(nodes, x, prior, true)
+}
+
+/// [`gmf`]; with `shortcut`, a point clearly outside the hull gets its
+/// Shepard functions without Newton (the tests compare both ways).
+fn solve(nodes: &[Vec3], x: Vec3, prior: Prior, shortcut: bool) -> Result<Gmf, GmfError> {
     let n = nodes.len();
     let y: Vec<Vec3> = nodes.iter().map(|p| math::sub(*p, x)).collect();
     let wg: Vec<(f64, f64)> = y.iter().map(|yi| prior.weight(math::norm(*yi))).collect();
@@ -251,6 +257,17 @@ pub fn gmf(nodes: &[Vec3], x: Vec3, prior: Prior) -> Result<Gmf, GmfError> {
         {
             return Ok(shepard(&y, &wg, active, 0));
         }
+    }
+    // A point clearly outside the hull of the nodes with weight (a face point
+    // of a cell reaching past a crack): Newton cannot converge there (the
+    // residual is at least the distance to the hull) and whichever test stops
+    // it gives Shepard functions, which do not depend on how it got there. So
+    // they are given at once: the same functions without the line searches
+    // that fail (a third of a cut patch's solves, two thirds of its
+    // evaluations of log Z on the notched plate).
+    let weighted: Vec<Vec3> = (0..n).filter(|&i| wg[i].0 > 0.0).map(|i| y[i]).collect();
+    if shortcut && super::hull::is_outside(&weighted) {
+        return Ok(shepard(&y, &wg, active, 0));
     }
     let mut lambda = [0.0; 3];
     let mut psi = vec![0.0; n];
@@ -357,6 +374,38 @@ pub fn gmf(nodes: &[Vec3], x: Vec3, prior: Prior) -> Result<Gmf, GmfError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_point_clearly_outside_gets_at_once_the_shepard_functions_newton_ends_in() {
+        // Random node sets and points around them; where the hull test finds
+        // the point outside, Newton (without the shortcut) must end in the
+        // same functions, bit for bit.
+        let mut seed = 2024u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let (mut outside, mut inside) = (0, 0);
+        for _ in 0..400 {
+            let n = 8 + (rnd().abs() * 30.0) as usize;
+            let nodes: Vec<Vec3> = (0..n).map(|_| [rnd(), 0.5 * rnd(), rnd()]).collect();
+            let x = [0.8 * rnd(), 0.4 * rnd(), 0.8 * rnd()];
+            let prior = if rnd() > 0.0 { Prior::Gaussian { beta: 3.0 } } else { Prior::Uniform };
+            let fast = solve(&nodes, x, prior, true).expect("some functions");
+            let slow = solve(&nodes, x, prior, false).expect("some functions");
+            let y: Vec<Vec3> = nodes.iter().map(|p| math::sub(*p, x)).collect();
+            if super::super::hull::is_outside(&y) {
+                outside += 1;
+                assert!(fast.shepard && fast.iterations == 0, "taken at once at {x:?}");
+                assert!(slow.shepard, "Newton converged outside the hull at {x:?}");
+                assert_eq!((&fast.psi, &fast.grad), (&slow.psi, &slow.grad), "at {x:?}");
+            } else {
+                inside += 1;
+                assert_eq!(fast, slow, "not outside: the same solve at {x:?}");
+            }
+        }
+        assert!(outside > 100 && inside > 100, "{outside} points outside, {inside} not");
+    }
 
     #[test]
     fn one_dimensional_uniform_prior_matches_the_reference_values() {

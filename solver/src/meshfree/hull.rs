@@ -22,17 +22,30 @@ pub const VERTEX_MARGIN: f64 = 1e-6;
 /// the convex hull of all of `y`, by a margin above [`VERTEX_MARGIN`]: some
 /// plane through it has every other node strictly on one side.
 pub fn is_vertex(y: &[Vec3], own: usize) -> bool {
-    let dirs: Vec<Vec3> = y
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| *i != own)
-        .map(|(_, v)| {
-            let n = math::norm(*v);
-            math::scale(*v, 1.0 / n)
-        })
-        .collect();
+    let others = y.iter().enumerate().filter(|(i, _)| *i != own).map(|(_, v)| *v);
+    separated(others, VERTEX_MARGIN)
+}
+
+/// Smallest margin (as [`VERTEX_MARGIN`]) at which a point counts as clearly
+/// outside the hull of the nodes ([`is_outside`]).
+pub const OUTSIDE_MARGIN: f64 = 1e-3;
+
+/// Whether the point at the origin lies clearly outside the convex hull of
+/// `y` (coordinates relative to it): some plane through it has every node
+/// strictly on one side, by a margin above [`OUTSIDE_MARGIN`] (a face point
+/// of a cell that reaches past a crack, seen from the nodes on the
+/// particle's side).
+pub fn is_outside(y: &[Vec3]) -> bool {
+    separated(y.iter().copied(), OUTSIDE_MARGIN)
+}
+
+/// Whether some plane through the origin has every point of `y` strictly on
+/// one side, the sine of the angle between the plane and each point's
+/// direction above `margin`; false if a point is at the origin.
+fn separated(y: impl Iterator<Item = Vec3>, margin: f64) -> bool {
+    let dirs: Vec<Vec3> = y.map(|v| math::scale(v, 1.0 / math::norm(v))).collect();
     if dirs.iter().any(|d| !d.iter().all(|c| c.is_finite())) {
-        // Another node at the same place: no direction to it.
+        // A point at the origin: no direction to it.
         return false;
     }
     let Some(x) = min_norm_point(&dirs) else { return false };
@@ -40,7 +53,7 @@ pub fn is_vertex(y: &[Vec3], own: usize) -> bool {
     // The min-norm point `x` of the directions' hull has `u . x >= |x|^2` for
     // every direction `u`; checked here, so the answer is a certificate and not
     // the algorithm's word.
-    n > VERTEX_MARGIN && dirs.iter().all(|u| math::dot(*u, x) / n > VERTEX_MARGIN)
+    n > margin && dirs.iter().all(|u| math::dot(*u, x) / n > margin)
 }
 
 /// Whether the point at the origin lies on the boundary of the convex hull of
@@ -232,6 +245,31 @@ mod tests {
             [0.35, 0.18, 0.22],
         ];
         assert!(on_boundary(&y, 1e-6));
+    }
+
+    #[test]
+    fn a_point_past_a_face_of_a_box_is_outside_and_one_on_it_or_inside_is_not() {
+        // The 8 corners and the centre of the box [0, 2] x [0, 1] x [0, 1].
+        let mut nodes: Vec<Vec3> =
+            (0..8).map(|a| [2.0 * (a & 1) as f64, (a >> 1 & 1) as f64, (a >> 2) as f64]).collect();
+        nodes.push([1.0, 0.5, 0.5]);
+        let at = |x: Vec3| -> Vec<Vec3> { nodes.iter().map(|p| math::sub(*p, x)).collect() };
+        for (x, outside) in [
+            ([2.3, 0.5, 0.5], true),
+            ([1.0, -0.01, 0.5], true),
+            ([-1.0, 2.0, 3.0], true),
+            ([2.0, 0.5, 0.5], false),
+            ([1.0, 0.5, 1.0], false),
+            ([0.4, 0.3, 0.9], false),
+            ([0.0, 0.0, 0.0], false),
+            // Past a face by 1e-5 of the box: a sine below the margin.
+            ([1.0, 0.5, 1.0 + 1e-5], false),
+        ] {
+            assert_eq!(is_outside(&at(x)), outside, "{x:?}");
+            // Scale-free: the same answer in mm.
+            let mm: Vec<Vec3> = at(x).iter().map(|v| math::scale(*v, 1e3)).collect();
+            assert_eq!(is_outside(&mm), outside, "{x:?} in mm");
+        }
     }
 
     #[test]
