@@ -250,6 +250,16 @@ pub fn symmetric_eigen(m: &Mat3) -> ([f64; 3], [Vec3; 3]) {
     (idx.map(|i| a[i][i]), idx.map(|i| [v[0][i], v[1][i], v[2][i]]))
 }
 
+/// A reproducible stream of numbers uniform in `[0, 1)` for tests (a 64-bit
+/// linear congruential generator from `seed`).
+#[cfg(test)]
+pub(crate) fn test_uniform(mut seed: u64) -> impl FnMut() -> f64 {
+    move || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

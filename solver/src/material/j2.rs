@@ -146,6 +146,21 @@ impl J2 {
 }
 
 #[cfg(test)]
+impl J2 {
+    /// A steel that yields in the patch kernels' tests: E = 190 GPa, nu = 0.3,
+    /// 7850 kg/m^3, yield stress 250 MPa, hardening modulus 100 MPa.
+    pub(crate) fn yielding_steel() -> J2 {
+        J2::new(&MaterialParams {
+            youngs_modulus: 190e9,
+            poisson_ratio: 0.3,
+            density: 7850.0,
+            yield_stress: 250e6,
+            hardening_modulus: 100e6,
+        })
+    }
+}
+
+#[cfg(test)]
 mod tests {
     use super::*;
 

@@ -380,11 +380,8 @@ mod tests {
         // Random node sets and points around them; where the hull test finds
         // the point outside, Newton (without the shortcut) must end in the
         // same functions, bit for bit.
-        let mut seed = 2024u64;
-        let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
+        let mut uniform = math::test_uniform(2024);
+        let mut rnd = || uniform() * 2.0 - 1.0;
         let (mut outside, mut inside) = (0, 0);
         for _ in 0..400 {
             let n = 8 + (rnd().abs() * 30.0) as usize;
@@ -431,11 +428,7 @@ mod tests {
     #[test]
     fn gradients_match_central_differences_for_every_prior() {
         let mut nodes = Vec::new();
-        let mut seed = 3u64;
-        let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = math::test_uniform(3);
         for i in 0..3 {
             for j in 0..3 {
                 for k in 0..3 {

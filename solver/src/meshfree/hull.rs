@@ -277,11 +277,8 @@ mod tests {
         // Brute force: a node is a vertex iff some plane through it and two
         // others (or through it alone, normal to a node's direction) leaves all
         // the rest strictly on one side.
-        let mut seed = 12345u64;
-        let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
+        let mut uniform = math::test_uniform(12345);
+        let mut rnd = || uniform() * 2.0 - 1.0;
         let mut vertices = 0;
         for _ in 0..300 {
             let n = 4 + (rnd().abs() * 10.0) as usize;

@@ -103,7 +103,7 @@ impl Stencils {
 mod tests {
     use super::*;
     use crate::element::NODE_XI;
-    use crate::material::{J2, MaterialParams};
+    use crate::material::J2;
     use crate::scenario::EnrichmentParams;
     use crate::spg::kernel::{PatchScratch, patch_step};
     use crate::spg::patch::Patch;
@@ -129,14 +129,7 @@ mod tests {
 
     #[test]
     fn a_cut_patch_ordered_by_side_holds_half_the_columns_and_steps_the_same() {
-        let steel = MaterialParams {
-            youngs_modulus: 190e9,
-            poisson_ratio: 0.3,
-            density: 7850.0,
-            yield_stress: 250e6,
-            hardening_modulus: 100e6,
-        };
-        let mat = J2::new(&steel);
+        let mat = J2::yielding_steel();
         let mut mixed = cut_box();
         // A state of the particles' own, by position: a prestress, plastic
         // strain and a stabilization defect, which the ordering must carry.

@@ -236,7 +236,7 @@ const MAX_NODE_ORBITS: usize = 1 + (super::patch::MAX_PER_AXIS / 2).pow(3);
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::material::{J2, MaterialParams};
+    use crate::material::J2;
     use crate::scenario::EnrichmentParams;
     use crate::spg::kernel::{PatchScratch, patch_step};
     use crate::spg::patch::Patch;
@@ -329,14 +329,7 @@ mod tests {
 
     #[test]
     fn a_patch_steps_the_same_through_either_path() {
-        let steel = MaterialParams {
-            youngs_modulus: 190e9,
-            poisson_ratio: 0.3,
-            density: 7850.0,
-            yield_stress: 250e6,
-            hardening_modulus: 100e6,
-        };
-        let mat = J2::new(&steel);
+        let mat = J2::yielding_steel();
         let mut sym = built(&boxed([0.0, 0.0, 0.0], [0.5, 0.5, 0.4]), 0.1, 4);
         assert!(sym.basis.symmetry.is_some());
         let mut dense = sym.clone();
