@@ -290,15 +290,15 @@ impl Simulation {
         }
         patch.cracks = cracks;
         // Particles by the nodes they see, so the stencils skip the hidden
-        // ones (`spg::stencils`); their nodes' data moves with them, so a
-        // patch's particle `p` stays node `nodes[8 + p]`.
+        // ones (`spg::stencils`); their displacements and velocities move with
+        // them, so a patch's particle `p` stays node `nodes[8 + p]`. Nothing
+        // else of theirs needs to: their masses were just taken off (zeros)
+        // and are given again below, their forces are computed again after
+        // every cut, and a patch's particles share their level (`fine`).
         if let Some(order) = patch.order_by_visibility() {
             let nodes: Vec<usize> = patch.nodes[8..].iter().map(|&n| n as usize).collect();
             permute(&mut st.u, &nodes, &order);
             permute(&mut st.v, &nodes, &order);
-            permute(&mut st.force, &nodes, &order);
-            permute(&mut st.mass, &nodes, &order);
-            permute(&mut st.fine, &nodes, &order);
         }
         patch
             .build_shape_functions(&self.params.enrichment, self.model.material.density)
