@@ -146,7 +146,14 @@ fn bench_reports_element_cycles() {
 fn bench_reports_a_subcycled_case_against_the_single_step() {
     // Past the first enrichment (1.6 ms) and the first cracks.
     cli(&["bench", "--subcycling", "4", "--end-time", "2e-3", "--threads", "2", "--json"]).expect("bench");
-    let [one, sub] = spgcrack::commands::bench_subcycling::subcycling_pair(4, Some(2e-3), 2).expect("runs");
+    // Two alternating pairs: the same steps and energies each time (checked
+    // inside), and the fastest run of each kind kept.
+    let pairs = spgcrack::commands::bench_subcycling::subcycling_pairs(4, Some(2e-3), 2, 2).expect("runs");
+    assert_eq!(pairs.len(), 2);
+    let [one, sub] = spgcrack::commands::bench_subcycling::fastest(&pairs);
+    for (i, r) in [one, sub].iter().enumerate() {
+        assert_eq!(r.wall_s, pairs[0][i].wall_s.min(pairs[1][i].wall_s), "{r:?}");
+    }
     assert!(!one.subcycling && sub.subcycling);
     assert_eq!(one.steps, one.substeps, "one step: every node every step");
     // The same enrichment, up to an element or two that the steps' timing decides.

@@ -17,9 +17,10 @@ pub struct BenchArgs {
     /// Steps to time.
     #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
     pub steps: u64,
-    /// Repetitions of each measurement; the fastest counts.
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
-    pub repeat: u32,
+    /// Repetitions of each measurement; the fastest counts [default: 5; 1
+    /// with --subcycling, whose pairs then alternate: off, on, off, on, ...].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub repeat: Option<u32>,
     /// Threads of the parallel measurement [default: all cores]; 1 thread is always measured too.
     #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1024))]
     pub threads: Option<u16>,
@@ -166,6 +167,7 @@ fn measure(
 
 /// Runs the benchmark and prints the result.
 pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
+    let repeat = args.repeat.unwrap_or(5);
     let threads = args
         .threads
         .map(usize::from)
@@ -178,18 +180,18 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
                 w.size
             );
         }
-        return crate::distributed::bench(args.elements.unwrap_or(8000), args.steps, args.repeat, threads, args.json);
+        return crate::distributed::bench(args.elements.unwrap_or(8000), args.steps, repeat, threads, args.json);
     }
     if let Some(k) = args.subcycling {
-        let pair = super::bench_subcycling::subcycling_pair(k, args.end_time, threads)?;
-        return super::bench_subcycling::report(k, threads, &pair, args.json);
+        let pairs = super::bench_subcycling::subcycling_pairs(k, args.end_time, threads, args.repeat.unwrap_or(1))?;
+        return super::bench_subcycling::report(k, threads, &pairs, args.json);
     }
     let p = args.particles;
     // 512 patches of 4^3 particles are 32768 particles, as many points as 4096
     // hexahedra, and far more than the caches hold.
     let elements = args.elements.unwrap_or(if p.is_some() { 512 } else { 8000 });
-    let (one, ne) = measure(elements, args.steps, args.repeat, 1, p)?;
-    let (many, _) = if threads > 1 { measure(elements, args.steps, args.repeat, threads, p)? } else { (one, ne) };
+    let (one, ne) = measure(elements, args.steps, repeat, 1, p)?;
+    let (many, _) = if threads > 1 { measure(elements, args.steps, repeat, threads, p)? } else { (one, ne) };
     if let Some(n) = p {
         let what = format!("SPG particles, {n}^3 per element, stabilized nodal integration, full explicit step");
         if args.json {
@@ -197,7 +199,7 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
                 "kernel": what,
                 "particles": ne,
                 "steps": args.steps,
-                "repeat": args.repeat,
+                "repeat": repeat,
                 "single_thread": { "particle_cycles_per_s": one.element_cycles_per_s, "ns_per_particle_cycle": 1e9 / one.element_cycles_per_s, "plastic_fraction": one.plastic_fraction },
                 "parallel": { "threads": many.threads, "particle_cycles_per_s": many.element_cycles_per_s },
                 "speedup": many.element_cycles_per_s / one.element_cycles_per_s,
@@ -229,7 +231,7 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
             "kernel": "hex8 B-bar J2, 8 Gauss points, full explicit step",
             "elements": ne,
             "steps": args.steps,
-            "repeat": args.repeat,
+            "repeat": repeat,
             "single_thread": { "element_cycles_per_s": one.element_cycles_per_s, "ns_per_element_cycle": 1e9 / one.element_cycles_per_s, "plastic_fraction": one.plastic_fraction },
             "parallel": { "threads": many.threads, "element_cycles_per_s": many.element_cycles_per_s, "ns_per_element_cycle": 1e9 / many.element_cycles_per_s },
             "speedup": speedup,

@@ -24,8 +24,16 @@ pub struct SubcyclingRun {
 }
 
 /// Runs the jointed bars with `mesh.k = k` to `end_time` (s; the scenario's
-/// 10 ms when `None`) on `threads`, once without and once with subcycling.
-pub fn subcycling_pair(k: u8, end_time: Option<f64>, threads: usize) -> anyhow::Result<[SubcyclingRun; 2]> {
+/// 10 ms when `None`) on `threads`, `repeat` pairs of a run without and one
+/// with subcycling, alternating (so a slow spell of a shared machine falls on
+/// both). Every repetition must take the same steps to the same energies
+/// (the runs are deterministic); a difference is an error.
+pub fn subcycling_pairs(
+    k: u8,
+    end_time: Option<f64>,
+    threads: usize,
+    repeat: u32,
+) -> anyhow::Result<Vec<[SubcyclingRun; 2]>> {
     let run = |subcycling: bool| -> anyhow::Result<SubcyclingRun> {
         let mut sets = vec![format!("mesh.k={k}"), format!("time.subcycling={subcycling}")];
         if let Some(t) = end_time {
@@ -46,7 +54,31 @@ pub fn subcycling_pair(k: u8, end_time: Option<f64>, threads: usize) -> anyhow::
             enriched: sim.enriched_elements(),
         })
     };
-    Ok([run(false)?, run(true)?])
+    let mut pairs: Vec<[SubcyclingRun; 2]> = Vec::new();
+    for i in 0..repeat {
+        let pair = [run(false)?, run(true)?];
+        if let Some(first) = pairs.first() {
+            for (a, b) in first.iter().zip(&pair) {
+                let same = (a.steps, a.substeps, a.energy_balance.to_bits(), a.enriched)
+                    == (b.steps, b.substeps, b.energy_balance.to_bits(), b.enriched);
+                anyhow::ensure!(
+                    same,
+                    "repetition {} of the subcycling = {} run differs from the first: {b:?} against {a:?}",
+                    i + 1,
+                    a.subcycling
+                );
+            }
+        }
+        pairs.push(pair);
+    }
+    Ok(pairs)
+}
+
+/// The fastest run of each kind over the pairs (the least disturbed), as a pair.
+pub fn fastest(pairs: &[[SubcyclingRun; 2]]) -> [SubcyclingRun; 2] {
+    let pick =
+        |i: usize| pairs.iter().map(|p| p[i]).min_by(|a, b| a.wall_s.total_cmp(&b.wall_s)).expect("at least one pair");
+    [pick(0), pick(1)]
 }
 
 /// The pair's wall times split by a two-cost model: the single-step run
@@ -96,9 +128,12 @@ impl CostSplit {
     }
 }
 
-/// Prints the pair as text or JSON.
-pub fn report(k: u8, threads: usize, pair: &[SubcyclingRun; 2], as_json: bool) -> anyhow::Result<()> {
+/// Prints the pairs as text or JSON: the fastest run of each kind, their
+/// speed-up, and each pair's own speed-up.
+pub fn report(k: u8, threads: usize, pairs: &[[SubcyclingRun; 2]], as_json: bool) -> anyhow::Result<()> {
+    let pair = &fastest(pairs);
     let speedup = pair[0].wall_s / pair[1].wall_s;
+    let each: Vec<f64> = pairs.iter().map(|p| p[0].wall_s / p[1].wall_s).collect();
     let split = CostSplit::of(pair);
     let for_5x = split.and_then(|c| c.substep_for(5.0));
     if as_json {
@@ -110,6 +145,8 @@ pub fn report(k: u8, threads: usize, pair: &[SubcyclingRun; 2], as_json: bool) -
             "single_step": run(&pair[0]),
             "subcycled": run(&pair[1]),
             "speedup": speedup,
+            "repeat": pairs.len(),
+            "speedup_each_pair": each,
             "model": model,
         });
         println!("{}", serde_json::to_string_pretty(&v)?);
@@ -127,7 +164,17 @@ pub fn report(k: u8, threads: usize, pair: &[SubcyclingRun; 2], as_json: bool) -
             r.enriched
         );
     }
-    println!("  speed-up {speedup:.2}x (wall time, one run each: compare on a quiet machine)");
+    if let [_] = pairs {
+        println!(
+            "  speed-up {speedup:.2}x (wall time, one run each: --repeat N alternates N pairs and keeps the fastest of each)"
+        );
+    } else {
+        let (lo, hi) = each.iter().fold((f64::INFINITY, 0.0f64), |(l, h), &x| (l.min(x), h.max(x)));
+        println!(
+            "  speed-up {speedup:.2}x (the fastest of {} runs each, alternating; the pairs' own {lo:.2}x to {hi:.2}x)",
+            pairs.len()
+        );
+    }
     if let Some(c) = split {
         println!(
             "  model N_s (H + P) and N_c H + N_f P: H = {:.3} ms a coarse step, P = {:.3} ms a substep; {:.1}x if a substep cost nothing",
@@ -167,5 +214,16 @@ mod tests {
         // Without substeps, or with times no positive costs fit, there is none.
         assert_eq!(CostSplit::of(&[run(false, 1000, 1000, 7.0), run(true, 100, 100, 0.7)]), None);
         assert_eq!(CostSplit::of(&[run(false, 1000, 1000, 1.0), run(true, 100, 1500, 9.0)]), None);
+    }
+
+    #[test]
+    fn the_fastest_run_of_each_kind_is_kept_whichever_pair_it_is_in() {
+        let pairs = [
+            [run(false, 10, 10, 3.0), run(true, 2, 10, 1.0)],
+            [run(false, 10, 10, 2.0), run(true, 2, 10, 1.5)],
+            [run(false, 10, 10, 4.0), run(true, 2, 10, 0.8)],
+        ];
+        let [one, sub] = fastest(&pairs);
+        assert_eq!((one.subcycling, one.wall_s, sub.subcycling, sub.wall_s), (false, 2.0, true, 0.8));
     }
 }
