@@ -167,6 +167,7 @@ fn bench_reports_a_subcycled_case_against_the_single_step() {
     }
     assert!(cli(&["bench", "--subcycling", "4", "--end-time", "0"]).is_err(), "an end time of 0 is refused");
     assert!(cli(&["bench", "--subcycling", "--particles"]).is_err(), "one case at a time");
+    assert!(cli(&["bench", "--subcycling", "4", "--repeat", "0"]).is_err(), "at least one pair");
 }
 
 #[test]
