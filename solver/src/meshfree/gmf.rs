@@ -134,15 +134,6 @@ const HULL_TOUCH: f64 = 1e-6;
 /// m, where Newton converged instead). Outside the hull the residual stays above
 /// the distance to it, so outside points are still caught.
 const CERTIFICATE_RESIDUAL: f64 = 1e-8;
-/// Newton iterations beyond which a converged point is checked for lying on
-/// the hull's boundary (an edge or a face, to `HULL_TOUCH`) and, if it does,
-/// gets Shepard functions like the points the certificate catches. Interior
-/// points converge in under 60 (the notched plate: all but a handful of its
-/// 28,000 converged points in under 40); points on an edge of what they see
-/// creep toward the edge's functions for 100 to 200 iterations, and whether
-/// they converged or ran out was round-off's choice (the plate in m and mm
-/// parted at one at 40.6 ms).
-const SLOW_NEWTON: usize = 60;
 
 /// Longest Newton step in `|d lambda| * node-set size`; with `MAX_ITERATIONS`
 /// steps lambda can reach twice `HULL_LIMIT`.
@@ -223,8 +214,8 @@ fn shepard(y: &[Vec3], wg: &[(f64, f64)], active: [bool; 3], iterations: usize) 
 ///
 /// A point on the boundary of the nodes' convex hull (next to a crack, which
 /// hides the far side) gets Shepard functions: at a vertex (decided before
-/// Newton), on a face (the certificate), on an edge or a face Newton is slow
-/// at (checked after it), or outside.
+/// Newton), on a face (the certificate), on an edge or a face where Newton
+/// converged (checked after it, `hull::on_boundary`), or outside.
 pub fn gmf(nodes: &[Vec3], x: Vec3, prior: Prior) -> Result<Gmf, GmfError> {
     solve(nodes, x, prior, true)
 }
@@ -278,9 +269,26 @@ fn solve(nodes: &[Vec3], x: Vec3, prior: Prior, shortcut: bool) -> Result<Gmf, G
         let (r, h) = moments(&y, &psi, active);
         let res = math::norm(r);
         if res < 1e-12 * scale {
-            if iterations >= SLOW_NEWTON {
-                let weighted: Vec<Vec3> = (0..n).filter(|&i| wg[i].0 > 0.0).map(|i| y[i]).collect();
-                if super::hull::on_boundary(&weighted, HULL_TOUCH) {
+            // Converged: on the hull's boundary (an edge or a face, to
+            // `HULL_TOUCH`) the point gets Shepard functions like the points
+            // the certificate catches, at any step count. (The test ran only
+            // past 60 steps once; whether a point on an edge converged in 59
+            // or 156 was round-off's choice, and the plate in m and in mm
+            // parted there.) The weights rule it out cheaply for all but the
+            // points near the boundary, which the search decides.
+            if !super::hull::inside_by_weights(&y, &psi, r, HULL_TOUCH) {
+                // A set without extent in some direction is lifted into it by a
+                // node either side, so its boundary is the one in its own
+                // plane or line.
+                let mut lifted: Vec<Vec3> = (0..n).filter(|&i| wg[i].0 > 0.0).map(|i| y[i]).collect();
+                for k in (0..3).filter(|&k| !active[k]) {
+                    for side in [-scale, scale] {
+                        let mut e = [0.0; 3];
+                        e[k] = side;
+                        lifted.push(e);
+                    }
+                }
+                if super::hull::on_boundary(&lifted, HULL_TOUCH) {
                     return Ok(shepard(&y, &wg, active, iterations));
                 }
             }
@@ -550,5 +558,44 @@ mod tests {
                 assert!(s.psi[i] < 1e-4, "node {i} off the face has Psi = {}", s.psi[i]);
             }
         }
+    }
+
+    #[test]
+    fn every_converged_point_on_the_hull_of_what_it_sees_gets_shepard_functions_in_any_unit() {
+        // An n = 4 patch's nodes (corners and particles of the unit cube) cut
+        // by random planes, as a crack hides one side: each particle on the
+        // seen side evaluated over the seen nodes. Whether it lies on the
+        // boundary of their hull is geometry (`on_boundary`), and that alone
+        // decides Shepard or max-ent, whatever Newton's step count (which
+        // round-off moves: the plate in m and in mm once parted at a point
+        // that converged in 59 steps in one and 156 in the other), and the
+        // same way in m, mm and km.
+        let mut nodes: Vec<Vec3> = crate::element::NODE_XI.iter().map(|p| p.map(|c| 0.5 * (c + 1.0))).collect();
+        nodes.extend(crate::spg::patch::lattice_order(4).iter().map(|k| k.map(|i| (2 * i + 1) as f64 / 8.0)));
+        let mut uniform = math::test_uniform(7);
+        let mut rnd = || uniform() * 2.0 - 1.0;
+        let (mut on, mut fast, mut inside) = (0, 0, 0);
+        for _ in 0..60 {
+            let normal = [rnd(), rnd(), rnd()];
+            let c = [0.5 + 0.3 * rnd(), 0.5 + 0.3 * rnd(), 0.5 + 0.3 * rnd()];
+            let seen: Vec<Vec3> =
+                nodes.iter().copied().filter(|p| math::dot(math::sub(*p, c), normal) >= 0.0).collect();
+            for &x in seen.iter().skip(8) {
+                let y: Vec<Vec3> = seen.iter().map(|p| math::sub(*p, x)).collect();
+                let boundary = super::super::hull::on_boundary(&y, HULL_TOUCH);
+                for scale in [1.0, 1e-3, 1e3] {
+                    let scaled: Vec<Vec3> = seen.iter().map(|p| math::scale(*p, scale)).collect();
+                    let prior = Prior::Gaussian { beta: 16.0 / (scale * scale) };
+                    let s = gmf(&scaled, math::scale(x, scale), prior).expect("some functions");
+                    assert_eq!(s.shepard, boundary, "particle {x:?} at scale {scale}, {} iterations", s.iterations);
+                    on += usize::from(boundary);
+                    fast += usize::from(boundary && s.iterations < 60);
+                    inside += usize::from(!boundary);
+                }
+            }
+        }
+        // Most boundary points converge in under 60 steps: where the test
+        // once ran only past 60, they took max-ent functions.
+        assert!(on > 300 && fast > on / 2 && inside > 1000, "{on} on the boundary ({fast} fast), {inside} inside");
     }
 }

@@ -61,7 +61,7 @@ fn separated(y: impl Iterator<Item = Vec3>, margin: f64) -> bool {
 /// every node on one side, to within `tol` of each node's distance (the sine
 /// of an angle). Such a plane can be turned about the point until it touches
 /// two nodes, so the planes through two nodes' directions are the candidates:
-/// O(n^3), for the few points Newton is slow at.
+/// O(n^3), for the converged points [`inside_by_weights`] leaves open.
 pub fn on_boundary(y: &[Vec3], tol: f64) -> bool {
     let scale = y.iter().map(|v| math::norm(*v)).fold(0.0, f64::max);
     let u: Vec<Vec3> =
@@ -91,6 +91,41 @@ pub fn on_boundary(y: &[Vec3], tol: f64) -> bool {
         }
     }
     false
+}
+
+/// Whether non-negative weights `psi` of the nodes `y` (coordinates relative
+/// to the point) with `sum psi y = r` prove that [`on_boundary`] with `tol`
+/// is false: a cheap certificate for the converged max-ent weights, so the
+/// O(n^3) search runs only near the boundary. With `w_i = psi_i |y_i| / W`
+/// (`W` their sum) and unit directions `u_i`, `sum w u = r / W`, of length
+/// `rho`. If all `a_i = u_i . n >= -tol` for some unit `n`, then
+/// `w_i |a_i| <= tol + rho` for every `i`, so `n^T S n <= m (tol + rho)` for
+/// `S = sum w u u^T` (`m` nodes); `S` has trace 1, so its smallest
+/// eigenvalue is at least `4 det S`. Hence `4 det S` above that bound (with a
+/// margin for round-off) rules every such plane out.
+pub fn inside_by_weights(y: &[Vec3], psi: &[f64], r: Vec3, tol: f64) -> bool {
+    let scale = y.iter().map(|v| math::norm(*v)).fold(0.0, f64::max);
+    let (mut s, mut total, mut m) = ([[0.0; 3]; 3], 0.0, 0usize);
+    for (v, &p) in y.iter().zip(psi) {
+        let len = math::norm(*v);
+        if len <= 1e-12 * scale || p <= 0.0 {
+            continue;
+        }
+        let w = p * len;
+        for a in 0..3 {
+            for b in 0..3 {
+                s[a][b] += w * (v[a] / len) * (v[b] / len);
+            }
+        }
+        total += w;
+        m += 1;
+    }
+    if !(total > 0.0) {
+        return false;
+    }
+    let s = s.map(|row| row.map(|x| x / total));
+    let rho = math::norm(r) / total;
+    4.0 * math::det(&s) > 2.0 * m as f64 * (tol + rho) + 1e-12
 }
 
 /// The point of smallest norm in the convex hull of `p` (Wolfe's algorithm,
@@ -312,5 +347,42 @@ mod tests {
             vertices += fast as usize;
         }
         assert!(vertices > 100, "{vertices} of 300 sets had node 0 as a vertex");
+    }
+
+    #[test]
+    fn weights_certify_only_points_the_search_finds_inside() {
+        // Random node sets, points inside, near and outside them, random
+        // positive weights with their residual `sum psi y`: the certificate
+        // may only rule the boundary out where `on_boundary` does too, and
+        // must do so for a point well inside.
+        let mut uniform = math::test_uniform(11);
+        let mut rnd = || uniform() * 2.0 - 1.0;
+        let (mut certified, mut searched) = (0, 0);
+        for _ in 0..2000 {
+            let n = 6 + (rnd().abs() * 30.0) as usize;
+            let y: Vec<Vec3> = (0..n).map(|_| [rnd(), rnd() + 0.3 * rnd(), rnd()]).collect();
+            let psi: Vec<f64> = (0..n).map(|_| rnd().abs().powi(3)).collect();
+            let total: f64 = psi.iter().sum();
+            let psi: Vec<f64> = psi.iter().map(|p| p / total).collect();
+            let r = y.iter().zip(&psi).fold([0.0; 3], |acc, (v, p)| math::add(acc, math::scale(*v, *p)));
+            // The point moved onto the weights' centroid, so the residual is small.
+            let y: Vec<Vec3> = y.iter().map(|v| math::sub(*v, math::scale(r, 0.999))).collect();
+            let r = math::scale(r, 0.001);
+            if inside_by_weights(&y, &psi, r, 1e-6) {
+                certified += 1;
+                assert!(!on_boundary(&y, 1e-6), "certified, yet on the boundary: {y:?}");
+            } else {
+                searched += 1;
+            }
+        }
+        assert!(certified > 1000, "{certified} certified, {searched} left to the search");
+        // A box's centre with equal weights: certified; its corner set seen
+        // from a face's centre: not.
+        let corners: Vec<Vec3> = crate::element::NODE_XI.to_vec();
+        let even = [0.125; 8];
+        assert!(inside_by_weights(&corners, &even, [0.0; 3], 1e-6));
+        let face: Vec<Vec3> = corners.iter().map(|p| math::sub(*p, [0.0, 0.0, -1.0])).collect();
+        let r = face.iter().fold([0.0; 3], |acc, v| math::add(acc, math::scale(*v, 0.125)));
+        assert!(!inside_by_weights(&face, &even, r, 1e-6));
     }
 }
