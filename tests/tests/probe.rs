@@ -7,7 +7,7 @@ use egui_kittest::kittest::Queryable;
 use solver::{Field, Frame, Simulation};
 use spgcrack::explorer::Explorer;
 use spgcrack::explorer::probe::{Target, display};
-use spgcrack::session::{Command, Session, Source};
+use spgcrack::session::{Session, Source};
 
 /// The surface element of the plate's front face (z at its largest) whose
 /// face centre is nearest the plate's middle, not enriched in `frame`, with
@@ -52,15 +52,22 @@ fn click(harness: &mut egui_kittest::Harness<'_, Explorer>, pos: egui::Pos2) {
 #[test]
 fn a_clicked_element_reports_the_solvers_values_and_a_pinned_one_records_them() {
     let source = Source::builtin("notched_plate").expect("built-in");
-    let mut session = Session::new(&source, &[], Some(2)).expect("plate");
-    session.apply(Command::Run);
-    let mut harness = tests::explorer_harness(source, session, 10);
+    let session = Session::new(&source, &[], Some(2)).expect("plate");
+    let mut harness = tests::explorer_harness(source, session, 2);
     // To about 15 ms (the plate loaded, not yet enriched), then paused, face on.
+    // (Run from the button, 2 steps a pass: a session running from the start
+    // stepped through the passes the harness takes to build, at 10 steps a
+    // pass to 57 ms, enriched and cracked; a step of the harness can be more
+    // than one pass.)
+    harness.get_by_label("Run").click();
+    harness.step();
     while harness.state().frame().map_or(0.0, |f| f.time) < 0.015 {
         harness.step();
     }
     harness.get_by_label("Pause").click();
     harness.step();
+    let paused = harness.state().frame().expect("a frame").time;
+    assert!(paused < 0.025, "paused at {paused} s, before the first enrichment (28 ms)");
     harness.get_by_label("front").click();
     harness.step();
     harness.step();
