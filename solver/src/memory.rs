@@ -2,15 +2,16 @@
 //! limit (`--max-memory`, default the memory this machine has available).
 //!
 //! The figures were measured with the maximum resident set of release runs:
-//! the tension bar's block at 16 000 and 128 000 hexahedra took 48 and 333 MB
-//! (2.54 KB per element, nodes, state and tables included), and the notched
+//! the tension bar's block at 16 000 and 128 000 hexahedra took 28 and 152 MB
+//! (1.11 KB per element, nodes, state and tables included; 2.54 KB before the
+//! elements of one shape shared their reference data, 2026-12-22), and the notched
 //! plate grew by 12.7 MB when 74 elements became patches of 64 particles
 //! (2.7 KB per particle, shape-function tables, state and crack data included).
 
 /// Bytes a run needs before its mesh: program, thread pool, buffers (B).
 pub const BASE_BYTES: u64 = 16 << 20;
 /// Bytes per hexahedron, with its share of nodes, state and tables (B).
-pub const BYTES_PER_ELEMENT: u64 = 2_600;
+pub const BYTES_PER_ELEMENT: u64 = 1_100;
 /// Bytes per SPG particle, with its shape-function table and state (B).
 pub const BYTES_PER_PARTICLE: u64 = 2_700;
 
@@ -127,9 +128,9 @@ mod tests {
 
     #[test]
     fn estimate_follows_the_measured_rates() {
-        // The 128 000-element block measured 333 MB of resident memory.
+        // The 128 000-element block measured 152 MB of resident memory.
         let e = estimate(128_000, 0) as f64;
-        assert!((e / 333e6 - 1.0).abs() < 0.1, "{e}");
+        assert!((e / 152e6 - 1.0).abs() < 0.1, "{e}");
         assert_eq!(estimate(u64::MAX, 1), u64::MAX, "saturates, never wraps");
         assert!(
             check(|| "the mesh".into(), 2 << 30, 1 << 30)

@@ -39,7 +39,16 @@ pub struct Model {
     /// Lumped (row-sum) nodal masses of the mesh before enrichment (kg); the
     /// current ones are `State::mass`.
     pub base_mass: Vec<f64>,
-    pub(crate) ref_elements: Vec<RefElement>,
+    /// The hexahedra's reference data (gradients and Gauss-point volumes), one
+    /// per element shape ([`crate::spg::patch::basis_key`], corners to 2^-40 of
+    /// the size): a generated mesh has one or a few, so the hexahedron pass
+    /// reads one table of 1.6 KB a shape, not one an element (METHOD.md 8.1).
+    pub(crate) ref_shapes: Vec<RefElement>,
+    /// Each element's index into `ref_shapes`.
+    pub(crate) ref_of: Vec<u32>,
+    /// Each element's own Gauss-point volumes (m^3), from its own coordinates:
+    /// its masses and volume, exactly those the nodal masses were summed from.
+    pub(crate) dv0: Vec<crate::element::kernel::Lanes>,
     /// Per element, its critical step alone (`element::critical`) in units of
     /// `L_e / c` at the reference shape (`L_e = V / A_max`, `c` the P-wave speed):
     /// the step is `cfl * min_e factor_e L_e / c` with `L_e` from the current shape.
@@ -55,7 +64,7 @@ pub struct Model {
 
 /// [`Model::step_factor`] of every element, computed once per element shape (a
 /// generated mesh has few), in element order.
-fn step_factors(mesh: &Mesh, re: &[RefElement], material: &J2, volumetric: Volumetric) -> Vec<f64> {
+fn step_factors(mesh: &Mesh, re: &[&RefElement], material: &J2, volumetric: Volumetric) -> Vec<f64> {
     use crate::element::critical::max_frequency_squared;
     let mut known: std::collections::HashMap<crate::spg::patch::BasisKey, f64> = std::collections::HashMap::new();
     let c = material.wave_speed();
@@ -64,7 +73,7 @@ fn step_factors(mesh: &Mesh, re: &[RefElement], material: &J2, volumetric: Volum
             let x = mesh.element_coords(e);
             let volume: f64 = re[e].dv0.iter().sum();
             *known.entry(crate::spg::patch::basis_key(&x, volume, 0)).or_insert_with(|| {
-                let w2 = max_frequency_squared(&re[e], material.lambda, material.mu, material.density, volumetric);
+                let w2 = max_frequency_squared(re[e], material.lambda, material.mu, material.density, volumetric);
                 let length = volume / crate::element::kernel::max_face_area(&x);
                 2.0 / w2.sqrt() * c / length
             })
@@ -190,7 +199,11 @@ impl Model {
             }
         }
         let material = J2::new(&s.material);
-        let mut ref_elements = Vec::with_capacity(mesh.elements.len());
+        let mut ref_shapes: Vec<RefElement> = Vec::new();
+        let mut shape_of: std::collections::HashMap<crate::spg::patch::BasisKey, u32> =
+            std::collections::HashMap::new();
+        let mut ref_of = Vec::with_capacity(mesh.elements.len());
+        let mut dv0 = Vec::with_capacity(mesh.elements.len());
         let mut mass = vec![0.0; mesh.nodes.len()];
         let shape: Vec<[f64; 8]> = GAUSS_POINTS.iter().map(|xi| shape_functions(*xi)).collect();
         for (e, conn) in mesh.elements.iter().enumerate() {
@@ -210,9 +223,16 @@ impl Model {
                     mass[conn[a] as usize] += material.density * re.dv0[q] * n[a];
                 }
             }
-            ref_elements.push(re);
+            let key = crate::spg::patch::basis_key(&mesh.element_coords(e), re.dv0.iter().sum(), 0);
+            dv0.push(re.dv0);
+            let shape = *shape_of.entry(key).or_insert_with(|| {
+                ref_shapes.push(re);
+                (ref_shapes.len() - 1) as u32
+            });
+            ref_of.push(shape);
         }
-        let step_factor = step_factors(&mesh, &ref_elements, &material, s.element.volumetric);
+        let refs: Vec<&RefElement> = ref_of.iter().map(|&i| &ref_shapes[i as usize]).collect();
+        let step_factor = step_factors(&mesh, &refs, &material, s.element.volumetric);
 
         let mut owner: Vec<[u16; 3]> = vec![[u16::MAX; 3]; mesh.nodes.len()];
         let mut prescribed = Vec::new();
@@ -275,7 +295,9 @@ impl Model {
             boundaries: s.boundary.clone(),
             reaction_sets,
             base_mass: mass,
-            ref_elements,
+            ref_shapes,
+            ref_of,
+            dv0,
             step_factor,
             prescribed,
         })
@@ -288,12 +310,17 @@ impl Model {
 
     /// Row-sum mass that element `e`'s Gauss points give each of its corners (kg).
     pub(crate) fn element_corner_masses(&self, e: usize) -> [f64; 8] {
-        self.ref_elements[e].corner_masses(self.material.density)
+        crate::element::kernel::corner_masses(&self.dv0[e], self.material.density)
+    }
+
+    /// The reference data element `e`'s kernel uses: its shape's.
+    pub(crate) fn ref_element(&self, e: usize) -> &RefElement {
+        &self.ref_shapes[self.ref_of[e] as usize]
     }
 
     /// Reference volume of element `e` (m^3).
     pub(crate) fn element_volume(&self, e: usize) -> f64 {
-        self.ref_elements[e].dv0.iter().sum()
+        self.dv0[e].iter().sum()
     }
 
     /// A 64-bit FNV-1a digest of the mesh as built (node coordinates' bits,
@@ -318,5 +345,36 @@ impl Model {
     /// Total mass (kg): enrichment conserves it exactly (`sum Psi = 1`).
     pub fn total_mass(&self) -> f64 {
         self.base_mass.iter().sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn elements_of_one_shape_share_their_reference_data_and_it_is_theirs_to_round_off() {
+        // The bars' generated mesh: one shape; with the interior nodes jittered
+        // by 1e-6 of the size every jittered element is its own shape.
+        for (jitter, shapes) in [("0", 1..=1), ("1e-6", 100..=usize::MAX)] {
+            let loaded = crate::scenario::load("jointed_bars", &[format!("mesh.jitter={jitter}")]).expect("built-in");
+            let model = Model::new(&loaded).expect("builds");
+            let ne = model.mesh.elements.len();
+            assert!(shapes.contains(&model.ref_shapes.len()), "jitter {jitter}: {} shapes", model.ref_shapes.len());
+            for e in 0..ne {
+                let own = RefElement::new(&model.mesh.element_coords(e)).expect("regular");
+                let shared = model.ref_element(e);
+                let size = crate::math::cbrt(model.element_volume(e));
+                for a in 0..8 {
+                    for i in 0..3 {
+                        for q in 0..8 {
+                            let d = (own.grad[a][i][q] - shared.grad[a][i][q]).abs() * size;
+                            assert!(d < 1e-10, "element {e}: gradient off by {d:e} of 1/size");
+                        }
+                    }
+                }
+                assert_eq!(model.dv0[e], own.dv0, "element {e}: its own volumes");
+            }
+        }
     }
 }

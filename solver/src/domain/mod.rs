@@ -263,7 +263,9 @@ impl Model {
             boundaries: self.boundaries.clone(),
             reaction_sets: self.reaction_sets.clone(),
             base_mass: plan.nodes.iter().map(|&n| self.base_mass[n as usize]).collect(),
-            ref_elements: plan.elements.iter().map(|e| self.ref_elements[by_element(e)].clone()).collect(),
+            ref_shapes: self.ref_shapes.clone(),
+            ref_of: plan.elements.iter().map(|e| self.ref_of[by_element(e)]).collect(),
+            dv0: plan.elements.iter().map(|e| self.dv0[by_element(e)]).collect(),
             step_factor: plan.elements.iter().map(|e| self.step_factor[by_element(e)]).collect(),
             prescribed: self
                 .prescribed

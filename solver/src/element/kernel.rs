@@ -48,15 +48,21 @@ impl RefElement {
 
     /// Row-sum mass (kg) its Gauss points give each corner, at `density` (kg/m^3).
     pub fn corner_masses(&self, density: f64) -> [f64; 8] {
-        let mut m = [0.0; 8];
-        for (q, xi) in super::GAUSS_POINTS.iter().enumerate() {
-            let n = super::shape_functions(*xi);
-            for a in 0..8 {
-                m[a] += density * self.dv0[q] * n[a];
-            }
-        }
-        m
+        corner_masses(&self.dv0, density)
     }
+}
+
+/// Row-sum mass (kg) that Gauss-point volumes `dv0` (m^3) give each corner of a
+/// hexahedron, at `density` (kg/m^3).
+pub(crate) fn corner_masses(dv0: &Lanes, density: f64) -> [f64; 8] {
+    let mut m = [0.0; 8];
+    for (q, xi) in super::GAUSS_POINTS.iter().enumerate() {
+        let n = super::shape_functions(*xi);
+        for a in 0..8 {
+            m[a] += density * dv0[q] * n[a];
+        }
+    }
+    m
 }
 
 /// Material state at an element's Gauss points: Cauchy stress (Voigt) and effective

@@ -91,8 +91,8 @@ impl Default for BarsParams {
 }
 
 /// Most elements a generator makes, and most members of a file's generated set.
-/// A run takes about 2.6 KB per hexahedron (measured: 20 000 elements 61 MB peak,
-/// 200 000 elements 522 MB), so 5e6 is about 13 GB, within a 24 GB machine.
+/// A run takes about 1.1 KB per hexahedron (measured: 20 000 elements 32 MB peak,
+/// 200 000 elements 231 MB), so 5e6 is about 6 GB, within a 24 GB machine.
 pub const MAX_GENERATED_ELEMENTS: usize = 5_000_000;
 
 /// A structured grid of nodes `(i, j, k)`, from which generators pick cells.

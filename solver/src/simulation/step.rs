@@ -408,7 +408,7 @@ impl Simulation {
                 }
                 let dt_e = if interface[e] { h } else { dt };
                 *o = hex8_step(
-                    &model.ref_elements[e],
+                    model.ref_element(e),
                     &xe,
                     &ue,
                     &ve,
