@@ -359,7 +359,8 @@ fn inputs_that_hung_aborted_or_filled_a_disk_are_refused_up_front() {
         (vec!["shape-functions", "--nodes", good, "--at", "nan,0.5,0"], "finite"),
         (
             vec!["run", "tension_bar", "--set", "mesh.cells=[150, 150, 150]", "--max-memory", "1GiB"],
-            "the generated mesh of 3375000 elements needs about 8.19 GiB, more than --max-memory 1.00 GiB",
+            // 16 MiB + 3 375 000 x 1100 B (`memory::BYTES_PER_ELEMENT`) = 3.47 GiB.
+            "the generated mesh of 3375000 elements needs about 3.47 GiB, more than --max-memory 1.00 GiB",
         ),
         (vec!["run", "tension_bar", "--max-memory", "10"], "at least 1 MiB"),
         (
