@@ -62,23 +62,14 @@ pub struct Model {
     pub units: crate::units::UnitSystem,
 }
 
-/// [`Model::step_factor`] of every element, computed once per element shape (a
-/// generated mesh has few), in element order.
-fn step_factors(mesh: &Mesh, re: &[&RefElement], material: &J2, volumetric: Volumetric) -> Vec<f64> {
-    use crate::element::critical::max_frequency_squared;
-    let mut known: std::collections::HashMap<crate::spg::patch::BasisKey, f64> = std::collections::HashMap::new();
-    let c = material.wave_speed();
-    (0..mesh.elements.len())
-        .map(|e| {
-            let x = mesh.element_coords(e);
-            let volume: f64 = re[e].dv0.iter().sum();
-            *known.entry(crate::spg::patch::basis_key(&x, volume, 0)).or_insert_with(|| {
-                let w2 = max_frequency_squared(re[e], material.lambda, material.mu, material.density, volumetric);
-                let length = volume / crate::element::kernel::max_face_area(&x);
-                2.0 / w2.sqrt() * c / length
-            })
-        })
-        .collect()
+/// [`Model::step_factor`] of an element shape: of the element with corners `x`
+/// and reference data `re`, the first of its shape (computed once per shape; a
+/// generated mesh has few).
+fn step_factor(x: &[crate::math::Vec3; 8], re: &RefElement, material: &J2, volumetric: Volumetric) -> f64 {
+    let w2 =
+        crate::element::critical::max_frequency_squared(re, material.lambda, material.mu, material.density, volumetric);
+    let length = re.dv0.iter().sum::<f64>() / crate::element::kernel::max_face_area(x);
+    2.0 / w2.sqrt() * material.wave_speed() / length
 }
 
 /// The element across each face of each element (`u32::MAX` where none).
@@ -200,6 +191,7 @@ impl Model {
         }
         let material = J2::new(&s.material);
         let mut ref_shapes: Vec<RefElement> = Vec::new();
+        let mut shape_factor: Vec<f64> = Vec::new();
         let mut shape_of: std::collections::HashMap<crate::spg::patch::BasisKey, u32> =
             std::collections::HashMap::new();
         let mut ref_of = Vec::with_capacity(mesh.elements.len());
@@ -207,8 +199,8 @@ impl Model {
         let mut mass = vec![0.0; mesh.nodes.len()];
         let shape: Vec<[f64; 8]> = GAUSS_POINTS.iter().map(|xi| shape_functions(*xi)).collect();
         for (e, conn) in mesh.elements.iter().enumerate() {
-            let re = RefElement::new(&mesh.element_coords(e))
-                .ok_or_else(|| fail(format!("element {}: singular Jacobian", e + 1)))?;
+            let x = mesh.element_coords(e);
+            let re = RefElement::new(&x).ok_or_else(|| fail(format!("element {}: singular Jacobian", e + 1)))?;
             let element_mass = material.density * re.dv0.iter().sum::<f64>();
             if !element_mass.is_finite() {
                 return Err(fail(format!(
@@ -223,16 +215,16 @@ impl Model {
                     mass[conn[a] as usize] += material.density * re.dv0[q] * n[a];
                 }
             }
-            let key = crate::spg::patch::basis_key(&mesh.element_coords(e), re.dv0.iter().sum(), 0);
+            let key = crate::spg::patch::basis_key(&x, re.dv0.iter().sum(), 0);
             dv0.push(re.dv0);
             let shape = *shape_of.entry(key).or_insert_with(|| {
+                shape_factor.push(step_factor(&x, &re, &material, s.element.volumetric));
                 ref_shapes.push(re);
                 (ref_shapes.len() - 1) as u32
             });
             ref_of.push(shape);
         }
-        let refs: Vec<&RefElement> = ref_of.iter().map(|&i| &ref_shapes[i as usize]).collect();
-        let step_factor = step_factors(&mesh, &refs, &material, s.element.volumetric);
+        let step_factor: Vec<f64> = ref_of.iter().map(|&i| shape_factor[i as usize]).collect();
 
         let mut owner: Vec<[u16; 3]> = vec![[u16::MAX; 3]; mesh.nodes.len()];
         let mut prescribed = Vec::new();

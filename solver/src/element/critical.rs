@@ -75,7 +75,7 @@ pub(crate) fn max_frequency_squared(
     density: f64,
     volumetric: Volumetric,
 ) -> f64 {
-    let mass = re.corner_masses(density);
+    let mass = super::kernel::corner_masses(&re.dv0, density);
     // A start with a part in every mode (fixed, so the result is reproducible).
     let mut x: [Vec3; 8] =
         std::array::from_fn(|a| std::array::from_fn(|i| 1.0 + ((a * 3 + i) * 7919 % 13) as f64 / 13.0));

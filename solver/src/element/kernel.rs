@@ -45,11 +45,6 @@ impl RefElement {
         }
         Some(RefElement { grad, dv0 })
     }
-
-    /// Row-sum mass (kg) its Gauss points give each corner, at `density` (kg/m^3).
-    pub fn corner_masses(&self, density: f64) -> [f64; 8] {
-        corner_masses(&self.dv0, density)
-    }
 }
 
 /// Row-sum mass (kg) that Gauss-point volumes `dv0` (m^3) give each corner of a

@@ -280,7 +280,7 @@ fn solve(nodes: &[Vec3], x: Vec3, prior: Prior, shortcut: bool) -> Result<Gmf, G
                 // A set without extent in some direction is lifted into it by a
                 // node either side, so its boundary is the one in its own
                 // plane or line.
-                let mut lifted: Vec<Vec3> = (0..n).filter(|&i| wg[i].0 > 0.0).map(|i| y[i]).collect();
+                let mut lifted = weighted.clone();
                 for k in (0..3).filter(|&k| !active[k]) {
                     for side in [-scale, scale] {
                         let mut e = [0.0; 3];

@@ -111,10 +111,10 @@ pub fn inside_by_weights(y: &[Vec3], psi: &[f64], r: Vec3, tol: f64) -> bool {
         if len <= 1e-12 * scale || p <= 0.0 {
             continue;
         }
-        let w = p * len;
+        let (w, u) = (p * len, math::scale(*v, 1.0 / len));
         for a in 0..3 {
             for b in 0..3 {
-                s[a][b] += w * (v[a] / len) * (v[b] / len);
+                s[a][b] += w * u[a] * u[b];
             }
         }
         total += w;
@@ -376,13 +376,16 @@ mod tests {
             }
         }
         assert!(certified > 1000, "{certified} certified, {searched} left to the search");
-        // A box's centre with equal weights: certified; its corner set seen
-        // from a face's centre: not.
+        // A box's centre with equal weights: certified; the centre of a face,
+        // with weights on that face's corners that sum it exactly (no
+        // residual): not.
         let corners: Vec<Vec3> = crate::element::NODE_XI.to_vec();
         let even = [0.125; 8];
         assert!(inside_by_weights(&corners, &even, [0.0; 3], 1e-6));
         let face: Vec<Vec3> = corners.iter().map(|p| math::sub(*p, [0.0, 0.0, -1.0])).collect();
-        let r = face.iter().fold([0.0; 3], |acc, v| math::add(acc, math::scale(*v, 0.125)));
-        assert!(!inside_by_weights(&face, &even, r, 1e-6));
+        let on_face: Vec<f64> = face.iter().map(|v| if v[2] == 0.0 { 0.25 } else { 0.0 }).collect();
+        let r = face.iter().zip(&on_face).fold([0.0; 3], |acc, (v, p)| math::add(acc, math::scale(*v, *p)));
+        assert_eq!(r, [0.0; 3]);
+        assert!(!inside_by_weights(&face, &on_face, r, 1e-6));
     }
 }
