@@ -299,7 +299,8 @@ impl Simulation {
         for &n in self.link.iter().flat_map(|l| &l.remote_corners) {
             self.fine_now[n as usize] = true;
         }
-        self.fine_nodes.set(&self.fine_now);
+        self.fine_nodes.set(&self.fine_now, super::NODE_CHUNK);
+        self.prescribed_fine = self.model.prescribed.iter().any(|p| self.fine_now[p.node as usize]);
         let (fine, patch_of) = (&self.fine_now, &self.state.patch_of);
         self.interface.clear();
         self.interface.extend(
@@ -310,6 +311,7 @@ impl Simulation {
                 .enumerate()
                 .map(|(e, conn)| patch_of[e] == NO_PATCH && conn.iter().any(|&n| fine[n as usize])),
         );
+        self.interface_elements.set(&self.interface, super::INTERFACE_CHUNK);
         self.relink();
     }
 }

@@ -58,31 +58,41 @@ struct ElemPartial {
     bad: Option<(usize, f64)>,
 }
 
-/// The fine nodes' indices by chunk of `NODE_CHUNK` nodes: what a substep visits.
+/// Chunk of elements a substep's loops over the interface hexahedra take as one
+/// piece of work (small: those hexahedra are a band of a few hundred).
+pub(crate) const INTERFACE_CHUNK: usize = 64;
+
+/// The indices whose flag is set, by fixed chunks of the flagged array (nodes
+/// by `NODE_CHUNK`, elements by `INTERFACE_CHUNK`): what a substep visits.
 #[derive(Debug, Default)]
-pub(crate) struct FineNodes {
-    /// The fine nodes, ascending.
-    nodes: Vec<u32>,
-    /// Where each chunk starts in `nodes`, then the end (`chunks + 1` entries).
-    chunks: Vec<u32>,
+pub(crate) struct ByChunk {
+    /// The flagged indices, ascending.
+    items: Vec<u32>,
+    /// Where each chunk starts in `items`, then the end (`chunks + 1` entries).
+    starts: Vec<u32>,
 }
 
-impl FineNodes {
-    /// The nodes whose `fine` flag is set.
-    pub fn set(&mut self, fine: &[bool]) {
-        self.nodes.clear();
-        self.nodes.extend((0..fine.len() as u32).filter(|&n| fine[n as usize]));
-        let nodes = &self.nodes;
-        self.chunks.clear();
-        self.chunks.extend(
-            (0..=fine.len().div_ceil(NODE_CHUNK))
-                .map(|c| nodes.partition_point(|&n| (n as usize) < c * NODE_CHUNK) as u32),
+impl ByChunk {
+    /// The indices whose `flags` are set, by chunks of `chunk`.
+    pub fn set(&mut self, flags: &[bool], chunk: usize) {
+        self.items.clear();
+        self.items.extend((0..flags.len() as u32).filter(|&n| flags[n as usize]));
+        let items = &self.items;
+        self.starts.clear();
+        self.starts.extend(
+            (0..=flags.len().div_ceil(chunk)).map(|c| items.partition_point(|&n| (n as usize) < c * chunk) as u32),
         );
     }
 
-    /// The fine nodes of chunk `c` (nodes `c * NODE_CHUNK ..`).
+    /// The flagged indices of chunk `c` (indices `c * chunk ..`).
     pub fn in_chunk(&self, c: usize) -> &[u32] {
-        &self.nodes[self.chunks[c] as usize..self.chunks[c + 1] as usize]
+        &self.items[self.starts[c] as usize..self.starts[c + 1] as usize]
+    }
+
+    /// The flagged indices in `lo..hi`.
+    pub fn between(&self, lo: usize, hi: usize) -> &[u32] {
+        let items = &self.items;
+        &items[items.partition_point(|&n| (n as usize) < lo)..items.partition_point(|&n| (n as usize) < hi)]
     }
 }
 
@@ -107,11 +117,17 @@ pub struct Simulation {
     /// Whether each node is fine: a patch's node, which takes the substeps of a
     /// subcycled step (set with the patches, [`Self::resize_scratch`]).
     pub(crate) fine_now: Vec<bool>,
-    /// The fine nodes by chunk (set with `fine_now`): a substep visits these alone.
-    pub(crate) fine_nodes: FineNodes,
+    /// The fine nodes by `NODE_CHUNK` (set with `fine_now`): a substep visits
+    /// these alone.
+    pub(crate) fine_nodes: ByChunk,
     /// Whether each element is a hexahedron with a fine node: it takes the
     /// substeps too.
     pub(crate) interface: Vec<bool>,
+    /// The interface hexahedra by `INTERFACE_CHUNK` (set with `interface`).
+    pub(crate) interface_elements: ByChunk,
+    /// Whether a prescribed component is on a fine node (set with `fine_now`):
+    /// if not, a substep kicks and drifts its nodes in one pass.
+    pub(crate) prescribed_fine: bool,
     /// Memory limit of the run (B): enrichment that would need more stops the
     /// run with [`SolverError::Memory`].
     pub max_memory: u64,
@@ -238,7 +254,9 @@ impl Simulation {
             patch_out: Vec::new(),
             adapt_due: Vec::with_capacity(ne),
             fine_now: vec![false; nn],
-            fine_nodes: FineNodes::default(),
+            fine_nodes: ByChunk::default(),
+            interface_elements: ByChunk::default(),
+            prescribed_fine: false,
             interface: vec![false; ne],
             max_memory: u64::MAX,
             bases: Default::default(),

@@ -11,8 +11,8 @@
 //! 6. h-adaptivity and crack growth ([`super::adapt`], [`super::cracks`]), and
 //!    forces again where they changed the structure.
 
-use super::{ELEM_CHUNK, ElemPartial, NO_PATCH, NODE_CHUNK, Simulation, SolverError};
-use crate::element::kernel::{KernelOut, KernelScratch, hex8_step};
+use super::{ELEM_CHUNK, ElemPartial, INTERFACE_CHUNK, NO_PATCH, NODE_CHUNK, Simulation, SolverError};
+use crate::element::kernel::{GaussState, KernelOut, KernelScratch, hex8_step};
 use crate::exact::ExactSum;
 use crate::math::Vec3;
 use crate::par::*;
@@ -125,9 +125,26 @@ impl Simulation {
             0.5 * (before + step_of(n))
         };
         let due = |n: usize| !fine_only || fine[n];
-        // A substep visits the fine nodes alone, by chunks of the node arrays.
+        // A substep visits the fine nodes alone, by chunks of the node arrays;
+        // in one pass when none of them is prescribed.
         let fine_nodes = &self.fine_nodes;
         let (inv_mass, force) = (&st.inv_mass, &st.force);
+        if fine_only && !self.prescribed_fine {
+            st.v.par_chunks_mut(NODE_CHUNK).zip(st.u.par_chunks_mut(NODE_CHUNK)).enumerate().for_each(
+                |(c, (vc, uc))| {
+                    let base = c * NODE_CHUNK;
+                    for &n in fine_nodes.in_chunk(c) {
+                        let (n, i) = (n as usize, n as usize - base);
+                        let (dt_c, step) = (dt_c_of(n), step_of(n));
+                        for k in 0..3 {
+                            vc[i][k] -= dt_c * inv_mass[n] * force[n][k];
+                            uc[i][k] += step * vc[i][k];
+                        }
+                    }
+                },
+            );
+            return ExactSum::new();
+        }
         st.v.par_chunks_mut(NODE_CHUNK).enumerate().for_each(|(c, vc)| {
             let base = c * NODE_CHUNK;
             let kick = |n: usize, vi: &mut Vec3| {
@@ -264,20 +281,23 @@ impl Simulation {
     /// of a distributed run. An inverted element or patch is an error (on every
     /// domain at once: the one with the lowest global index).
     fn element_sums(&mut self, interface_only: bool) -> Result<Sums, SolverError> {
-        let (step_factor, interface) = (&self.model.step_factor, &self.interface);
+        let (step_factor, interface) = (&self.model.step_factor, &self.interface_elements);
         self.elem_partial.par_iter_mut().zip(self.elem_out.par_chunks(ELEM_CHUNK)).enumerate().for_each(
             |(c, (p, chunk))| {
                 let mut r = ElemPartial { work: ExactSum::new(), len: f64::INFINITY, bad: None };
-                for (i, o) in chunk.iter().enumerate() {
-                    let e = c * ELEM_CHUNK + i;
-                    if interface_only && !interface[e] {
-                        continue;
-                    }
+                let base = c * ELEM_CHUNK;
+                let mut add = |e: usize| {
+                    let o = &chunk[e - base];
                     r.work.add(o.energy);
                     r.len = r.len.min(o.char_length * step_factor[e]);
                     if !(o.min_jacobian > 0.0) && r.bad.is_none() {
                         r.bad = Some((e, o.min_jacobian));
                     }
+                };
+                if interface_only {
+                    interface.between(base, base + chunk.len()).iter().for_each(|&e| add(e as usize));
+                } else {
+                    (base..base + chunk.len()).for_each(add);
                 }
                 *p = r;
             },
@@ -375,49 +395,38 @@ impl Simulation {
     }
 
     /// The hexahedra's kernels into `elem_out`: over `dt`, the interface ones
-    /// over `h`. With `Some(back)` the interface ones alone, their coarse nodes
-    /// at `u - back v` (where they were `back` before the step's end).
+    /// over `h`. With `Some(back)` the interface ones alone (visited by
+    /// chunks of `INTERFACE_CHUNK`, so a coarse hexahedron costs nothing), their
+    /// coarse nodes at `u - back v` (where they were `back` before the step's end).
     fn hex_kernels(&mut self, dt: f64, h: f64, back: Option<f64>) {
         let model = &self.model;
         let st = &mut self.state;
         let (u, v) = (&st.u, &st.v);
         let (patch_of, interface, fine) = (&st.patch_of, &self.interface, &self.fine_now);
+        let at = HexInputs { model, u, v, fine };
+        if let Some(back) = back {
+            let elements = &self.interface_elements;
+            st.gauss
+                .par_chunks_mut(INTERFACE_CHUNK)
+                .zip(self.elem_out.par_chunks_mut(INTERFACE_CHUNK))
+                .enumerate()
+                .for_each_init(KernelScratch::default, |scratch, (c, (gc, oc))| {
+                    let base = c * INTERFACE_CHUNK;
+                    for &e in elements.in_chunk(c) {
+                        let (e, i) = (e as usize, e as usize - base);
+                        oc[i] = at.kernel(e, &mut gc[i], h, Some(back), scratch);
+                    }
+                });
+            return;
+        }
         st.gauss.par_iter_mut().zip(self.elem_out.par_iter_mut()).enumerate().with_min_len(64).for_each_init(
             KernelScratch::default,
             |scratch, (e, (gs, o))| {
-                if back.is_some() && !interface[e] {
-                    return;
-                }
-                if patch_of[e] != NO_PATCH {
-                    *o = KernelOut { char_length: f64::INFINITY, min_jacobian: 1.0, ..Default::default() };
-                    return;
-                }
-                let conn = &model.mesh.elements[e];
-                let mut xe = [[0.0; 3]; 8];
-                let mut ue = [[0.0; 3]; 8];
-                let mut ve = [[0.0; 3]; 8];
-                for a in 0..8 {
-                    let n = conn[a] as usize;
-                    ue[a] = match back {
-                        Some(b) if !fine[n] => [0, 1, 2].map(|k| u[n][k] - b * v[n][k]),
-                        _ => u[n],
-                    };
-                    ve[a] = v[n];
-                    let x0 = model.mesh.nodes[n];
-                    xe[a] = [x0[0] + ue[a][0], x0[1] + ue[a][1], x0[2] + ue[a][2]];
-                }
-                let dt_e = if interface[e] { h } else { dt };
-                *o = hex8_step(
-                    model.ref_element(e),
-                    &xe,
-                    &ue,
-                    &ve,
-                    gs,
-                    &model.material,
-                    dt_e,
-                    model.volumetric,
-                    scratch,
-                );
+                *o = if patch_of[e] != NO_PATCH {
+                    KernelOut { char_length: f64::INFINITY, min_jacobian: 1.0, ..Default::default() }
+                } else {
+                    at.kernel(e, gs, if interface[e] { h } else { dt }, None, scratch)
+                };
             },
         );
     }
@@ -509,6 +518,45 @@ impl Simulation {
         self.state.time += dt;
         self.state.step += 1;
         self.in_pool(|s| s.compute_forces(dt))
+    }
+}
+
+/// What a hexahedron's kernel reads besides its own Gauss points.
+struct HexInputs<'a> {
+    model: &'a crate::model::Model,
+    u: &'a [Vec3],
+    v: &'a [Vec3],
+    fine: &'a [bool],
+}
+
+impl HexInputs<'_> {
+    /// Hexahedron `e`'s kernel over a step of `dt`; with `Some(back)` its
+    /// coarse nodes at `u - back v`.
+    #[inline]
+    fn kernel(
+        &self,
+        e: usize,
+        gs: &mut GaussState,
+        dt: f64,
+        back: Option<f64>,
+        scratch: &mut KernelScratch,
+    ) -> KernelOut {
+        let (model, u, v) = (self.model, self.u, self.v);
+        let conn = &model.mesh.elements[e];
+        let mut xe = [[0.0; 3]; 8];
+        let mut ue = [[0.0; 3]; 8];
+        let mut ve = [[0.0; 3]; 8];
+        for a in 0..8 {
+            let n = conn[a] as usize;
+            ue[a] = match back {
+                Some(b) if !self.fine[n] => [0, 1, 2].map(|k| u[n][k] - b * v[n][k]),
+                _ => u[n],
+            };
+            ve[a] = v[n];
+            let x0 = model.mesh.nodes[n];
+            xe[a] = [x0[0] + ue[a][0], x0[1] + ue[a][1], x0[2] + ue[a][2]];
+        }
+        hex8_step(model.ref_element(e), &xe, &ue, &ve, gs, &model.material, dt, model.volumetric, scratch)
     }
 }
 
