@@ -225,7 +225,10 @@ pub struct EnrichmentParams {
     /// Particles per axis in an enriched element (n, giving n^3 particles): 2, 3 or 4.
     /// Paper: 4.
     pub particles_per_axis: usize,
-    /// Steps between adaptivity checks (>= 1).
+    /// Steps between adaptivity and crack-growth checks (>= 1). Keep it 1:
+    /// the plate's cracks are not converged in the time between checks (two
+    /// cracks at every step's checks, four in most runs at every 2nd
+    /// subcycled step, METHOD.md 8.5).
     pub check_interval: usize,
     /// Prior of the GMF shape functions: `gaussian` (default; every node of the
     /// element is seen, so each particle is strictly inside their hull), `spline`
