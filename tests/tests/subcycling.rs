@@ -109,6 +109,18 @@ fn subcycled_benchmarks_keep_the_energy_balance_and_the_plate_its_events() {
             );
             assert!((e0 - e1).abs() <= interval, "first enrichment at {e0} and {e1} s");
             assert!((c0 - c1).abs() <= interval, "first crack at {c0} and {c1} s");
+            // The cracks are looked for between substeps, at the patches' pace
+            // as in the single-step run, so both runs grow the same two cracks
+            // and merge them together (46.4 / 46.7 ms; checked once a coarse
+            // step instead, 47.3 ms, and four cracks at every second step,
+            // METHOD.md 8.5).
+            let merge = |s: &Simulation| {
+                (s.state.cracks.len(), s.state.cracks.iter().filter_map(|c| c.merge_time).fold(f64::INFINITY, f64::min))
+            };
+            let ((n0, m0), (n1, m1)) = (merge(single), merge(sub));
+            eprintln!("plate: {n0} / {n1} cracks, first merge {:.2} / {:.2} ms", m0 * 1e3, m1 * 1e3);
+            assert_eq!((n0, n1), (2, 2), "cracks single step and subcycled");
+            assert!(m0.is_finite() && (m1 - m0).abs() <= 0.01 * m0, "first merge at {m0} and {m1} s");
         }
     }
 }

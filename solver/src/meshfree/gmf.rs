@@ -334,10 +334,20 @@ fn solve(nodes: &[Vec3], x: Vec3, prior: Prior, shortcut: bool) -> Result<Gmf, G
             step = math::scale(step, TRUST / len);
         }
         let mut t = 1.0;
+        let mut descent = false;
         loop {
             let trial = math::sub(lambda, math::scale(step, t));
             let f = evaluate(&y, &wg, trial, &mut psi);
-            if f <= log_z + 1e-14 * log_z.abs().max(1.0) || t < 1e-6 {
+            let lower = f <= log_z + 1e-14 * log_z.abs().max(1.0);
+            if !lower && t < 1e-6 && !descent {
+                // The Newton step need not descend where the Hessian is nearly
+                // singular (a point near a face of the hull): the gradient's does.
+                descent = true;
+                step = math::scale(r, TRUST / (res * scale));
+                t = 1.0;
+                continue;
+            }
+            if lower || t < 1e-6 {
                 stalls = if t < 1e-6 { stalls + 1 } else { 0 };
                 lambda = trial;
                 log_z = f;

@@ -104,6 +104,9 @@ impl Simulation {
                     continue;
                 }
                 if !self.enriched_at(next) {
+                    if self.between_substeps {
+                        continue;
+                    }
                     self.enrich_at(next)?;
                     cut += 1; // a structure change even if the speed rule holds the cut back
                 }

@@ -9,7 +9,8 @@
 //!    corners), so the result is bitwise the same on any number of threads;
 //! 5. the next stable step `dt = cfl * min_e factor_e L_e / c` (`Model::step_factor`);
 //! 6. h-adaptivity and crack growth ([`super::adapt`], [`super::cracks`]), and
-//!    forces again where they changed the structure.
+//!    forces again where they changed the structure; subcycled, crack growth
+//!    also between the substeps.
 
 use super::{ELEM_CHUNK, ElemPartial, INTERFACE_CHUNK, NO_PATCH, NODE_CHUNK, Simulation, SolverError};
 use crate::element::kernel::{GaussState, KernelOut, KernelScratch, hex8_step};
@@ -71,6 +72,7 @@ impl Simulation {
         for j in 1..substeps {
             let tau = j as f64 * h;
             self.fine_forces(dt - tau, h)?;
+            self.grow_cracks_between_substeps(t0 + tau, h, dt - tau)?;
             let w = self.kick_drift(t0 + tau, [h, h], [h, h], true);
             w_ext.merge(&w);
         }
@@ -392,6 +394,28 @@ impl Simulation {
         self.assemble(true);
         let Sums { work, stab, .. } = self.element_sums(true)?;
         self.book_work(work, stab)
+    }
+
+    /// Crack growth between two substeps (METHOD.md 8.5), at time `t`, after
+    /// the fine forces of the substep of `h` that ends there (coarse nodes
+    /// `back` before the step's end): the patches, where cracks start and
+    /// run, have just been evaluated, and a cut changes only its patch's
+    /// nodes, all fine. So cracks are looked for at the patches' pace, not
+    /// once a coarse step, and where they run does not depend on how long
+    /// the coarse step is. Enrichment waits for the step's end.
+    fn grow_cracks_between_substeps(&mut self, t: f64, h: f64, back: f64) -> Result<(), SolverError> {
+        let (time, dt_prev) = (self.state.time, self.state.dt_prev);
+        (self.state.time, self.state.dt_prev) = (t, h);
+        self.between_substeps = true;
+        let cut = self.grow_cracks();
+        self.between_substeps = false;
+        (self.state.time, self.state.dt_prev) = (time, dt_prev);
+        // A cut recomputes every force with the coarse nodes at the step's
+        // end; the fine ones again, with them back on their path.
+        if cut? > 0 {
+            self.fine_forces(back, 0.0)?;
+        }
+        Ok(())
     }
 
     /// The hexahedra's kernels into `elem_out`: over `dt`, the interface ones
