@@ -37,8 +37,8 @@ fn the_plate_resumed_at_35_ms_ends_as_the_run_in_one_go() {
     let ckpt = only_checkpoint(&whole);
     let at = checkpoint::read(&ckpt).expect("reads").snapshot.time();
     // At the first step at or past 35 ms (subcycled, the plate's steps are up
-    // to 0.5 ms long then).
-    assert!((0.035..0.0356).contains(&at), "checkpoint at {at} s");
+    // to 0.72 ms long then).
+    assert!((0.035..0.0358).contains(&at), "checkpoint at {at} s");
     let r = resumed.to_str().expect("utf8");
     cli(&["resume", ckpt.to_str().expect("utf8"), "--vtk-every", "0", "--quiet", "--out", r]).expect("resumes");
     let (a, b) = (summary(&whole), summary(&resumed));
@@ -53,7 +53,9 @@ fn the_plate_resumed_at_35_ms_ends_as_the_run_in_one_go() {
     assert_eq!(ha[..2], hb[..2]);
     let from = ha.iter().position(|l| *l == hb[2]).expect("the resumed run's first row is one of the run's");
     assert_eq!(ha[from..], hb[2..]);
-    assert!(hb.len() > 60, "{} rows after 35 ms", hb.len() - 2);
+    // A row a frame: after 35 ms every step (the hexahedra's 0.72 ms) is
+    // longer than the output interval, 0.5 ms, so about 48 of them.
+    assert!(hb.len() - 2 > 40, "{} rows after 35 ms", hb.len() - 2);
     // The resumed run's speed counts its own steps, not the ones before 35 ms.
     let steps_before = checkpoint::read(&ckpt).expect("reads").snapshot.state.step;
     let run = &b["run"];

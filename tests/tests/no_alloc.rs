@@ -46,7 +46,8 @@ fn stepping_allocates_nothing() {
         let during = ALLOCATIONS.load(Ordering::Relaxed) - before;
         // One entry into the pool per call: rayon's job queue allocates a block per
         // 63 entries, so at most one allocation can be rayon's, never the solver's.
-        assert!(steps > 100, "{steps} steps");
+        // Subcycled, the hexahedra take their whole step: about 90 steps.
+        assert!(steps > 50, "{steps} steps");
         if subcycling {
             assert!(
                 sim.state.substeps > 4 * sim.state.step,

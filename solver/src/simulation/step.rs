@@ -258,13 +258,23 @@ impl Simulation {
         let Sums { work, stab, len, dt_fine } = self.element_sums(false)?;
         let params = &self.params;
         let dt_hex = params.cfl * len / self.model.material.wave_speed();
+        let subcycled = params.subcycling && dt_hex.is_finite() && dt_fine < dt_hex;
+        let [coarse, fine] = if subcycled { self.level_costs() } else { [0.0; 2] };
         let st = &mut self.state;
         st.dt_fine = dt_fine;
-        st.dt = if params.subcycling && dt_hex.is_finite() && dt_fine < dt_hex {
-            // Subcycling: the largest `2^k dt_fine` within the hexahedra's step,
-            // so the patches, the costly part, take their whole stable step.
+        st.dt = if subcycled {
+            // Subcycling: the largest `2^k dt_fine` within the hexahedra's step
+            // (the patches, the costly part, at their whole stable step), or
+            // the hexahedra's whole step with `2^(k+1)` shorter substeps,
+            // whichever costs less a simulated second.
             let k = (1..=MAX_SUBSTEP_LOG2).take_while(|&k| dt_fine * (1u64 << k) as f64 <= dt_hex).last().unwrap_or(0);
-            dt_fine * (1u64 << k) as f64
+            let m = (1u64 << k) as f64;
+            let per_second = |dt: f64, substeps: f64| (coarse + substeps * fine) / dt;
+            if k < MAX_SUBSTEP_LOG2 && per_second(dt_hex, 2.0 * m) < per_second(m * dt_fine, m) {
+                dt_hex
+            } else {
+                dt_fine * m
+            }
         } else {
             dt_hex.min(dt_fine)
         };
@@ -394,6 +404,24 @@ impl Simulation {
         self.assemble(true);
         let Sums { work, stab, .. } = self.element_sums(true)?;
         self.book_work(work, stab)
+    }
+
+    /// What a coarse step and a substep cost, in hexahedron evaluations
+    /// ([`super::PARTICLE_COST`] a particle), over every domain: the
+    /// hexahedra and the patches once a step, the interface hexahedra and
+    /// the patches once a substep. Counts alone, so the step rule they feed
+    /// depends on the scenario, not on the machine.
+    fn level_costs(&mut self) -> [f64; 2] {
+        let particles = self.particle_count() as f64 * super::PARTICLE_COST;
+        let hexahedra = (self.model.mesh.elements.len() - self.state.patches.len()) as f64;
+        let interface = self.interface.iter().filter(|&&i| i).count() as f64;
+        let (mut coarse, mut fine) = (ExactSum::new(), ExactSum::new());
+        coarse.add(hexahedra + particles);
+        fine.add(interface + particles);
+        if let Some(link) = &mut self.link {
+            link.comm().sum_exact(&mut [&mut coarse, &mut fine]);
+        }
+        [coarse.value(), fine.value()]
     }
 
     /// Crack growth between two substeps (METHOD.md 8.5), at time `t`, after
