@@ -203,14 +203,14 @@ impl Simulation {
     }
 
     /// Gives enriched global element `e` the crack triangles `cracks` (its
-    /// shape functions and masses rebuilt over what each point sees), then
-    /// computes the forces again; on its domain, the others changing their
-    /// masses at its corners alike.
+    /// shape functions and masses rebuilt over what each point sees) on its
+    /// domain, the others changing their masses at its corners alike. The
+    /// forces are the caller's to compute again, once for all of a pass's cuts.
     pub(super) fn cut_patch(&mut self, e: usize, cracks: Vec<[Vec3; 3]>) -> Result<(), SolverError> {
-        if self.link.is_none() {
-            return self.set_patch_cracks(e, cracks);
-        }
         self.state.structure_version += 1;
+        if self.link.is_none() {
+            return self.recut(e, cracks).map(|_| ());
+        }
         self.forget_points(e);
         let time = self.state.time;
         let here = self.local_element(e);
@@ -234,7 +234,7 @@ impl Simulation {
             }
             st.enrichment.shepard_points += shepard;
         }
-        self.in_pool(|s| s.compute_forces(0.0))
+        Ok(())
     }
 }
 

@@ -16,6 +16,20 @@ use crate::spg::kernel::patch_defects;
 /// Face-neighbour steps from an existing crack within which no new crack starts.
 const INITIATION_SPACING: usize = 3;
 
+/// When a crack pass runs: at a step's end or between two substeps
+/// (ARCHITECTURE.md "Subcycling").
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct CrackPass {
+    /// The time the pass's cuts, merges and new fronts are dated by (s).
+    pub time: f64,
+    /// The step (or substep) that ended at `time` (s): the shortest time an
+    /// advance can take, for the tip speeds recorded.
+    pub dt: f64,
+    /// Whether a front that reaches an element not yet enriched enriches it;
+    /// otherwise it waits (between substeps: enrichment changes the levels).
+    pub may_enrich: bool,
+}
+
 impl Simulation {
     /// Whether an element within `steps` face-neighbour steps of (global)
     /// element `e` is cut.
@@ -40,9 +54,10 @@ impl Simulation {
         false
     }
 
-    /// Initiates and advances cracks; returns how many elements were cut or
-    /// enriched (structure changes that need new forces and a new stable step).
-    pub(crate) fn grow_cracks(&mut self) -> Result<usize, SolverError> {
+    /// Initiates and advances cracks at `pass`'s time; returns how many
+    /// elements were cut or enriched (structure changes that need new forces
+    /// and a new stable step, which the caller computes once for them all).
+    pub(crate) fn grow_cracks(&mut self, pass: CrackPass) -> Result<usize, SolverError> {
         if !self.params.crack.enabled || !self.params.enrichment.enabled {
             return Ok(0);
         }
@@ -68,10 +83,10 @@ impl Simulation {
             }
             let (_, vecs) = math::symmetric_eigen(&math::sym_to_mat(&at.stress));
             let n_ref = math::mul_vec(&math::transpose(&at.f), vecs[0]);
-            let id = self.new_crack();
-            if self.cut_element(id, e, xd, n_ref, None)? {
+            let id = self.new_crack(pass.time);
+            if self.cut_element(id, e, xd, n_ref, None, pass.time)? {
                 cut += 1;
-                self.time_new_front(id as usize, 0, xd, None);
+                self.time_new_front(id as usize, 0, xd, None, pass);
             } else {
                 self.state.cracks.pop();
             }
@@ -96,7 +111,7 @@ impl Simulation {
                 if owner != NO_CRACK {
                     self.state.cracks[c].front[k - 1].active = false;
                     if owner != c as u32 {
-                        self.merge(c, owner as usize);
+                        self.merge(c, owner as usize, pass.time);
                     }
                     continue;
                 }
@@ -104,14 +119,14 @@ impl Simulation {
                     continue;
                 }
                 if !self.enriched_at(next) {
-                    if self.between_substeps {
+                    if !pass.may_enrich {
                         continue;
                     }
                     self.enrich_at(next)?;
                     cut += 1; // a structure change even if the speed rule holds the cut back
                 }
                 let (xd, at) = self.centre_at(next)?;
-                let Some(d) = self.speed_allows(&s, xd) else { continue };
+                let Some(d) = self.speed_allows(&s, xd, pass.time) else { continue };
                 let xc = math::scale(math::add(s.a, s.b), 0.5);
                 let mut normal = math::cross(math::sub(xd, xc), math::sub(s.b, s.a));
                 if math::norm(normal) < 1e-9 * math::norm(math::sub(s.b, s.a)).powi(2) {
@@ -123,21 +138,20 @@ impl Simulation {
                 let from = self.faces_at(next).iter().position(|&o| o == s.element);
                 self.state.cracks[c].front[k - 1].active = false;
                 let segments = self.state.cracks[c].front.len();
-                if self.cut_element(c as u32, next, xd, normal, from)? {
+                if self.cut_element(c as u32, next, xd, normal, from, pass.time)? {
                     cut += 1;
-                    self.time_new_front(c, segments, xd, Some((s.born, d)));
+                    self.time_new_front(c, segments, xd, Some((s.born, d)), pass);
                 }
             }
         }
         Ok(cut)
     }
 
-    /// Records that cracks `a` and `b` have met (once per pair).
-    fn merge(&mut self, a: usize, b: usize) {
+    /// Records that cracks `a` and `b` have met at time `t` (s; once per pair).
+    fn merge(&mut self, a: usize, b: usize, t: f64) {
         if self.state.cracks[a].merged_with.contains(&(b as u32)) {
             return;
         }
-        let t = self.state.time;
         for (x, y) in [(a, b), (b, a)] {
             self.state.cracks[x].merged_with.push(y as u32);
             self.state.cracks[x].merge_time.get_or_insert(t);
@@ -145,7 +159,8 @@ impl Simulation {
     }
 
     /// Dates crack `c`'s front segments from index `first` on, just made by a cut
-    /// through damage centre `xd` (METHOD.md section 5, "Crack speed"): the tip,
+    /// through damage centre `xd` in `pass` (METHOD.md section 5, "Crack speed"):
+    /// the tip,
     /// running from `xd` at the speed limit, reaches a segment at distance `d_out`
     /// at `t + d_out / v_max`, its birth time. `parent`: the birth time of the
     /// segment the cut grew from and its distance `d_in` to `xd` (`None` for an
@@ -153,8 +168,8 @@ impl Simulation {
     /// the two births, is recorded with each new segment and in the crack's
     /// statistics; with a limit it cannot exceed it, and since the path through
     /// `xd` is no shorter than the straight one, neither can the front's.
-    fn time_new_front(&mut self, c: usize, first: usize, xd: Vec3, parent: Option<(f64, f64)>) {
-        let (t, dt, limit) = (self.state.time, self.state.dt_prev, self.params.crack_speed_limit);
+    fn time_new_front(&mut self, c: usize, first: usize, xd: Vec3, parent: Option<(f64, f64)>, pass: CrackPass) {
+        let (t, dt, limit) = (pass.time, pass.dt, self.params.crack_speed_limit);
         let crack = &mut self.state.cracks[c];
         for seg in &mut crack.front[first..] {
             let d_out = point_segment_distance(xd, seg.a, seg.b);
@@ -170,12 +185,12 @@ impl Simulation {
         }
     }
 
-    /// Starts an empty crack initiated now; returns its id.
-    fn new_crack(&mut self) -> u32 {
+    /// Starts an empty crack initiated at time `t` (s); returns its id.
+    fn new_crack(&mut self, t: f64) -> u32 {
         let id = self.state.cracks.len() as u32;
         self.state.cracks.push(Crack {
             id,
-            initiation_time: self.state.time,
+            initiation_time: t,
             triangles: Vec::new(),
             triangle_elements: Vec::new(),
             elements: Vec::new(),
@@ -201,12 +216,12 @@ impl Simulation {
     ) -> Result<u32, SolverError> {
         let (id, fresh) = match crack {
             Some(id) if (id as usize) < self.state.cracks.len() => (id, false),
-            _ => (self.new_crack(), true),
+            _ => (self.new_crack(self.state.time), true),
         };
         if self.state.patch_of[e] == NO_PATCH {
             self.enrich(e)?;
         }
-        if !self.cut_element(id, e, centre, normal, None)? {
+        if !self.cut_element(id, e, centre, normal, None, self.state.time)? {
             if fresh {
                 self.state.cracks.pop();
             }
@@ -215,11 +230,13 @@ impl Simulation {
                 time: self.state.time,
             });
         }
+        self.in_pool(|s| s.compute_forces(0.0))?;
         Ok(id)
     }
 
     /// Cuts element `e` for crack `id` by the plane through `centre` normal to
-    /// `normal`, records the triangles and the new front (not through face `from`).
+    /// `normal` at time `t` (s), records the triangles and the new front (not
+    /// through face `from`). The forces are the caller's to compute again.
     fn cut_element(
         &mut self,
         id: u32,
@@ -227,13 +244,12 @@ impl Simulation {
         centre: Vec3,
         normal: Vec3,
         from: Option<usize>,
+        t: f64,
     ) -> Result<bool, SolverError> {
         self.state.structure_version += 1;
         let corners = self.corners_at(e);
         let neighbours = self.faces_at(e);
-        let Some(cut) =
-            crate::crack::cut::cut_element(e as u32, &corners, &neighbours, centre, normal, from, self.state.time)
-        else {
+        let Some(cut) = crate::crack::cut::cut_element(e as u32, &corners, &neighbours, centre, normal, from, t) else {
             return Ok(false);
         };
         let crack = &mut self.state.cracks[id as usize];
@@ -248,7 +264,8 @@ impl Simulation {
 
     /// Replaces the crack triangles (reference coordinates) cutting enriched element
     /// `e` and rebuilds its shape functions and Eq. 22 masses over what each point
-    /// can now see (the visibility hook the crack growth uses).
+    /// can now see (the visibility hook the crack growth uses, there without
+    /// the forces), then computes the forces again.
     /// A whole model's: one domain of many cuts through its crack pass.
     pub fn set_patch_cracks(&mut self, e: usize, cracks: Vec<[Vec3; 3]>) -> Result<(), SolverError> {
         if self.link.is_some() {
@@ -391,7 +408,8 @@ impl Simulation {
         let t = self.params.crack.threshold;
         let due = |s: &FrontSegment| {
             let next = s.next as usize;
-            self.state.patch_of[next] == NO_PATCH || self.speed_allows(s, self.damage_centre(next)).is_some()
+            self.state.patch_of[next] == NO_PATCH
+                || self.speed_allows(s, self.damage_centre(next), self.state.time).is_some()
         };
         self.state
             .cracks
@@ -403,11 +421,12 @@ impl Simulation {
 
     /// The crack-speed rule (METHOD.md section 5): `Some(d_in)`, the segment's
     /// distance to the next element's damage centre `xd`, once the tip, leaving
-    /// the segment at its birth and running at the limit, has reached `xd`.
-    fn speed_allows(&self, s: &FrontSegment, xd: Vec3) -> Option<f64> {
+    /// the segment at its birth and running at the limit, has reached `xd` by
+    /// time `t` (s).
+    fn speed_allows(&self, s: &FrontSegment, xd: Vec3, t: f64) -> Option<f64> {
         let d = point_segment_distance(xd, s.a, s.b);
         let limit = self.params.crack_speed_limit;
-        (!limit.is_finite() || (self.state.time - s.born) * limit >= d).then_some(d)
+        (!limit.is_finite() || (t - s.born) * limit >= d).then_some(d)
     }
 
     /// Damage centre of this domain's enriched element `e` (Eq. 31).

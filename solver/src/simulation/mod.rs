@@ -128,10 +128,6 @@ pub struct Simulation {
     /// Whether a prescribed component is on a fine node (set with `fine_now`):
     /// if not, a substep kicks and drifts its nodes in one pass.
     pub(crate) prescribed_fine: bool,
-    /// Whether crack growth runs between two substeps (set there alone): a
-    /// front that reaches an element not yet enriched then waits for the
-    /// step's end, where enrichment may change the levels.
-    pub(crate) between_substeps: bool,
     /// Memory limit of the run (B): enrichment that would need more stops the
     /// run with [`SolverError::Memory`].
     pub max_memory: u64,
@@ -261,7 +257,6 @@ impl Simulation {
             fine_nodes: ByChunk::default(),
             interface_elements: ByChunk::default(),
             prescribed_fine: false,
-            between_substeps: false,
             interface: vec![false; ne],
             max_memory: u64::MAX,
             bases: Default::default(),

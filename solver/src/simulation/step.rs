@@ -12,6 +12,7 @@
 //!    forces again where they changed the structure; subcycled, crack growth
 //!    also between the substeps.
 
+use super::cracks::CrackPass;
 use super::{ELEM_CHUNK, ElemPartial, INTERFACE_CHUNK, NO_PATCH, NODE_CHUNK, Simulation, SolverError};
 use crate::element::kernel::{GaussState, KernelOut, KernelScratch, hex8_step};
 use crate::exact::ExactSum;
@@ -98,7 +99,8 @@ impl Simulation {
 
         // 3-5, then h-adaptivity: new patches need forces and a stable step at once.
         self.compute_forces_over(dt, h)?;
-        let changed = self.adapt()? + self.grow_cracks()?;
+        let pass = CrackPass { time: self.state.time, dt, may_enrich: true };
+        let changed = self.adapt()? + self.grow_cracks(pass)?;
         if changed > 0 {
             self.compute_forces(0.0)?;
             self.rebalance_if_due()?;
@@ -432,15 +434,9 @@ impl Simulation {
     /// once a coarse step, and where they run does not depend on how long
     /// the coarse step is. Enrichment waits for the step's end.
     fn grow_cracks_between_substeps(&mut self, t: f64, h: f64, back: f64) -> Result<(), SolverError> {
-        let (time, dt_prev) = (self.state.time, self.state.dt_prev);
-        (self.state.time, self.state.dt_prev) = (t, h);
-        self.between_substeps = true;
-        let cut = self.grow_cracks();
-        self.between_substeps = false;
-        (self.state.time, self.state.dt_prev) = (time, dt_prev);
-        // A cut recomputes every force with the coarse nodes at the step's
-        // end; the fine ones again, with them back on their path.
-        if cut? > 0 {
+        // A cut changes its patch's nodes alone, all fine: their forces again,
+        // with the coarse nodes of the interface hexahedra on their path.
+        if self.grow_cracks(CrackPass { time: t, dt: h, may_enrich: false })? > 0 {
             self.fine_forces(back, 0.0)?;
         }
         Ok(())
