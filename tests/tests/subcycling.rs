@@ -216,7 +216,14 @@ fn a_band_of_patches_carries_a_sharp_wave_for_200_transits() {
         (first - plain_first).abs() <= 0.005,
         "energy off by {first} over the first transit, {plain_first} without patches"
     );
-    assert!(sim.state.substeps >= 4 * sim.state.step, "{} substeps in {} steps", sim.state.substeps, sim.state.step);
+    // The hexahedra's step is 14.85 of the patches' (3.60 against 0.242 us),
+    // so the coarse step is 8 of the patches' with 8 substeps or the
+    // hexahedra's whole step with 16. Per simulated second, with C = 38
+    // hexahedra + 0.26 x 128 particles = 71 a coarse step and F <= 4
+    // interface hexahedra + 33 = 37 a substep, the first costs
+    // (C + 8 F) / (8 x 0.242 us) and the second (C + 16 F) / 3.60 us,
+    // about 3 % less: every step is the whole one.
+    assert_eq!(sim.state.substeps, 16 * sim.state.step, "substeps in {} steps", sim.state.step);
     assert!(worst <= 0.005, "energy off by {worst}");
     // A step of 1 m/s reflects from a free end as at most 2 m/s; a mode growing
     // at the interface would have outrun that long before.
