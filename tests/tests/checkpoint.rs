@@ -54,7 +54,7 @@ fn the_plate_resumed_at_35_ms_ends_as_the_run_in_one_go() {
     let from = ha.iter().position(|l| *l == hb[2]).expect("the resumed run's first row is one of the run's");
     assert_eq!(ha[from..], hb[2..]);
     // A row a frame: after 35 ms every step (the hexahedra's 0.72 ms) is
-    // longer than the output interval, 0.5 ms, so about 48 of them.
+    // longer than the output interval, 0.5 ms, so about 50 of them.
     assert!(hb.len() - 2 > 40, "{} rows after 35 ms", hb.len() - 2);
     // The resumed run's speed counts its own steps, not the ones before 35 ms.
     let steps_before = checkpoint::read(&ckpt).expect("reads").snapshot.state.step;

@@ -159,10 +159,9 @@ impl Simulation {
     }
 
     /// Dates crack `c`'s front segments from index `first` on, just made by a cut
-    /// through damage centre `xd` in `pass` (METHOD.md section 5, "Crack speed"):
-    /// the tip,
-    /// running from `xd` at the speed limit, reaches a segment at distance `d_out`
-    /// at `t + d_out / v_max`, its birth time. `parent`: the birth time of the
+    /// through damage centre `xd` in `pass` at time `t` (METHOD.md section 5,
+    /// "Crack speed"): the tip, running from `xd` at the speed limit, reaches a
+    /// segment at distance `d_out` at `t + d_out / v_max`, its birth time. `parent`: the birth time of the
     /// segment the cut grew from and its distance `d_in` to `xd` (`None` for an
     /// initiation). The advance's speed, `(d_in + d_out)` over the time between
     /// the two births, is recorded with each new segment and in the crack's
