@@ -170,11 +170,13 @@ pub struct TimeParams {
     /// bounds the mesh's.
     #[serde(default = "default_cfl")]
     pub cfl: f64,
-    /// Subcycling (default true): the nodes of the SPG patches take
-    /// `2^k` substeps of their own stable step within each step of the
-    /// hexahedra, and so do the hexahedra that touch them (Belytschko, Yen and
-    /// Mullen's nodal partition; ARCHITECTURE.md "Subcycling"). False: the whole
-    /// body takes the patches' step once one element is enriched.
+    /// Subcycling (default true): the nodes of the SPG patches take `2^k`
+    /// substeps of between a half and the whole of their own stable step
+    /// within each step of the hexahedra, and so do the hexahedra that touch
+    /// them (Belytschko, Yen and Mullen's nodal partition; ARCHITECTURE.md
+    /// "Subcycling"); the hexahedra's step is then their own stable step or
+    /// `2^k` of the substep, whichever costs less. False: the whole body
+    /// takes the patches' step once one element is enriched.
     #[serde(default = "default_subcycling")]
     pub subcycling: bool,
 }
