@@ -133,17 +133,28 @@ impl Simulation {
         // in one pass when none of them is prescribed.
         let fine_nodes = &self.fine_nodes;
         let (inv_mass, force) = (&st.inv_mass, &st.force);
+        // Node n's kick (its velocity `vi`) and drift (its displacement `ui`
+        // by the velocity `vi`), the same arithmetic on either path below.
+        let kick = |n: usize, vi: &mut Vec3| {
+            let dt_c = dt_c_of(n);
+            for k in 0..3 {
+                vi[k] -= dt_c * inv_mass[n] * force[n][k];
+            }
+        };
+        let drift = |n: usize, ui: &mut Vec3, vi: &Vec3| {
+            let step = step_of(n);
+            for k in 0..3 {
+                ui[k] += step * vi[k];
+            }
+        };
         if fine_only && !self.prescribed_fine {
             st.v.par_chunks_mut(NODE_CHUNK).zip(st.u.par_chunks_mut(NODE_CHUNK)).enumerate().for_each(
                 |(c, (vc, uc))| {
                     let base = c * NODE_CHUNK;
                     for &n in fine_nodes.in_chunk(c) {
                         let (n, i) = (n as usize, n as usize - base);
-                        let (dt_c, step) = (dt_c_of(n), step_of(n));
-                        for k in 0..3 {
-                            vc[i][k] -= dt_c * inv_mass[n] * force[n][k];
-                            uc[i][k] += step * vc[i][k];
-                        }
+                        kick(n, &mut vc[i]);
+                        drift(n, &mut uc[i], &vc[i]);
                     }
                 },
             );
@@ -151,12 +162,6 @@ impl Simulation {
         }
         st.v.par_chunks_mut(NODE_CHUNK).enumerate().for_each(|(c, vc)| {
             let base = c * NODE_CHUNK;
-            let kick = |n: usize, vi: &mut Vec3| {
-                let dt_c = dt_c_of(n);
-                for k in 0..3 {
-                    vi[k] -= dt_c * inv_mass[n] * force[n][k];
-                }
-            };
             if fine_only {
                 fine_nodes.in_chunk(c).iter().for_each(|&n| kick(n as usize, &mut vc[n as usize - base]));
             } else {
@@ -182,20 +187,17 @@ impl Simulation {
         let (v, mass) = (&st.v, &st.mass);
         st.u.par_chunks_mut(NODE_CHUNK).zip(self.partial.par_iter_mut()).enumerate().for_each(|(c, (uc, ke))| {
             let base = c * NODE_CHUNK;
-            let drift = |n: usize, ui: &mut Vec3| {
-                let step = step_of(n);
-                for k in 0..3 {
-                    ui[k] += step * v[n][k];
-                }
-            };
             if fine_only {
-                fine_nodes.in_chunk(c).iter().for_each(|&n| drift(n as usize, &mut uc[n as usize - base]));
+                fine_nodes
+                    .in_chunk(c)
+                    .iter()
+                    .for_each(|&n| drift(n as usize, &mut uc[n as usize - base], &v[n as usize]));
                 return;
             }
             let mut sum = ExactSum::new();
             for (i, ui) in uc.iter_mut().enumerate() {
                 let n = base + i;
-                drift(n, ui);
+                drift(n, ui, &v[n]);
                 if owns(n) {
                     sum.add(node_kinetic_energy(mass[n], &v[n]));
                 }
