@@ -61,6 +61,7 @@ struct ElemPartial {
 /// Chunk of elements a substep's loops over the interface hexahedra take as one
 /// piece of work (small: those hexahedra are a band of a few hundred).
 pub(crate) const INTERFACE_CHUNK: usize = 64;
+const _: () = assert!(ELEM_CHUNK.is_multiple_of(INTERFACE_CHUNK), "an element chunk is whole interface chunks");
 
 /// The indices whose flag is set, by fixed chunks of the flagged array (nodes
 /// by `NODE_CHUNK`, elements by `INTERFACE_CHUNK`): what a substep visits.
@@ -89,10 +90,14 @@ impl ByChunk {
         &self.items[self.starts[c] as usize..self.starts[c + 1] as usize]
     }
 
-    /// The flagged indices in `lo..hi`.
-    pub fn between(&self, lo: usize, hi: usize) -> &[u32] {
-        let items = &self.items;
-        &items[items.partition_point(|&n| (n as usize) < lo)..items.partition_point(|&n| (n as usize) < hi)]
+    /// The flagged indices of chunks `c0..c1`.
+    pub fn in_chunks(&self, c0: usize, c1: usize) -> &[u32] {
+        &self.items[self.starts[c0] as usize..self.starts[c1] as usize]
+    }
+
+    /// How many indices are flagged.
+    pub fn len(&self) -> usize {
+        self.items.len()
     }
 }
 

@@ -311,7 +311,8 @@ impl Simulation {
                     }
                 };
                 if interface_only {
-                    interface.between(base, base + chunk.len()).iter().for_each(|&e| add(e as usize));
+                    let span = (base / INTERFACE_CHUNK, (base + chunk.len()).div_ceil(INTERFACE_CHUNK));
+                    interface.in_chunks(span.0, span.1).iter().for_each(|&e| add(e as usize));
                 } else {
                     (base..base + chunk.len()).for_each(add);
                 }
@@ -418,7 +419,7 @@ impl Simulation {
     fn level_costs(&mut self) -> [f64; 2] {
         let particles = self.particle_count() as f64 * super::PARTICLE_COST;
         let hexahedra = (self.model.mesh.elements.len() - self.state.patches.len()) as f64;
-        let interface = self.interface.iter().filter(|&&i| i).count() as f64;
+        let interface = self.interface_elements.len() as f64;
         let (mut coarse, mut fine) = (ExactSum::new(), ExactSum::new());
         coarse.add(hexahedra + particles);
         fine.add(interface + particles);
