@@ -495,8 +495,8 @@ impl Simulation {
             .par_iter_mut()
             .zip(self.patch_force.par_chunks_mut(slots))
             .zip(self.patch_out.par_iter_mut())
-            .for_each_init(PatchScratch::default, |scratch, ((p, f), o)| {
-                *o = patch_step(p, u, v, mat, dt, mean_dilatation, scratch, f)
+            .for_each(|((p, f), o)| {
+                PATCH_SCRATCH.with_borrow_mut(|scratch| *o = patch_step(p, u, v, mat, dt, mean_dilatation, scratch, f))
             });
     }
 
@@ -570,6 +570,16 @@ impl Simulation {
         self.state.step += 1;
         self.in_pool(|s| s.compute_forces(dt))
     }
+}
+
+thread_local! {
+    /// Each thread's patch-kernel scratch, made once per thread (the kernel
+    /// overwrites what it reads, so which thread's it is never shows in the
+    /// results). Made per rayon job instead, its zeroing and move were about
+    /// 2 % of the subcycled bars' samples (k = 6). Borrowed for one
+    /// `patch_step` at a time: the kernel starts no parallel work, so no
+    /// stolen job can borrow it again on the same thread.
+    static PATCH_SCRATCH: std::cell::RefCell<PatchScratch> = std::cell::RefCell::new(PatchScratch::default());
 }
 
 /// What a hexahedron's kernel reads besides its own Gauss points.
