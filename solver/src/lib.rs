@@ -57,7 +57,8 @@ pub use frame::{Frame, FrameBuilder, FrameCrack, FrameParticles, FrameTopology};
 pub use model::Model;
 pub use output::{history_header, history_values, next_frame_time};
 pub use simulation::{
-    DEFAULT_MAX_STEPS, Energies, EnrichmentRecord, PARTICLE_COST, RunParams, Simulation, Snapshot, SolverError, State,
+    DEFAULT_MAX_STEPS, Energies, EnrichmentRecord, PARTICLE_COST, PhaseTimes, RunParams, Simulation, Snapshot,
+    SolverError, State,
 };
 
 /// A number as a message shows it: plain for ordinary magnitudes, in exponent

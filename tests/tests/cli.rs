@@ -165,6 +165,16 @@ fn bench_reports_a_subcycled_case_against_the_single_step() {
     for r in [one, sub] {
         assert!(r.energy_balance.abs() < 0.005, "{r:?}");
     }
+    // The phases are disjoint parts of the stepping: they fit in its wall time.
+    for r in [one, sub] {
+        let p = r.phases;
+        assert!(p.patches > 0.0 && p.hexahedra > 0.0 && p.structure > 0.0, "{r:?}");
+        assert!(p.kernels() + p.structure <= r.wall_s, "{r:?}");
+    }
+    assert_eq!(one.phases.interface, 0.0, "one step: no further substeps");
+    assert!(sub.phases.interface > 0.0, "{sub:?}");
+    let bound = spgcrack::commands::bench_subcycling::kernel_bound(&[one, sub]).expect("a clock");
+    assert!(bound >= one.wall_s / sub.wall_s, "the bound {bound} is above the measured speed-up");
     assert!(cli(&["bench", "--subcycling", "4", "--end-time", "0"]).is_err(), "an end time of 0 is refused");
     assert!(cli(&["bench", "--subcycling", "--particles"]).is_err(), "one case at a time");
     assert!(cli(&["bench", "--subcycling", "4", "--repeat", "0"]).is_err(), "at least one pair");

@@ -3,7 +3,7 @@
 //! compared: steps, substeps, wall time, the speed-up and the energy balances.
 
 use serde_json::json;
-use solver::Simulation;
+use solver::{PhaseTimes, Simulation};
 use std::time::Instant;
 
 /// One run of the pair.
@@ -21,6 +21,26 @@ pub struct SubcyclingRun {
     pub energy_balance: f64,
     /// Enriched elements at the end.
     pub enriched: usize,
+    /// Where the stepping's wall time went (kernels, adaptivity and cracks).
+    pub phases: PhaseTimes,
+}
+
+impl SubcyclingRun {
+    /// The stepping's wall time outside the kernels, adaptivity and crack
+    /// growth (s): kick, drift, assembly, sums, waiting.
+    pub fn rest_s(&self) -> f64 {
+        self.wall_s - self.phases.kernels() - self.phases.structure
+    }
+}
+
+/// The speed-up the pair would show if the subcycled run spent nothing
+/// outside its kernels (patches and both hexahedron passes): the single-step
+/// wall time over the subcycled kernels' time. Its patch kernels run about
+/// as often as the single-step run's (both at the patches' stable step), so
+/// a cheaper kernel moves both runs and this bound only a little.
+pub fn kernel_bound(pair: &[SubcyclingRun; 2]) -> Option<f64> {
+    let kernels = pair[1].phases.kernels();
+    (kernels > 0.0).then(|| pair[0].wall_s / kernels)
 }
 
 /// Runs the jointed bars with `mesh.k = k` to `end_time` (s; the scenario's
@@ -52,6 +72,7 @@ pub fn subcycling_pairs(
             wall_s,
             energy_balance: e.balance_error(),
             enriched: sim.enriched_elements(),
+            phases: sim.phase_times(),
         })
     };
     let mut pairs: Vec<[SubcyclingRun; 2]> = Vec::new();
@@ -137,7 +158,11 @@ pub fn report(k: u8, threads: usize, pairs: &[[SubcyclingRun; 2]], as_json: bool
     let split = CostSplit::of(pair);
     let for_5x = split.and_then(|c| c.substep_for(5.0));
     if as_json {
-        let run = |r: &SubcyclingRun| json!({ "steps": r.steps, "substeps": r.substeps, "wall_s": r.wall_s, "energy_balance": r.energy_balance, "enriched_elements": r.enriched });
+        let run = |r: &SubcyclingRun| {
+            let p = &r.phases;
+            json!({ "steps": r.steps, "substeps": r.substeps, "wall_s": r.wall_s, "energy_balance": r.energy_balance, "enriched_elements": r.enriched,
+                "phases_s": { "patch_kernels": p.patches, "hexahedra": p.hexahedra, "interface_hexahedra": p.interface, "adaptivity_and_cracks": p.structure, "rest": r.rest_s() } })
+        };
         let model = split.map(|c| json!({ "coarse_step_s": c.coarse_s, "substep_s": c.substep_s, "speedup_limit": c.limit, "substep_s_for_5x": for_5x }));
         let v = json!({
             "case": format!("jointed_bars, mesh.k = {k}"),
@@ -147,6 +172,7 @@ pub fn report(k: u8, threads: usize, pairs: &[[SubcyclingRun; 2]], as_json: bool
             "speedup": speedup,
             "repeat": pairs.len(),
             "speedup_each_pair": each,
+            "speedup_if_only_kernels": kernel_bound(pair),
             "model": model,
         });
         println!("{}", serde_json::to_string_pretty(&v)?);
@@ -162,6 +188,15 @@ pub fn report(k: u8, threads: usize, pairs: &[[SubcyclingRun; 2]], as_json: bool
             r.wall_s,
             100.0 * r.energy_balance,
             r.enriched
+        );
+        let p = &r.phases;
+        println!(
+            "             of which patch kernels {:.2} s, hexahedra {:.2} s + interface hexahedra {:.2} s, adaptivity and cracks {:.2} s, the rest {:.2} s",
+            p.patches,
+            p.hexahedra,
+            p.interface,
+            p.structure,
+            r.rest_s()
         );
     }
     if let [_] = pairs {
@@ -187,6 +222,11 @@ pub fn report(k: u8, threads: usize, pairs: &[[SubcyclingRun; 2]], as_json: bool
             None => println!("  5x is out of reach at these step counts"),
         }
     }
+    if let Some(b) = kernel_bound(pair) {
+        println!(
+            "  {b:.2}x if the subcycled run spent nothing outside its kernels (its patch kernels run about as often as the single step's)"
+        );
+    }
     Ok(())
 }
 
@@ -195,7 +235,26 @@ mod tests {
     use super::*;
 
     fn run(subcycling: bool, steps: u64, substeps: u64, wall_s: f64) -> SubcyclingRun {
-        SubcyclingRun { subcycling, steps, substeps, wall_s, energy_balance: 0.0, enriched: 1 }
+        SubcyclingRun {
+            subcycling,
+            steps,
+            substeps,
+            wall_s,
+            energy_balance: 0.0,
+            enriched: 1,
+            phases: PhaseTimes::default(),
+        }
+    }
+
+    #[test]
+    fn the_kernel_bound_divides_the_single_step_time_by_the_subcycled_kernels() {
+        let one = run(false, 1000, 1000, 40.0);
+        let phases = PhaseTimes { patches: 6.0, hexahedra: 1.5, interface: 0.5, structure: 1.0 };
+        let sub = SubcyclingRun { phases, ..run(true, 100, 1100, 10.0) };
+        assert_eq!(kernel_bound(&[one, sub]), Some(5.0));
+        assert_eq!(sub.rest_s(), 1.0);
+        // Without a clock (the browser build) there is no bound.
+        assert_eq!(kernel_bound(&[one, run(true, 100, 1100, 10.0)]), None);
     }
 
     #[test]

@@ -13,6 +13,7 @@ mod crack_domains;
 mod cracks;
 mod error;
 mod params;
+mod phases;
 mod rebalance;
 mod snapshot;
 mod state;
@@ -21,6 +22,7 @@ mod step;
 pub(crate) use crack_domains::ConePoint;
 pub use error::SolverError;
 pub use params::RunParams;
+pub use phases::PhaseTimes;
 pub use snapshot::Snapshot;
 pub(crate) use state::NO_PATCH;
 pub use state::{Energies, EnrichmentRecord, State};
@@ -142,6 +144,8 @@ pub struct Simulation {
     /// This simulation's tie to the other domains when it is one domain of a
     /// distributed run ([`Self::distributed`]); `None` for a whole model.
     pub(crate) link: Option<crate::domain::Link>,
+    /// Wall time by phase so far (observed, never read by the solver).
+    pub(crate) phases: PhaseTimes,
     /// Always `Some` between calls; an `Option` so `in_pool` can lend it out.
     #[cfg(feature = "parallel")]
     pool: Option<rayon::ThreadPool>,
@@ -267,6 +271,7 @@ impl Simulation {
             bases: Default::default(),
             partial: vec![ExactSum::new(); nn.div_ceil(NODE_CHUNK)],
             link,
+            phases: PhaseTimes::default(),
             #[cfg(feature = "parallel")]
             pool,
         };
@@ -275,6 +280,12 @@ impl Simulation {
         // Forces and stable step of the initial configuration.
         sim.in_pool(|s| s.compute_forces(0.0))?;
         Ok(sim)
+    }
+
+    /// Wall time spent so far in the step's phases (the kernels, adaptivity
+    /// and crack growth): an observation of the run, which it never changes.
+    pub fn phase_times(&self) -> PhaseTimes {
+        self.phases
     }
 
     /// Runs `f` inside the simulation's thread pool. Entering a pool from outside

@@ -13,6 +13,7 @@
 //!    also between the substeps.
 
 use super::cracks::CrackPass;
+use super::phases::Stopwatch;
 use super::{ELEM_CHUNK, ElemPartial, INTERFACE_CHUNK, NO_PATCH, NODE_CHUNK, Simulation, SolverError};
 use crate::element::kernel::{GaussState, KernelOut, KernelScratch, hex8_step};
 use crate::exact::ExactSum;
@@ -100,7 +101,9 @@ impl Simulation {
         // 3-5, then h-adaptivity: new patches need forces and a stable step at once.
         self.compute_forces_over(dt, h)?;
         let pass = CrackPass { time: self.state.time, dt, may_enrich: true };
+        let clock = Stopwatch::start();
         let changed = self.adapt()? + self.grow_cracks(pass)?;
+        self.phases.structure += clock.seconds();
         if changed > 0 {
             self.compute_forces(0.0)?;
             self.rebalance_if_due()?;
@@ -439,7 +442,10 @@ impl Simulation {
     fn grow_cracks_between_substeps(&mut self, t: f64, h: f64, back: f64) -> Result<(), SolverError> {
         // A cut changes its patch's nodes alone, all fine: their forces again,
         // with the coarse nodes of the interface hexahedra on their path.
-        if self.grow_cracks(CrackPass { time: t, dt: h, may_enrich: false })? > 0 {
+        let clock = Stopwatch::start();
+        let cut = self.grow_cracks(CrackPass { time: t, dt: h, may_enrich: false })?;
+        self.phases.structure += clock.seconds();
+        if cut > 0 {
             self.fine_forces(back, 0.0)?;
         }
         Ok(())
@@ -450,6 +456,7 @@ impl Simulation {
     /// chunks of `INTERFACE_CHUNK`, so a coarse hexahedron costs nothing), their
     /// coarse nodes at `u - back v` (where they were `back` before the step's end).
     fn hex_kernels(&mut self, dt: f64, h: f64, back: Option<f64>) {
+        let clock = Stopwatch::start();
         let model = &self.model;
         let st = &mut self.state;
         let (u, v) = (&st.u, &st.v);
@@ -468,6 +475,7 @@ impl Simulation {
                         oc[i] = at.kernel(e, &mut gc[i], h, Some(back), scratch);
                     }
                 });
+            self.phases.interface += clock.seconds();
             return;
         }
         st.gauss.par_iter_mut().zip(self.elem_out.par_iter_mut()).enumerate().with_min_len(64).for_each_init(
@@ -480,12 +488,14 @@ impl Simulation {
                 };
             },
         );
+        self.phases.hexahedra += clock.seconds();
     }
 
     /// The patches' kernels over a step of `dt`: their work, energies, steps
     /// and Jacobians in `patch_out` ([`Self::element_sums`] sums them), their
     /// forces in `patch_force`.
     fn patch_kernels(&mut self, dt: f64) {
+        let clock = Stopwatch::start();
         let (model, st) = (&self.model, &mut self.state);
         let (u, v) = (&st.u, &st.v);
         let slots = model.patch_slots();
@@ -498,6 +508,7 @@ impl Simulation {
             .for_each(|((p, f), o)| {
                 PATCH_SCRATCH.with_borrow_mut(|scratch| *o = patch_step(p, u, v, mat, dt, mean_dilatation, scratch, f))
             });
+        self.phases.patches += clock.seconds();
     }
 
     /// Sums each node's force over its slots in a fixed order (bitwise the same
