@@ -27,7 +27,8 @@ pub struct SubcyclingRun {
 
 impl SubcyclingRun {
     /// The stepping's wall time outside the kernels, adaptivity and crack
-    /// growth (s): kick, drift, assembly, sums, waiting.
+    /// growth (s): kick, drift, assembly, sums, energies, re-balancing,
+    /// waiting.
     pub fn rest_s(&self) -> f64 {
         self.wall_s - self.phases.kernels() - self.phases.structure
     }

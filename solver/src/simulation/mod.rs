@@ -279,11 +279,16 @@ impl Simulation {
         sim.state.structure_version = 0;
         // Forces and stable step of the initial configuration.
         sim.in_pool(|s| s.compute_forces(0.0))?;
+        // The phases time the stepping, not the set-up.
+        sim.phases = PhaseTimes::default();
         Ok(sim)
     }
 
-    /// Wall time spent so far in the step's phases (the kernels, adaptivity
-    /// and crack growth): an observation of the run, which it never changes.
+    /// Wall time spent in the step's phases (the kernels, adaptivity and
+    /// crack growth) since the simulation was made: an observation of the
+    /// run, which it never changes. The kernel passes of the calls that
+    /// change the body between steps (`drive`, `enrich_element`,
+    /// `cut_with_plane`, `set_patch_cracks`) count too.
     pub fn phase_times(&self) -> PhaseTimes {
         self.phases
     }

@@ -4,7 +4,8 @@
 //! not part of the state (not checkpointed, not in the digest). In the browser
 //! build (wasm32) there is no clock and the times stay 0.
 
-/// Wall time (s) spent in each phase since the simulation was made.
+/// Wall time (s) spent in each phase since the simulation was made (its
+/// set-up's first force pass not included).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PhaseTimes {
     /// The SPG patch kernels (s).

@@ -345,9 +345,10 @@ fn own_minus(x: &[Vec3], s: &[Lanes; 3], g: usize, np: usize) -> [Lanes; 3] {
     std::array::from_fn(|i| std::array::from_fn(|q| if 8 * g + q < np { x[8 + 8 * g + q][i] - s[i][q] } else { 0.0 }))
 }
 
-/// The patch kernel's working arrays, made once per thread's run of patches
-/// (not per patch: zeroed for every patch, memset was 5 % of `bench
-/// --particles 4`'s samples); each patch overwrites what it reads.
+/// The patch kernel's working arrays, made once per thread (`PATCH_SCRATCH`
+/// in `simulation/step.rs`; not per patch: zeroed for every patch, memset
+/// was 5 % of `bench --particles 4`'s samples); each patch overwrites what
+/// it reads.
 pub(crate) struct PatchScratch {
     /// The point kernel's scratch.
     pub kernel: KernelScratch,
