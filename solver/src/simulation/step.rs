@@ -588,9 +588,9 @@ thread_local! {
     /// overwrites what it reads, so which thread's it is never shows in the
     /// results). Made per rayon job instead, its zeroing and move (memset
     /// and memmove) took 5.4 % of the subcycled bars' samples (k = 6)
-    /// against 3.5 % now. Borrowed for one
-    /// `patch_step` at a time: the kernel starts no parallel work, so no
-    /// stolen job can borrow it again on the same thread.
+    /// against 3.5 % now. Borrowed for one `patch_step` at a time: the
+    /// kernel starts no parallel work, so no stolen job can borrow it again
+    /// on the same thread.
     static PATCH_SCRATCH: std::cell::RefCell<PatchScratch> = std::cell::RefCell::new(PatchScratch::default());
 }
 
