@@ -20,6 +20,15 @@ fn reaction_history(sim: &mut Simulation, end: f64) -> Vec<(f64, f64)> {
     out
 }
 
+/// The rms difference of two histories to `t_end`, sampled every 10 us,
+/// relative to the first one's peak there.
+fn rms_apart(a: &[(f64, f64)], b: &[(f64, f64)], t_end: f64) -> f64 {
+    let times: Vec<f64> = (1..).map(|k| k as f64 * 1e-5).take_while(|&t| t <= t_end).collect();
+    let peak = times.iter().fold(0.0f64, |m, &t| m.max(at(a, t).abs()));
+    let sum: f64 = times.iter().map(|&t| (at(a, t) - at(b, t)).powi(2)).sum();
+    (sum / times.len() as f64).sqrt() / peak
+}
+
 /// `history` linearly interpolated at `t`.
 fn at(history: &[(f64, f64)], t: f64) -> f64 {
     let i = history.partition_point(|&(ti, _)| ti < t).clamp(1, history.len() - 1);
@@ -48,14 +57,7 @@ fn subcycled_bars_follow_the_single_step_reaction_through_the_first_cracks() {
     let (ta, tb) = (first_crack(&single).expect("a crack"), first_crack(&sub).expect("a crack"));
     assert!(sub.state.substeps >= 2 * sub.state.step, "{} substeps in {} steps", sub.state.substeps, sub.state.step);
     assert!(single.state.step > 3 * sub.state.step, "{} single steps, {} subcycled", single.state.step, sub.state.step);
-    // Sampled every 10 us, the subcycled history interpolated at the single one's times.
-    let rms_to = |b: &[(f64, f64)], t_end: f64| {
-        let times: Vec<f64> = (1..).map(|k| k as f64 * 1e-5).take_while(|&t| t <= t_end).collect();
-        let peak = times.iter().fold(0.0f64, |m, &t| m.max(at(&a, t).abs()));
-        let sum: f64 = times.iter().map(|&t| (at(&a, t) - at(b, t)).powi(2)).sum();
-        (sum / times.len() as f64).sqrt() / peak
-    };
-    let (to_crack, to_end, yardstick) = (rms_to(&b, ta), rms_to(&b, end), rms_to(&c, end));
+    let (to_crack, to_end, yardstick) = (rms_apart(&a, &b, ta), rms_apart(&a, &b, end), rms_apart(&a, &c, end));
     eprintln!(
         "bars: first crack at {:.4} / {:.4} ms; reaction rms {:.3} % of the peak to it, {:.3} % to 3 ms (CFL 0.85 single-step: {:.3} %); {} steps and {} substeps against {} steps",
         ta * 1e3,
@@ -70,6 +72,70 @@ fn subcycled_bars_follow_the_single_step_reaction_through_the_first_cracks() {
     assert!(to_crack <= 0.01, "rms to the first crack {to_crack}");
     assert!(to_end <= 2.0 * yardstick, "rms to 3 ms {to_end}, {yardstick} at CFL 0.85");
     assert!((ta - tb).abs() <= 1e-4, "first crack at {ta} and {tb} s");
+}
+
+#[test]
+fn cell_masses_quarter_the_bars_substeps_and_keep_their_reaction_and_cracks() {
+    // `enrichment.mass = "cells"` gives the patches' corners their share of the
+    // mass (METHOD.md 8.5, "What sets the patches' step"), so the patches step
+    // about 4 times as far. The bars to 10 ms, subcycled, against Eq. 22's
+    // masses. The left end's reaction feels the joint only from about 3.1 ms
+    // (the patches appear at 1.58 ms, 7.5 m and 1.5 ms of wave away), so it is
+    // compared over the whole run and with the kinetic energy, which the
+    // patches are in from the start; the yardstick is Eq. 22's run with the
+    // hexahedra's CFL number 5 % lower (0.85).
+    let end = 1e-2;
+    let run = |mass: &str, threads: usize, cfl: f64| {
+        let sets = [format!("time.end_time={end:e}"), format!("enrichment.mass={mass}"), format!("time.cfl={cfl}")];
+        simulation(&solver::scenario::load("jointed_bars", &sets).expect("built-in"), Some(threads))
+    };
+    let history = |sim: &mut Simulation| {
+        let mut out = (Vec::new(), Vec::new());
+        sim.advance_to(end, |s| {
+            out.0.push((s.state.time, s.reaction("left_end").expect("left_end")[0]));
+            out.1.push((s.state.time, s.state.energy.kinetic));
+        })
+        .expect("run");
+        out
+    };
+    let (mut nodal, mut cells, mut slower) = (run("nodal", 2, 0.9), run("cells", 2, 0.9), run("nodal", 2, 0.85));
+    let (a, b, c) = (history(&mut nodal), history(&mut cells), history(&mut slower));
+    let starts = |s: &Simulation| s.state.cracks.iter().map(|c| c.initiation_time).collect::<Vec<_>>();
+    let (sa, sb) = (starts(&nodal), starts(&cells));
+    let (force, force_yardstick) = (rms_apart(&a.0, &b.0, end), rms_apart(&a.0, &c.0, end));
+    let (kinetic, kinetic_yardstick) = (rms_apart(&a.1, &b.1, end), rms_apart(&a.1, &c.1, end));
+    let (ba, bb) = (nodal.state.energy.balance_error(), cells.state.energy.balance_error());
+    eprintln!(
+        "bars, Eq. 22 / cell masses: cracks start at {sa:?} / {sb:?} s; rms of the peak: reaction {:.3} % (CFL 0.85: {:.3} %), kinetic energy {:.3} % ({:.3} %); {} / {} steps, {} / {} substeps; balance {:.3} / {:.3} %",
+        100.0 * force,
+        100.0 * force_yardstick,
+        100.0 * kinetic,
+        100.0 * kinetic_yardstick,
+        nodal.state.step,
+        cells.state.step,
+        nodal.state.substeps,
+        cells.state.substeps,
+        100.0 * ba,
+        100.0 * bb
+    );
+    assert!(
+        cells.state.substeps * 3 <= nodal.state.substeps,
+        "{} substeps, {} with Eq. 22",
+        cells.state.substeps,
+        nodal.state.substeps
+    );
+    assert_eq!(sa.len(), sb.len(), "cracks");
+    for (ta, tb) in sa.iter().zip(&sb) {
+        assert!((ta - tb).abs() <= 1e-4, "a crack starts at {ta} and {tb} s");
+    }
+    assert!(force <= 2.0 * force_yardstick, "reaction rms {force}, {force_yardstick} at CFL 0.85");
+    assert!(kinetic <= 2.0 * kinetic_yardstick, "kinetic energy rms {kinetic}, {kinetic_yardstick} at CFL 0.85");
+    assert!(bb.abs() <= 0.005, "balance {bb}");
+    // The same bits on one thread (to the second crack's start).
+    let (mut one, mut two) = (run("cells", 1, 0.9), run("cells", 2, 0.9));
+    one.advance_to(2e-3, |_| {}).expect("run");
+    two.advance_to(2e-3, |_| {}).expect("run");
+    assert_eq!(one.state_digest(), two.state_digest(), "one thread against two");
 }
 
 #[test]
@@ -136,13 +202,13 @@ fn subcycled_benchmarks_keep_the_energy_balance_and_the_plate_its_events() {
 }
 
 /// A free steel bar, 1 m of 40 hexahedra, elastic, its middle two enriched
-/// when `patches` (undamped stabilization, so nothing dissipates), with a step
-/// of 1 m/s over its left fifth: the simulation, that energy (J) and the bar's
-/// transit time (s).
-fn band_bar(patches: bool) -> (Simulation, f64, f64) {
+/// when `patches` (undamped stabilization, so nothing dissipates; their masses
+/// by `mass`, `enrichment.mass`), with a step of 1 m/s over its left fifth:
+/// the simulation, that energy (J) and the bar's transit time (s).
+fn band_bar(patches: bool, mass: &str) -> (Simulation, f64, f64) {
     let (length, cells) = (1.0, 40);
     let text = format!(
-        "name = \"band\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = [{length}, 0.05, 0.05]\ncells = [{cells}, 1, 1]\n{}\n[time]\nend_time = 1.0\nsubcycling = true\n[enrichment]\nenabled = false\nstabilization_damping = 0.0\n[crack]\nenabled = false\n",
+        "name = \"band\"\nunits = \"SI\"\n[mesh]\ngenerator = \"block\"\nsize = [{length}, 0.05, 0.05]\ncells = [{cells}, 1, 1]\n{}\n[time]\nend_time = 1.0\nsubcycling = true\n[enrichment]\nenabled = false\nstabilization_damping = 0.0\nmass = \"{mass}\"\n[crack]\nenabled = false\n",
         material_toml(0.3, 0.0).replace("yield_stress = 250e6", "yield_stress = 1e15")
     );
     let loaded = solver::scenario::from_text(&text, "band".into(), None, &[]).expect("valid");
@@ -175,6 +241,16 @@ fn mean_energy_to(sim: &mut Simulation, end: f64) -> f64 {
 
 #[test]
 fn a_band_of_patches_carries_a_sharp_wave_for_200_transits() {
+    band_carries_the_wave("nodal");
+}
+
+#[test]
+fn a_band_of_patches_with_cell_masses_carries_it_too() {
+    band_carries_the_wave("cells");
+}
+
+/// The band test with the patches' masses by `mass` (`enrichment.mass`).
+fn band_carries_the_wave(mass: &str) {
     // The step of velocity runs back and forth through the band; its energy
     // must stay and no mode may grow where the levels meet. The energy is
     // averaged over each transit: the measure (kinetic energy of the half-step
@@ -184,8 +260,8 @@ fn a_band_of_patches_carries_a_sharp_wave_for_200_transits() {
     // with no patches at all (measured), while its transit averages stay
     // within 0.06 % of the first for 200 transits; the first is +4.1 % off the
     // start (the sharp front's start-up, +0.6 % at half the step).
-    let (mut sim, e0, transit) = band_bar(true);
-    let (mut plain, plain_e0, _) = band_bar(false);
+    let (mut sim, e0, transit) = band_bar(true, mass);
+    let (mut plain, plain_e0, _) = band_bar(false, mass);
     let plain_first = mean_energy_to(&mut plain, transit) / plain_e0 - 1.0;
     let nodes = sim.model.mesh.nodes.clone();
     // The fine nodes: the patches' (their corners and particles).
@@ -203,7 +279,7 @@ fn a_band_of_patches_carries_a_sharp_wave_for_200_transits() {
         }
     }
     eprintln!(
-        "band: {} steps, {} substeps; energy {:+.4} % of its start over the first transit ({:+.4} % without patches, {} steps), then within {:.4} % of that for 200; band speed up to {v_late:.3} m/s in the last 10",
+        "band ({mass} masses): {} steps, {} substeps; energy {:+.4} % of its start over the first transit ({:+.4} % without patches, {} steps), then within {:.4} % of that for 200; band speed up to {v_late:.3} m/s in the last 10",
         sim.state.step,
         sim.state.substeps,
         100.0 * first,
@@ -223,7 +299,18 @@ fn a_band_of_patches_carries_a_sharp_wave_for_200_transits() {
     // interface hexahedra + 33 = 37 a substep, the first costs
     // (C + 8 F) / (8 x 0.242 us) and the second (C + 16 F) / 3.60 us,
     // about 3 % less: every step is the whole one.
-    assert_eq!(sim.state.substeps, 16 * sim.state.step, "substeps in {} steps", sim.state.step);
+    // With the cell rule's masses the patches' step is 4.3 times as long,
+    // and 4 substeps (or fewer) make the hexahedra's whole step.
+    let per_step = if mass == "nodal" { 16 } else { 4 };
+    assert!(
+        sim.state.substeps <= per_step * sim.state.step,
+        "{} substeps in {} steps ({mass} masses)",
+        sim.state.substeps,
+        sim.state.step
+    );
+    if mass == "nodal" {
+        assert_eq!(sim.state.substeps, 16 * sim.state.step, "substeps in {} steps", sim.state.step);
+    }
     assert!(worst <= 0.005, "energy off by {worst}");
     // A step of 1 m/s reflects from a free end as at most 2 m/s; a mode growing
     // at the interface would have outrun that long before.

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 pub const MAGIC: &[u8; 8] = b"SPGCKPT\n";
 /// The format this build writes and reads. Raise it whenever `Checkpoint` or
 /// anything in it changes shape.
-pub const FORMAT_VERSION: u32 = 7;
+pub const FORMAT_VERSION: u32 = 8;
 
 /// What a checkpoint file holds.
 #[derive(Clone, Debug, Serialize, Deserialize)]

@@ -9,7 +9,7 @@ mod params;
 pub use builtin::{BUILTINS, builtin_text};
 pub use overrides::apply_override;
 pub use params::{
-    Axis, BoundaryKind, BoundarySpec, CrackParams, ElementParams, EnrichmentParams, MeshSection, MeshSpec,
+    Axis, BoundaryKind, BoundarySpec, CrackParams, ElementParams, EnrichmentParams, MassRule, MeshSection, MeshSpec,
     OutputParams, PriorKind, Scenario, TimeParams,
 };
 

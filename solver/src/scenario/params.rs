@@ -258,6 +258,36 @@ pub struct EnrichmentParams {
     /// step is about 0.42, 0.35 and 0.30 s / c for n = 2, 3, 4 (the corner nodes'
     /// Eq. 22 masses are small); `tests/tests/spg_verification.rs` checks it.
     pub particle_cfl: f64,
+    /// How a patch's lumped masses `M_I = int rho Psi_I dV` (the row sums of
+    /// its consistent mass) are integrated: `nodal` (default; Eq. 22 as the
+    /// paper writes it, `sum_N rho Psi_I(X_N) V_N`) or `cells` (over each
+    /// particle's cell by its particle and its 24 face points). Read when a
+    /// patch's shape functions are built. See [`MassRule`].
+    pub mass: MassRule,
+}
+
+/// The quadrature of a patch's lumped masses `M_I = int rho Psi_I dV`.
+///
+/// Both rules give the patch the element's whole mass (the shape functions sum
+/// to 1 at every point) and differ in how it is shared out. At the particles
+/// alone (`nodal`) a corner node gets 0.04 of its share by a fine quadrature
+/// (0.0070 against 0.179 kg in a bars element of 83 mm, n = 4): its function
+/// is small at every particle and large between them and the corner. Its tiny
+/// mass sets the patch's stable step (about 0.30 s / c for n = 4).
+/// `cells` gets 0.85 of the corner's share and a step 4.3 times as long.
+/// docs/METHOD.md section 8.5 has the numbers.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MassRule {
+    /// Eq. 22: `M_I = sum_N rho Psi_I(X_N) V_N`, the particles as the points.
+    #[default]
+    Nodal,
+    /// `M_I = sum_N rho V_N (0.4 Psi_I(X_N) + 0.025 sum_f Psi_I(x_f))` over the
+    /// particle and the 24 face points `x_f` (2x2 Gauss points a face) of each
+    /// particle's cell: exact for cubic functions over a box cell, and the
+    /// points are those the smoothed gradients use, so it takes no more
+    /// shape-function solves.
+    Cells,
 }
 
 /// The prior weight function of the GMF approximation.
@@ -286,6 +316,7 @@ impl Default for EnrichmentParams {
             stabilization: 10.0,
             stabilization_damping: 0.2,
             particle_cfl: 0.8,
+            mass: MassRule::Nodal,
         }
     }
 }

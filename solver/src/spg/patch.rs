@@ -9,7 +9,7 @@ use crate::element::kernel::{GaussState, Lanes};
 use crate::element::{NODE_XI, shape_functions};
 use crate::math::{self, Vec3};
 use crate::meshfree::{Prior, gmf};
-use crate::scenario::{EnrichmentParams, PriorKind};
+use crate::scenario::{EnrichmentParams, MassRule, PriorKind};
 use std::sync::Arc;
 
 /// Largest particle count per axis.
@@ -75,10 +75,23 @@ struct FacePoint {
     on_boundary: bool,
 }
 
+/// [`MassRule::Cells`]: the weight of a cell's particle, as a fraction of the
+/// cell's volume. With [`CELL_MASS_FACE`] on each of the 24 face points (2x2
+/// Gauss points a face, at `+-1/sqrt 3` of the half-widths) the rule
+/// integrates every cubic exactly over a box cell: 1 and `x^2` fix the two
+/// weights, and the odd terms vanish by symmetry.
+const CELL_MASS_CENTRE: f64 = 0.4;
+
+/// [`MassRule::Cells`]: the weight of each of a cell's 24 face points.
+const CELL_MASS_FACE: f64 = 0.025;
+
 /// One particle's part of [`Patch::build_shape_functions`].
 struct ParticleCell {
     /// Shape functions of the patch's nodes at the particle.
     psi: Vec<f64>,
+    /// Each node's shape function averaged over the cell by the mass rule
+    /// (`int_cell Psi_J dV / V_N`; at the particle alone for Eq. 22).
+    mass_psi: Vec<f64>,
     /// `int_{dOmega_N} Psi_J n dA` over the particle's cell, per node (m^2).
     flux: Vec<Vec3>,
     /// The cell's volume (m^3).
@@ -285,7 +298,8 @@ impl Patch {
     }
 
     /// (Re)builds every particle's shape functions over the nodes it can see past
-    /// the crack triangles, and the patch's Eq. 22 masses `M_I = sum_N rho Psi_I(X_N) V_N`.
+    /// the crack triangles, and the patch's lumped masses `M_I = int rho Psi_I dV` by
+    /// `params.mass` (Eq. 22, `sum_N rho Psi_I(X_N) V_N`, by default).
     ///
     /// Gradients are smoothed over each particle's cell (stabilized conforming nodal
     /// integration, Chen et al. 2001): `grad Psi_J(X_N) = 1/V_N int_{dOmega_N} Psi_J n dA`
@@ -309,7 +323,9 @@ impl Patch {
         self.basis.shepard_points = 0;
         self.basis.cell_volume.clear();
         self.basis.mass.iter_mut().for_each(|m| *m = 0.0);
-        let cells = self.particle_cells(n, prior)?;
+        let cells = self.particle_cells(n, prior, params.mass)?;
+        // The shape functions the masses integrate, in the layout of `psi`.
+        let mut mass_psi = vec![[0.0; 8]; groups * nn];
         for (p, cell) in cells.into_iter().enumerate() {
             if cell.shepard {
                 self.basis.shepard_points += 1;
@@ -320,16 +336,17 @@ impl Patch {
             for k in 0..nn {
                 let gk = math::scale(cell.flux[k], 1.0 / volume);
                 psi[g * nn + k][q] = cell.psi[k];
+                mass_psi[g * nn + k][q] = cell.mass_psi[k];
                 for j in 0..3 {
                     grad[(g * nn + k) * 3 + j][q] = gk[j];
                 }
-                self.basis.mass[k] += density * cell.psi[k] * volume;
+                self.basis.mass[k] += density * cell.mass_psi[k] * volume;
             }
         }
         for p in 0..self.particle_count() {
             self.dv0[p / 8][p % 8] = self.basis.cell_volume[p];
         }
-        self.prune_weak_nodes(density, &mut psi, &mut grad);
+        self.prune_weak_nodes(density, &mut psi, &mut grad, &mut mass_psi);
         let uncut = self.cracks.is_empty();
         self.basis.symmetry = uncut.then(|| Symmetry::find(n, &self.x0, &psi, &grad)).flatten().map(Arc::new);
         self.basis.stencils = Arc::new(Stencils::from_dense(&psi, &grad, nn, groups));
@@ -381,7 +398,7 @@ impl Patch {
     /// are the same, bit for bit (the same point and node set), so they are
     /// solved for once. That halves the solves of an uncut patch (n = 4: 640
     /// instead of 1216); each particle's visibility is tested once, not per point.
-    fn particle_cells(&self, n: usize, prior: Prior) -> Result<Vec<ParticleCell>, String> {
+    fn particle_cells(&self, n: usize, prior: Prior, mass: MassRule) -> Result<Vec<ParticleCell>, String> {
         use crate::par::*;
         let nn = self.nodes.len();
         let np = self.particle_count();
@@ -436,6 +453,12 @@ impl Patch {
             let (psi_at, mut shepard) = solved[own[p]].clone()?;
             let mut flux = vec![[0.0; 3]; nn];
             let mut volume = 0.0;
+            // The mass rule's weights, as fractions of the cell's volume.
+            let (w_own, w_face) = match mass {
+                MassRule::Nodal => (1.0, 0.0),
+                MassRule::Cells => (CELL_MASS_CENTRE, CELL_MASS_FACE),
+            };
+            let mut mass_psi: Vec<f64> = psi_at.iter().map(|&v| w_own * v).collect();
             for (f, &s) in faces[p].iter().zip(&at_face[p]) {
                 let psi = if s == usize::MAX {
                     let mut none = 0;
@@ -449,11 +472,14 @@ impl Patch {
                 for k in 0..nn {
                     if psi[k] != 0.0 {
                         flux[k] = math::add(flux[k], math::scale(f.da, psi[k]));
+                        if w_face != 0.0 {
+                            mass_psi[k] += w_face * psi[k];
+                        }
                     }
                 }
                 volume += math::dot(f.xf, f.da) / 3.0;
             }
-            cells.push(ParticleCell { psi: psi_at, flux, volume, shepard });
+            cells.push(ParticleCell { psi: psi_at, mass_psi, flux, volume, shepard });
         }
         Ok(cells)
     }
@@ -559,7 +585,7 @@ impl Patch {
     /// step down a hundredfold). Each particle hands a dropped node's value and
     /// gradient to its own node, which keeps the partition of unity and the zero
     /// strain of a translation; linear reproduction is given up for those nodes.
-    fn prune_weak_nodes(&mut self, density: f64, psi: &mut [Lanes], grad: &mut [Lanes]) {
+    fn prune_weak_nodes(&mut self, density: f64, psi: &mut [Lanes], grad: &mut [Lanes], mass_psi: &mut [Lanes]) {
         const WEAK_NODE: f64 = 0.01;
         let nn = self.nodes.len();
         let limit = WEAK_NODE * density * self.volume;
@@ -576,6 +602,8 @@ impl Patch {
                 }
                 let v = std::mem::replace(&mut psi[g * nn + k][q], 0.0);
                 psi[g * nn + own][q] += v;
+                let m = std::mem::replace(&mut mass_psi[g * nn + k][q], 0.0);
+                mass_psi[g * nn + own][q] += m;
                 for j in 0..3 {
                     let gk = std::mem::replace(&mut grad[(g * nn + k) * 3 + j][q], 0.0);
                     grad[(g * nn + own) * 3 + j][q] += gk;
@@ -586,7 +614,7 @@ impl Patch {
         for p in 0..self.particle_count() {
             let (g, q) = (p / 8, p % 8);
             for k in 0..nn {
-                self.basis.mass[k] += density * psi[g * nn + k][q] * self.basis.cell_volume[p];
+                self.basis.mass[k] += density * mass_psi[g * nn + k][q] * self.basis.cell_volume[p];
             }
         }
         self.basis.weak_nodes += weak.len();
@@ -702,6 +730,89 @@ mod tests {
         let mut p = Patch::new(0, &[0, 1, 2, 3, 4, 5, 6, 7], x, volume, n, 8);
         p.build_shape_functions(&EnrichmentParams::default(), 7800.0).expect("builds");
         p
+    }
+
+    #[test]
+    fn the_cell_mass_rule_integrates_cubics_over_a_box_cell() {
+        // A box element, its particles' cells boxes too: the rule's points
+        // (the particle, 0.4 of the cell's volume, and its 24 face points,
+        // 0.025 each) against the exact integrals of monomials over the cell.
+        let (lx, ly, lz) = (0.3, 0.5, 0.7);
+        let x =
+            NODE_XI.map(|c| [0.5 * (c[0] + 1.0) * lx + 0.1, 0.5 * (c[1] + 1.0) * ly - 0.2, 0.5 * (c[2] + 1.0) * lz]);
+        let n = 4;
+        let p = Patch::new(0, &[0, 1, 2, 3, 4, 5, 6, 7], &x, lx * ly * lz, n, 8);
+        let half = [lx, ly, lz].map(|l| l / (2 * n) as f64);
+        // Over [c - h, c + h]: int t^a dt.
+        let exact_1d = |c: f64, h: f64, a: i32| ((c + h).powi(a + 1) - (c - h).powi(a + 1)) / (a + 1) as f64;
+        for particle in [0, 21, 63] {
+            let c = p.x0[8 + particle];
+            let volume = 8.0 * half[0] * half[1] * half[2];
+            let points: Vec<(Vec3, f64)> = std::iter::once((c, CELL_MASS_CENTRE))
+                .chain(p.face_points(particle, n).into_iter().map(|f| (f.xf, CELL_MASS_FACE)))
+                .collect();
+            let rule = |e: [i32; 3]| {
+                volume * points.iter().map(|(y, w)| w * (0..3).map(|j| y[j].powi(e[j])).product::<f64>()).sum::<f64>()
+            };
+            let exact = |e: [i32; 3]| (0..3).map(|j| exact_1d(c[j], half[j], e[j])).product::<f64>();
+            for e in [[0, 0, 0], [1, 0, 0], [0, 2, 0], [1, 1, 0], [0, 1, 2], [3, 0, 0], [1, 1, 1], [0, 0, 3]] {
+                let (r, x) = (rule(e), exact(e));
+                assert!(
+                    (r - x).abs() <= 1e-12 * x.abs().max(volume),
+                    "particle {particle}, x^{e:?}: {r:e} against {x:e}"
+                );
+            }
+            // Not a degree-4 rule: its x^4 is off (by the same centring, the error
+            // is the pure fourth moment's).
+            let (r, x) = (rule([4, 0, 0]), exact([4, 0, 0]));
+            assert!((r - x).abs() > 1e-6 * x.abs(), "x^4 too: {r:e} {x:e}");
+        }
+    }
+
+    #[test]
+    fn cell_masses_give_the_corners_their_share_and_the_patch_a_longer_step() {
+        // A jointed bars element at k = 6 (83.3 mm cube), n = 4, steel. The
+        // reference: `int rho Psi_I dV` by a 24^3 midpoint rule over the element.
+        let size = 0.5 / 6.0;
+        let x = NODE_XI.map(|c| c.map(|v| 0.5 * (v + 1.0) * size));
+        let volume = size * size * size;
+        let density = 7850.0;
+        let (e, nu) = (190e9f64, 0.3f64);
+        let (lambda, mu) = (e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)), e / (2.0 * (1.0 + nu)));
+        let build = |mass: MassRule| {
+            let mut p = Patch::new(0, &[0, 1, 2, 3, 4, 5, 6, 7], &x, volume, 4, 8);
+            let params = EnrichmentParams { mass, ..EnrichmentParams::default() };
+            p.build_shape_functions(&params, density).expect("builds");
+            p
+        };
+        let (nodal, cells) = (build(MassRule::Nodal), build(MassRule::Cells));
+        let m = 24;
+        let mut fine = vec![0.0; nodal.nodes.len()];
+        for i in 0..m * m * m {
+            let at = |k: usize| (k as f64 + 0.5) / m as f64 * size;
+            let y = [at(i % m), at(i / m % m), at(i / (m * m))];
+            for (k, w) in nodal.weights_at(y, &EnrichmentParams::default()) {
+                fine[k as usize] += density * volume * w / (m * m * m) as f64;
+            }
+        }
+        for (name, p) in [("nodal", &nodal), ("cells", &cells)] {
+            let total: f64 = p.basis.mass.iter().sum();
+            assert!((total - density * volume).abs() <= 1e-12 * density * volume, "{name}: {total} kg");
+        }
+        let corner = |masses: &[f64]| masses[..8].iter().sum::<f64>() / 8.0;
+        let (cn, cc, cf) = (corner(&nodal.basis.mass), corner(&cells.basis.mass), corner(&fine));
+        let mut held = nodal.clone();
+        held.basis.mass = fine.clone();
+        let (dt_n, dt_c, dt_f) =
+            (nodal.stable_step(lambda, mu), cells.stable_step(lambda, mu), held.stable_step(lambda, mu));
+        eprintln!(
+            "corner mass: nodal {cn:.4e}, cells {cc:.4e}, fine {cf:.4e} kg; patch step {dt_n:.4e}, {dt_c:.4e}, {dt_f:.4e} s"
+        );
+        // Measured: 0.0070, 0.153 and 0.178 kg; 1.03, 4.41 and 4.70 us.
+        assert!(cn < 0.1 * cf, "nodal corners {cn} kg");
+        assert!((cc / cf - 1.0).abs() <= 0.2, "cell corners {cc} kg against {cf}");
+        assert!((dt_c / dt_f - 1.0).abs() <= 0.1, "cells' step {dt_c} s against {dt_f}");
+        assert!(dt_c > 4.0 * dt_n, "cells' step {dt_c} s, nodal {dt_n}");
     }
 
     #[test]
