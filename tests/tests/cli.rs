@@ -148,7 +148,7 @@ fn bench_reports_a_subcycled_case_against_the_single_step() {
     cli(&["bench", "--subcycling", "4", "--end-time", "2e-3", "--threads", "2", "--json"]).expect("bench");
     // Two alternating pairs: the same steps and energies each time (checked
     // inside), and the fastest run of each kind kept.
-    let pairs = spgcrack::commands::bench_subcycling::subcycling_pairs(4, Some(2e-3), 2, 2).expect("runs");
+    let pairs = spgcrack::commands::bench_subcycling::subcycling_pairs(4, Some(2e-3), &[], 2, 2).expect("runs");
     assert_eq!(pairs.len(), 2);
     let [one, sub] = spgcrack::commands::bench_subcycling::fastest(&pairs);
     for (i, r) in [one, sub].iter().enumerate() {
@@ -178,6 +178,23 @@ fn bench_reports_a_subcycled_case_against_the_single_step() {
     assert!(cli(&["bench", "--subcycling", "4", "--end-time", "0"]).is_err(), "an end time of 0 is refused");
     assert!(cli(&["bench", "--subcycling", "--particles"]).is_err(), "one case at a time");
     assert!(cli(&["bench", "--subcycling", "4", "--repeat", "0"]).is_err(), "at least one pair");
+    // Overrides reach both runs: the cell rule's masses give the patches a
+    // 4.3 times longer step (METHOD.md 8.5), so from the first enrichment
+    // (1.58 ms) on both runs take fewer steps, to 2 ms about half as many.
+    let cells = ["enrichment.mass=cells".to_string()];
+    let with = spgcrack::commands::bench_subcycling::subcycling_pairs(4, Some(2e-3), &cells, 2, 1).expect("runs");
+    let [one_c, sub_c] = with[0];
+    assert!(2 * one_c.steps <= one.steps, "{} single steps with cell masses, {} without", one_c.steps, one.steps);
+    assert!(
+        2 * sub_c.substeps <= sub.substeps,
+        "{} substeps with cell masses, {} without",
+        sub_c.substeps,
+        sub.substeps
+    );
+    cli(&["bench", "--subcycling", "4", "--end-time", "2e-3", "--set", "enrichment.mass=cells"]).expect("bench");
+    assert!(cli(&["bench", "--subcycling", "4", "--set", "mesh.k=5"]).is_err(), "the bench's own key");
+    assert!(cli(&["bench", "--subcycling", "4", "--set", "enrichment.mass=exact"]).is_err(), "a bad value");
+    assert!(cli(&["bench", "--set", "enrichment.mass=cells"]).is_err(), "--set needs --subcycling");
 }
 
 #[test]

@@ -38,6 +38,10 @@ pub struct BenchArgs {
     /// End time of the `--subcycling` runs (s) [default: the scenario's, 10 ms].
     #[arg(long, requires = "subcycling", value_parser = super::args::positive_seconds)]
     pub end_time: Option<f64>,
+    /// `key.path=value` overrides of both `--subcycling` runs, e.g.
+    /// `enrichment.mass=cells` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE", requires = "subcycling")]
+    pub sets: Vec<String>,
 }
 
 /// One measurement.
@@ -183,8 +187,9 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         return crate::distributed::bench(args.elements.unwrap_or(8000), args.steps, repeat, threads, args.json);
     }
     if let Some(k) = args.subcycling {
-        let pairs = super::bench_subcycling::subcycling_pairs(k, args.end_time, threads, args.repeat.unwrap_or(1))?;
-        return super::bench_subcycling::report(k, threads, &pairs, args.json);
+        let repeat = args.repeat.unwrap_or(1);
+        let pairs = super::bench_subcycling::subcycling_pairs(k, args.end_time, &args.sets, threads, repeat)?;
+        return super::bench_subcycling::report(k, &args.sets, threads, &pairs, args.json);
     }
     let p = args.particles;
     // 512 patches of 4^3 particles are 32768 particles, as many points as 4096

@@ -45,18 +45,28 @@ pub fn kernel_bound(pair: &[SubcyclingRun; 2]) -> Option<f64> {
 }
 
 /// Runs the jointed bars with `mesh.k = k` to `end_time` (s; the scenario's
-/// 10 ms when `None`) on `threads`, `repeat` pairs of a run without and one
+/// 10 ms when `None`), the overrides `sets` applied to both (`key.path=value`;
+/// `mesh.k`, `time.subcycling` and `time.end_time` are the bench's own), on
+/// `threads`, `repeat` pairs of a run without and one
 /// with subcycling, alternating (so a slow spell of a shared machine falls on
 /// both). Every repetition must take the same steps to the same energies
 /// (the runs are deterministic); a difference is an error.
 pub fn subcycling_pairs(
     k: u8,
     end_time: Option<f64>,
+    extra: &[String],
     threads: usize,
     repeat: u32,
 ) -> anyhow::Result<Vec<[SubcyclingRun; 2]>> {
+    for set in extra {
+        let key = set.split('=').next().unwrap_or("").trim();
+        if ["mesh.k", "time.subcycling", "time.end_time"].contains(&key) {
+            anyhow::bail!("--set {set}: the bench sets {key} itself (use --subcycling K or --end-time)");
+        }
+    }
     let run = |subcycling: bool| -> anyhow::Result<SubcyclingRun> {
-        let mut sets = vec![format!("mesh.k={k}"), format!("time.subcycling={subcycling}")];
+        let mut sets = extra.to_vec();
+        sets.extend([format!("mesh.k={k}"), format!("time.subcycling={subcycling}")]);
         if let Some(t) = end_time {
             sets.push(format!("time.end_time={t:e}"));
         }
@@ -150,9 +160,19 @@ impl CostSplit {
     }
 }
 
-/// Prints the pairs as text or JSON: the fastest run of each kind, their
-/// speed-up, and each pair's own speed-up.
-pub fn report(k: u8, threads: usize, pairs: &[[SubcyclingRun; 2]], as_json: bool) -> anyhow::Result<()> {
+/// Prints the pairs (run with the overrides `sets`) as text or JSON: the
+/// fastest run of each kind, their speed-up, and each pair's own speed-up.
+pub fn report(
+    k: u8,
+    sets: &[String],
+    threads: usize,
+    pairs: &[[SubcyclingRun; 2]],
+    as_json: bool,
+) -> anyhow::Result<()> {
+    let case = std::iter::once(format!("jointed_bars, mesh.k = {k}"))
+        .chain(sets.iter().cloned())
+        .collect::<Vec<_>>()
+        .join(", ");
     let pair = &fastest(pairs);
     let speedup = pair[0].wall_s / pair[1].wall_s;
     let each: Vec<f64> = pairs.iter().map(|p| p[0].wall_s / p[1].wall_s).collect();
@@ -166,7 +186,7 @@ pub fn report(k: u8, threads: usize, pairs: &[[SubcyclingRun; 2]], as_json: bool
         };
         let model = split.map(|c| json!({ "coarse_step_s": c.coarse_s, "substep_s": c.substep_s, "speedup_limit": c.limit, "substep_s_for_5x": for_5x }));
         let v = json!({
-            "case": format!("jointed_bars, mesh.k = {k}"),
+            "case": case,
             "threads": threads,
             "single_step": run(&pair[0]),
             "subcycled": run(&pair[1]),
@@ -179,7 +199,7 @@ pub fn report(k: u8, threads: usize, pairs: &[[SubcyclingRun; 2]], as_json: bool
         println!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(());
     }
-    println!("jointed bars, mesh.k = {k}, {threads} threads, time.subcycling false then true:");
+    println!("{case}, {threads} threads, time.subcycling false then true:");
     for r in pair {
         println!(
             "  {:<10} {:7} steps {:8} substeps {:8.2} s   energy balance {:+.3} %   {} enriched",
