@@ -227,12 +227,12 @@ impl Page {
         }
     }
 
-    /// Presses and releases `key`: a space or a lower-case letter.
+    /// Presses and releases `key`: a space, a period or a lower-case letter.
     pub fn key(&mut self, key: char) {
-        let (code, vk) = if key == ' ' {
-            ("Space".to_string(), 32)
-        } else {
-            (format!("Key{}", key.to_ascii_uppercase()), key.to_ascii_uppercase() as u32)
+        let (code, vk) = match key {
+            ' ' => ("Space".to_string(), 32),
+            '.' => ("Period".to_string(), 190),
+            _ => (format!("Key{}", key.to_ascii_uppercase()), key.to_ascii_uppercase() as u32),
         };
         for kind in ["keyDown", "keyUp"] {
             let mut e = json!({ "type": kind, "key": key.to_string(), "code": code, "windowsVirtualKeyCode": vk });

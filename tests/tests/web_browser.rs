@@ -152,6 +152,17 @@ fn pause(page: &mut Page, profile: &Path) -> f64 {
     time_when(page, |t| t == paused, "still paused", profile)
 }
 
+/// `.` twice, a step each, from the paused time `from` (ms): the time it stops
+/// at (ms), after it, and it stays there for 2 s.
+fn step_on(page: &mut Page, from: f64, what: &str, profile: &Path) -> f64 {
+    page.key('.');
+    let once = time_when(page, |t| t > from, what, profile);
+    page.key('.');
+    let twice = time_when(page, |t| t > once, "a second step", profile);
+    std::thread::sleep(Duration::from_secs(2));
+    time_when(page, |t| t == twice, "still paused after the steps", profile)
+}
+
 /// `spgcrack resume` of `ckpt` to the scenario's end on this machine: the state digest.
 fn resumed_digest(ckpt: &Path, out: &Path) -> String {
     let (c, o) = (ckpt.to_str().expect("utf8"), out.to_str().expect("utf8"));
@@ -181,8 +192,11 @@ fn a_checkpoint_saved_in_the_browser_opens_again_and_resumes_on_the_desktop_bit_
     // between the desktop and wasm32 (ARCHITECTURE.md). Everything up to there
     // is the same bits on both.
     // Every save is of a paused run, so its time is known, and early: the
-    // run goes fast before the first enrichment, and a key takes a frame or two.
-    time_when(&mut page, |t| t >= 3.0, "running", &profile);
+    // run goes fast before the first enrichment (up to 20 steps of about
+    // 0.7 ms a frame), and a key takes a frame or two. So the page pauses as
+    // soon as it runs, and runs on by single steps (`.`): with Space, a run
+    // from 19.4 ms reached the enrichment at 28.0 ms before it paused.
+    time_when(&mut page, |t| t > 0.0, "running", &profile);
     page.click(900.0, 300.0); // the 3D view: the canvas takes the keyboard
     let paused = pause(&mut page, &profile);
     page.ctrl_key('s');
@@ -204,20 +218,16 @@ fn a_checkpoint_saved_in_the_browser_opens_again_and_resumes_on_the_desktop_bit_
     assert_eq!(ms(t1), format!("{paused:.3}"), "the checkpoint is the paused state");
     assert!(c1.snapshot.state.enrichment.first_time.is_none(), "saved before the first enrichment, at {t1} s");
 
-    // Space runs on and pauses again; Ctrl+O with that file then goes back to
-    // the checkpoint's time and stays there, paused; Space runs it on.
-    page.key(' ');
-    time_when(&mut page, |t| t > t1 * 1e3, "running on", &profile);
-    pause(&mut page, &profile);
+    // `.` steps on and stays paused; Ctrl+O with that file then goes back to
+    // the checkpoint's time and stays there, paused; `.` steps it on.
+    step_on(&mut page, t1 * 1e3, "stepping on", &profile);
     page.ctrl_key('o');
     let chooser =
         page.cdp.event("Page.fileChooserOpened", Duration::from_secs(30)).expect("Ctrl+O opens a file chooser");
     page.call("DOM.setFileInputFiles", json!({ "files": [first], "backendNodeId": chooser["backendNodeId"] }));
     time_when(&mut page, |t| format!("{t:.3}") == ms(t1), "reopened at the checkpoint's time", &profile);
     page.click(900.0, 300.0);
-    page.key(' ');
-    time_when(&mut page, |t| t > t1 * 1e3, "the reopened run goes on", &profile);
-    let paused = pause(&mut page, &profile);
+    let paused = step_on(&mut page, t1 * 1e3, "the reopened run steps on", &profile);
     page.ctrl_key('s');
     let second = downloaded(&downloads, "spgcrack.ckpt", Duration::from_secs(60)).expect("a second download");
     let c2 = checkpoint::read(&second).expect("a checkpoint");

@@ -56,8 +56,11 @@ impl Explorer {
     fn run_controls(&mut self, ui: &mut egui::Ui) {
         let running = self.status.as_ref().is_some_and(|s| s.running);
         let finished = self.status.as_ref().is_some_and(|s| s.finished);
-        // Space runs and pauses, as in a player, unless a widget has the keyboard.
-        let space = !ui.ctx().egui_wants_keyboard_input() && ui.input(|i| i.key_pressed(egui::Key::Space));
+        // Space runs and pauses, as in a player, unless a widget has the keyboard,
+        // and `.` takes one step of a paused run, as the Step button does.
+        let keys = !ui.ctx().egui_wants_keyboard_input();
+        let space = keys && ui.input(|i| i.key_pressed(egui::Key::Space));
+        let period = keys && ui.input(|i| i.key_pressed(egui::Key::Period));
         ui.horizontal(|ui| {
             // A pause also holds over a restart or an opened file: they start paused.
             if running {
@@ -71,7 +74,8 @@ impl Explorer {
                 self.send(Command::Run);
                 self.run_on_restart = true;
             }
-            if ui.add_enabled(!running && !finished, egui::Button::new("Step")).clicked() {
+            let step = ui.add_enabled(!running && !finished, egui::Button::new("Step")).on_hover_text(".");
+            if step.clicked() || (period && !running && !finished) {
                 self.send(Command::Step);
             }
             if ui.button("Restart").clicked() {
