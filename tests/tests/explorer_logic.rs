@@ -295,6 +295,50 @@ fn opening_a_file_restarts_on_it_and_a_wrong_file_says_why() {
     assert!(harness.state().notice().expect("a notice").contains("cannot read"));
 }
 
+#[test]
+fn a_paused_start_steps_by_the_period_key_runs_by_space_and_holds_over_a_restart() {
+    // `explore --paused` (the page's `?paused`): the session starts paused and
+    // so does a restart, until the user runs it.
+    let session = Session::new(&bar(), &[], Some(1)).expect("builds");
+    let driver = Driver::Inline { session: Box::new(session), budget: Budget::Steps(1) };
+    let explorer = Explorer::new(driver, bar(), None).expect("explorer").started_paused(true);
+    let mut harness =
+        harness_builder().with_size([1000.0, 700.0]).build_ui_state(|ui, app: &mut Explorer| app.ui(ui), explorer);
+    let step = |h: &egui_kittest::Harness<Explorer>| h.state().frame().expect("a frame").step;
+    let frames = |h: &mut egui_kittest::Harness<Explorer>, n: usize| (0..n).for_each(|_| h.step());
+    frames(&mut harness, 3);
+    assert_eq!(step(&harness), 0, "paused at the start");
+    // `.` takes one step, and the run stays paused.
+    for taken in 1..=2 {
+        harness.key_press(egui::Key::Period);
+        frames(&mut harness, 3);
+        assert_eq!(step(&harness), taken, "one step a press");
+        assert!(!harness.state().status().expect("status").running);
+    }
+    harness.state_mut().restart();
+    frames(&mut harness, 3);
+    assert_eq!(step(&harness), 0, "the restart starts paused");
+    // Space runs (a step a frame here), Space pauses.
+    harness.key_press(egui::Key::Space);
+    frames(&mut harness, 4);
+    assert!(harness.state().status().expect("status").running, "Space runs");
+    assert!(step(&harness) >= 2, "{} steps", step(&harness));
+    harness.key_press(egui::Key::Space);
+    frames(&mut harness, 2);
+    let paused_at = step(&harness);
+    frames(&mut harness, 3);
+    assert_eq!(step(&harness), paused_at, "Space pauses");
+    // `.` does nothing while running: a period is only a step of a paused run.
+    harness.key_press(egui::Key::Space);
+    frames(&mut harness, 2);
+    assert!(harness.state().status().expect("status").running);
+    let before = step(&harness);
+    harness.key_press(egui::Key::Period);
+    frames(&mut harness, 3);
+    assert!(harness.state().status().expect("status").running, "still running after a period");
+    assert!(step(&harness) >= before + 2, "it kept stepping");
+}
+
 /// The explorer on the tension bar, one solver step per UI frame, after a frame.
 fn bar_harness() -> egui_kittest::Harness<'static, Explorer> {
     let session = Session::new(&bar(), &[], Some(1)).expect("builds");

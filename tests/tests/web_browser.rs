@@ -122,6 +122,33 @@ fn the_explorer_runs_in_headless_chromium() {
     let dark = lum.iter().filter(|&&l| l < 60.0).count() as f64 / lum.len() as f64;
     println!("screenshot: mean {mean:.1}, sd {sd:.1}, bright {bright:.2}, dark {dark:.2}");
     assert!(sd > 30.0 && bright > 0.1 && dark > 0.1, "the page looks blank: sd {sd:.1}, bright {bright}, dark {dark}");
+
+    // The address chooses the scenario, its overrides and a paused start, as
+    // `spgcrack explore` does: the bars at mesh.k = 2 stay at t = 0.
+    let bars = format!("{url}?scenario=jointed_bars&set=mesh.k%3D2&paused");
+    let (status, _) = page_text(&bars, &dir.join("profile-bars"));
+    println!("bars, paused: {status}");
+    assert!(status.starts_with("Two jointed bars t = 0.000 ms"), "status line: {status}");
+    // A bad address says what is wrong, in the page.
+    let (status, loading) = page_text(&format!("{url}?scenario=nope"), &dir.join("profile-bad"));
+    println!("bad address: {loading}");
+    assert!(status.is_empty(), "no explorer started: {status}");
+    assert!(loading.contains("scenario=nope: no built-in scenario of that name"), "the page says: {loading}");
+}
+
+/// The page at `url` after 3 s of virtual time: the text of its `#status` and `#loading`.
+fn page_text(url: &str, profile: &Path) -> (String, String) {
+    let dom = chromium(&["--virtual-time-budget=3000", "--dump-dom", url], profile);
+    let (html, log) = (String::from_utf8_lossy(&dom.stdout), String::from_utf8_lossy(&dom.stderr));
+    assert!(!log.contains("panicked"), "a panic in the page:\n{log}");
+    let text = |id: &str| {
+        html.split(&format!("<div id=\"{id}\""))
+            .nth(1)
+            .and_then(|s| s.split_once('>'))
+            .map(|(_, rest)| rest.split("</div>").next().unwrap_or("").to_string())
+            .unwrap_or_default()
+    };
+    (text("status"), text("loading"))
 }
 
 /// The simulated time (ms) in the page's status line, once it satisfies `ok`.
@@ -184,7 +211,7 @@ fn a_checkpoint_saved_in_the_browser_opens_again_and_resumes_on_the_desktop_bit_
     std::fs::create_dir_all(&downloads).expect("downloads folder");
     let profile = dir.join("profile");
     let browser = Browser::launch(&profile);
-    let mut page = Page::open(&browser, &format!("http://127.0.0.1:{port}/"), &downloads);
+    let mut page = Page::open(&browser, &format!("http://127.0.0.1:{port}/?paused"), &downloads);
     page.call("Page.setInterceptFileChooserDialog", json!({ "enabled": true }));
 
     // Before the plate's first enrichment (28.0 ms): the shape functions of
@@ -193,12 +220,14 @@ fn a_checkpoint_saved_in_the_browser_opens_again_and_resumes_on_the_desktop_bit_
     // is the same bits on both.
     // Every save is of a paused run, so its time is known, and early: the
     // run goes fast before the first enrichment (up to 20 steps of about
-    // 0.7 ms a frame), and a key takes a frame or two. So the page pauses as
-    // soon as it runs, and runs on by single steps (`.`): with Space, a run
-    // from 19.4 ms reached the enrichment at 28.0 ms before it paused.
-    time_when(&mut page, |t| t > 0.0, "running", &profile);
+    // 0.7 ms a frame) and a key takes a frame or two, so a run paused with
+    // Space can be past it (from 19.4 ms it paused at 28.0 ms, enriched). So
+    // the page starts paused (`?paused`) and goes on by single steps (`.`).
+    time_when(&mut page, |t| t == 0.0, "paused at the start", &profile);
+    std::thread::sleep(Duration::from_secs(2));
+    time_when(&mut page, |t| t == 0.0, "still at the start", &profile);
     page.click(900.0, 300.0); // the 3D view: the canvas takes the keyboard
-    let paused = pause(&mut page, &profile);
+    let paused = step_on(&mut page, 0.0, "stepping from the start", &profile);
     page.ctrl_key('s');
     let saved =
         downloaded(&downloads, "spgcrack.ckpt", Duration::from_secs(60)).expect("Ctrl+S downloads a checkpoint");
@@ -236,6 +265,10 @@ fn a_checkpoint_saved_in_the_browser_opens_again_and_resumes_on_the_desktop_bit_
     assert!(c2.snapshot.state.enrichment.first_time.is_none(), "saved before the first enrichment, at {t2} s");
     println!("second checkpoint at {:.3} ms", t2 * 1e3);
     assert!(t2 > t1, "the reopened run went on: {t2} s after {t1} s");
+    // Space runs the reopened run on, and pauses it.
+    page.key(' ');
+    time_when(&mut page, |t| t > t2 * 1e3, "Space runs on", &profile);
+    pause(&mut page, &profile);
     let log = Browser::log(&profile);
     assert!(!log.contains("panicked"), "a panic in the page:\n{log}");
     drop(browser);

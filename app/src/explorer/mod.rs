@@ -213,6 +213,13 @@ impl Explorer {
         }
     }
 
+    /// The session starts paused (`--paused`, the page's `?paused`): so do a
+    /// restart and an opened file, until the user runs it.
+    pub fn started_paused(mut self, paused: bool) -> Self {
+        self.run_on_restart = !paused;
+        self
+    }
+
     /// Keeps command-line `--set` overrides for restarts of this scenario.
     pub fn with_overrides(mut self, overrides: Vec<String>) -> Self {
         if let Ok(l) = solver::scenario::from_text(

@@ -85,15 +85,16 @@ pub fn run_native(args: &ExploreArgs) -> anyhow::Result<()> {
     };
     let shot =
         args.screenshot.clone().map(|path| AutoShot { path, at: args.screenshot_at, focus: args.screenshot_focus });
-    let overrides = args.overrides.clone();
+    let (overrides, paused) = (args.overrides.clone(), args.paused);
     eframe::run_native(
         "spgcrack",
         options,
         Box::new(move |cc| {
             let ctx = cc.egui_ctx.clone();
             let thread = crate::session::solver_thread::SolverThread::spawn(session, move || ctx.request_repaint())?;
-            let app =
-                Explorer::new(Driver::Thread(thread), source, cc.wgpu_render_state.as_ref())?.with_overrides(overrides);
+            let app = Explorer::new(Driver::Thread(thread), source, cc.wgpu_render_state.as_ref())?
+                .with_overrides(overrides)
+                .started_paused(paused);
             Ok(Box::new(app.with_auto_shot(shot)))
         }),
     )

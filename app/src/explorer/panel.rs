@@ -77,6 +77,7 @@ impl Explorer {
             let step = ui.add_enabled(!running && !finished, egui::Button::new("Step")).on_hover_text(".");
             if step.clicked() || (period && !running && !finished) {
                 self.send(Command::Step);
+                self.run_on_restart = false;
             }
             if ui.button("Restart").clicked() {
                 self.run_on_restart = running || !finished;

@@ -3,6 +3,7 @@
 //! thread ([`solver_thread`]), the browser and the UI tests from the UI's
 //! own frame loop, both through [`Session::apply`] and [`Session::advance`].
 
+pub mod launch;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod solver_thread;
 mod source;

@@ -6,7 +6,8 @@
 pub mod page;
 
 use crate::explorer::{Driver, Explorer};
-use crate::session::{Budget, Command, Session, Source};
+use crate::session::launch::Launch;
+use crate::session::{Budget, Command, Session};
 use page::document;
 use wasm_bindgen::JsCast;
 
@@ -21,10 +22,17 @@ fn show_error(text: &str) {
     web_sys::console::error_1(&text.into());
 }
 
-/// Starts the explorer on the canvas `#spgcrack_canvas`, running the default scenario.
+/// Starts the explorer on the canvas `#spgcrack_canvas` with what the page's
+/// address asks ([`Launch`]: `?scenario=NAME&set=KEY=VALUE&paused`; none: the
+/// default benchmark, running). A bad address is shown in `#loading`.
 pub fn start() {
     console_error_panic_hook::set_once();
-    wasm_bindgen_futures::spawn_local(async {
+    let query = web_sys::window().and_then(|w| w.location().search().ok()).unwrap_or_default();
+    let launch = match Launch::from_query(&query) {
+        Ok(l) => l,
+        Err(e) => return show_error(&e),
+    };
+    wasm_bindgen_futures::spawn_local(async move {
         let Some(canvas) = document()
             .and_then(|d| d.get_element_by_id("spgcrack_canvas"))
             .and_then(|e| e.dyn_into::<web_sys::HtmlCanvasElement>().ok())
@@ -35,12 +43,15 @@ pub fn start() {
             .start(
                 canvas,
                 eframe::WebOptions::default(),
-                Box::new(|cc| {
-                    let source = Source::default_benchmark();
-                    let mut session = Session::new(&source, &[], None)?;
-                    session.apply(Command::Run);
+                Box::new(move |cc| {
+                    let Launch { source, overrides, paused } = launch;
+                    let mut session = Session::new(&source, &overrides, None)?;
+                    if !paused {
+                        session.apply(Command::Run);
+                    }
                     let driver = Driver::Inline { session: Box::new(session), budget: FRAME_BUDGET };
-                    Ok(Box::new(Explorer::new(driver, source, cc.wgpu_render_state.as_ref())?))
+                    let explorer = Explorer::new(driver, source, cc.wgpu_render_state.as_ref())?;
+                    Ok(Box::new(explorer.with_overrides(overrides).started_paused(paused)))
                 }),
             )
             .await;
