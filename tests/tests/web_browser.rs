@@ -134,6 +134,14 @@ fn the_explorer_runs_in_headless_chromium() {
     println!("bad address: {loading}");
     assert!(status.is_empty(), "no explorer started: {status}");
     assert!(loading.contains("scenario=nope: no built-in scenario of that name"), "the page says: {loading}");
+    // An override the scenario refuses: the solver's message, plain.
+    let (status, loading) = page_text(&format!("{url}?set=mesh.k=abc"), &dir.join("profile-bad-set"));
+    println!("bad override: {loading}");
+    assert!(status.is_empty(), "no explorer started: {status}");
+    assert!(
+        loading.starts_with("spgcrack could not start: built-in notched_plate: --set mesh.k=abc: unknown field `k`"),
+        "the page says: {loading}"
+    );
 }
 
 /// The page at `url` after 3 s of virtual time: the text of its `#status` and `#loading`.

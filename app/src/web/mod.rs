@@ -61,7 +61,8 @@ pub fn start() {
                     el.remove();
                 }
             }
-            Err(e) => show_error(&format!("spgcrack could not start: {e:?}")),
+            // A scenario or override the solver refuses arrives as a JS string.
+            Err(e) => show_error(&format!("spgcrack could not start: {}", e.as_string().unwrap_or(format!("{e:?}")))),
         }
     });
 }
