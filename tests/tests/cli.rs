@@ -195,6 +195,22 @@ fn bench_reports_a_subcycled_case_against_the_single_step() {
     assert!(cli(&["bench", "--subcycling", "4", "--set", "mesh.k=5"]).is_err(), "the bench's own key");
     assert!(cli(&["bench", "--subcycling", "4", "--set", "enrichment.mass=exact"]).is_err(), "a bad value");
     assert!(cli(&["bench", "--set", "enrichment.mass=cells"]).is_err(), "--set needs --subcycling");
+    // As a program: a progress line a run on standard error, the report alone
+    // on standard output (here JSON, which must parse).
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_spgcrack-mpi"))
+        .args(["bench", "--subcycling", "4", "--end-time", "1e-3", "--threads", "2", "--json"])
+        .output()
+        .expect("runs");
+    let said = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{said}");
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("standard output is the JSON report");
+    let lines: Vec<&str> = said.lines().filter(|l| l.starts_with("bench: ")).collect();
+    assert_eq!(lines.len(), 2, "a line a run: {said}");
+    for (line, (flag, run)) in lines.iter().zip([("false", "single_step"), ("true", "subcycled")]) {
+        let steps = report[run]["steps"].as_u64().expect("steps");
+        let head = format!("bench: pair 1 of 1, time.subcycling = {flag} ... {steps} steps, ");
+        assert!(line.starts_with(&head), "{line}, expected {head}");
+    }
 }
 
 #[test]

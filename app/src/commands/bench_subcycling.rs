@@ -87,8 +87,16 @@ pub fn subcycling_pairs(
         })
     };
     let mut pairs: Vec<[SubcyclingRun; 2]> = Vec::new();
+    // Progress on standard error (a pair of the bars at k = 6 takes half a
+    // minute to a minute); standard output keeps the report alone.
+    let progress = |i: u32, subcycling: bool| -> anyhow::Result<SubcyclingRun> {
+        eprint!("bench: pair {} of {repeat}, time.subcycling = {subcycling} ... ", i + 1);
+        let r = run(subcycling)?;
+        eprintln!("{} steps, {} substeps, {:.2} s", r.steps, r.substeps, r.wall_s);
+        Ok(r)
+    };
     for i in 0..repeat {
-        let pair = [run(false)?, run(true)?];
+        let pair = [progress(i, false)?, progress(i, true)?];
         if let Some(first) = pairs.first() {
             for (a, b) in first.iter().zip(&pair) {
                 let same = (a.steps, a.substeps, a.energy_balance.to_bits(), a.enriched)
