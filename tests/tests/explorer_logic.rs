@@ -315,9 +315,9 @@ fn a_paused_start_steps_by_the_period_key_runs_by_space_and_holds_over_a_restart
         assert_eq!(step(&harness), taken, "one step a press");
         assert!(!harness.state().status().expect("status").running);
     }
-    harness.state_mut().restart();
+    harness.get_by_label("Restart").click();
     frames(&mut harness, 3);
-    assert_eq!(step(&harness), 0, "the restart starts paused");
+    assert_eq!(step(&harness), 0, "the Restart button starts it paused");
     // Space runs (a step a frame here), Space pauses.
     harness.key_press(egui::Key::Space);
     frames(&mut harness, 4);
@@ -337,6 +337,42 @@ fn a_paused_start_steps_by_the_period_key_runs_by_space_and_holds_over_a_restart
     frames(&mut harness, 3);
     assert!(harness.state().status().expect("status").running, "still running after a period");
     assert!(step(&harness) >= before + 2, "it kept stepping");
+    // Restart while running: it runs again.
+    harness.get_by_label("Restart").click();
+    frames(&mut harness, 4);
+    assert!(harness.state().status().expect("status").running, "a running run restarts running");
+    // Space pauses, `.` steps, Restart: the pause holds.
+    harness.key_press(egui::Key::Space);
+    frames(&mut harness, 2);
+    harness.key_press(egui::Key::Period);
+    frames(&mut harness, 2);
+    assert!(!harness.state().status().expect("status").running);
+    harness.get_by_label("Restart").click();
+    frames(&mut harness, 3);
+    assert_eq!(step(&harness), 0, "paused after the restart");
+    assert!(!harness.state().status().expect("status").running);
+}
+
+#[test]
+fn a_step_of_a_run_started_running_holds_over_a_restart() {
+    // Without a paused start: run, Space, `.`, then Restart stays paused
+    // (before, the button ran any run that had not finished).
+    let mut session = Session::new(&bar(), &[], Some(1)).expect("builds");
+    session.apply(Command::Run);
+    let driver = Driver::Inline { session: Box::new(session), budget: Budget::Steps(1) };
+    let explorer = Explorer::new(driver, bar(), None).expect("explorer");
+    let mut harness =
+        harness_builder().with_size([1000.0, 700.0]).build_ui_state(|ui, app: &mut Explorer| app.ui(ui), explorer);
+    (0..3).for_each(|_| harness.step());
+    assert!(harness.state().status().expect("status").running);
+    harness.get_by_label("Pause").click();
+    (0..2).for_each(|_| harness.step());
+    harness.key_press(egui::Key::Period);
+    (0..2).for_each(|_| harness.step());
+    harness.get_by_label("Restart").click();
+    (0..3).for_each(|_| harness.step());
+    assert_eq!(harness.state().frame().expect("a frame").step, 0, "the restart stays paused");
+    assert!(!harness.state().status().expect("status").running);
 }
 
 /// The explorer on the tension bar, one solver step per UI frame, after a frame.

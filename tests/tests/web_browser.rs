@@ -84,18 +84,9 @@ fn the_explorer_runs_in_headless_chromium() {
     let dir = tests::temp_dir("web_browser");
 
     // The page after a few seconds of (virtual) time: its DOM, with the status line.
-    let dom = chromium(&["--virtual-time-budget=3000", "--dump-dom", &url], &dir.join("profile-dom"));
-    let html = String::from_utf8_lossy(&dom.stdout);
-    let log = String::from_utf8_lossy(&dom.stderr);
-    assert!(!log.contains("panicked"), "a panic in the page:\n{log}");
-    let status = html
-        .split("<div id=\"status\"")
-        .nth(1)
-        .and_then(|s| s.split_once('>'))
-        .map(|(_, rest)| rest.split("</div>").next().unwrap_or("").to_string())
-        .unwrap_or_default();
+    let (status, _) = page_text(&url, &dir.join("profile-dom"));
     println!("status line: {status}");
-    assert!(status.starts_with("Offset double-notched plate t = "), "no status line in:\n{html}\n{log}");
+    assert!(status.starts_with("Offset double-notched plate t = "), "no status line: {status:?}");
     let t: f64 = status
         .trim_start_matches("Offset double-notched plate t = ")
         .split(' ')

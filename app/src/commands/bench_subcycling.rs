@@ -45,7 +45,7 @@ pub fn kernel_bound(pair: &[SubcyclingRun; 2]) -> Option<f64> {
 }
 
 /// Runs the jointed bars with `mesh.k = k` to `end_time` (s; the scenario's
-/// 10 ms when `None`), the overrides `sets` applied to both (`key.path=value`;
+/// 10 ms when `None`), the overrides `extra` applied to both (`key.path=value`;
 /// `mesh.k`, `time.subcycling` and `time.end_time` are the bench's own), on
 /// `threads`, `repeat` pairs of a run without and one
 /// with subcycling, alternating (so a slow spell of a shared machine falls on
@@ -61,7 +61,9 @@ pub fn subcycling_pairs(
     for set in extra {
         let key = set.split('=').next().unwrap_or("").trim();
         if ["mesh.k", "time.subcycling", "time.end_time"].contains(&key) {
-            anyhow::bail!("--set {set}: the bench sets {key} itself (use --subcycling K or --end-time)");
+            anyhow::bail!(
+                "--set {set}: the bench sets {key} itself (mesh.k by --subcycling K, time.end_time by --end-time, time.subcycling both ways)"
+            );
         }
     }
     let run = |subcycling: bool| -> anyhow::Result<SubcyclingRun> {
@@ -91,7 +93,7 @@ pub fn subcycling_pairs(
     // minute to a minute); standard output keeps the report alone.
     let progress = |i: u32, subcycling: bool| -> anyhow::Result<SubcyclingRun> {
         eprint!("bench: pair {} of {repeat}, time.subcycling = {subcycling} ... ", i + 1);
-        let r = run(subcycling)?;
+        let r = run(subcycling).inspect_err(|_| eprintln!("failed"))?;
         eprintln!("{} steps, {} substeps, {:.2} s", r.steps, r.substeps, r.wall_s);
         Ok(r)
     };

@@ -80,7 +80,9 @@ impl Explorer {
                 self.run_on_restart = false;
             }
             if ui.button("Restart").clicked() {
-                self.run_on_restart = running || !finished;
+                // A running run runs again; a paused one (or one started
+                // paused) stays paused; a finished one starts paused.
+                self.run_on_restart = running || (!finished && self.run_on_restart);
                 self.restart();
             }
         });
@@ -177,7 +179,7 @@ impl Explorer {
             ui.horizontal(|ui| {
                 ui.label(RichText::new("Changes need a restart.").color(Color32::from_rgb(230, 160, 40)));
                 if ui.button("Restart now").clicked() {
-                    self.run_on_restart = true;
+                    self.run_on_restart |= self.status.as_ref().is_some_and(|s| s.running);
                     self.restart();
                 }
             });

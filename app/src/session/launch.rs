@@ -24,14 +24,14 @@ impl Launch {
     /// an unknown key, a bad escape or an unknown scenario is an error naming it.
     pub fn from_query(query: &str) -> Result<Launch, String> {
         let mut launch = Launch { source: Source::default_benchmark(), overrides: Vec::new(), paused: false };
-        let mut scenario: Option<String> = None;
+        let mut scenario_given = false;
         for part in query.trim_start_matches('?').split('&').filter(|p| !p.is_empty()) {
             let (key, value) = match part.split_once('=') {
                 Some((k, v)) => (decode(k)?, Some(decode(v)?)),
                 None => (decode(part)?, None),
             };
             match (key.as_str(), value) {
-                ("scenario", Some(name)) if scenario.is_none() => {
+                ("scenario", Some(name)) if !scenario_given => {
                     let Some(source) = Source::builtin(name.trim_end_matches(".toml")) else {
                         let names: Vec<&str> = solver::scenario::BUILTINS.iter().map(|(n, _)| *n).collect();
                         return Err(format!(
@@ -40,9 +40,12 @@ impl Launch {
                         ));
                     };
                     launch.source = source;
-                    scenario = Some(name);
+                    scenario_given = true;
                 }
                 ("scenario", Some(_)) => return Err("page address: scenario= is given twice".into()),
+                ("scenario", None) => {
+                    return Err("page address: scenario takes a name, e.g. scenario=jointed_bars".into());
+                }
                 ("set", Some(set)) if set.contains('=') => launch.overrides.push(set),
                 ("set", _) => return Err(format!("page address: {part}: set= takes KEY=VALUE, e.g. set=mesh.k=2")),
                 ("paused", None) => launch.paused = true,
@@ -58,7 +61,8 @@ impl Launch {
     }
 }
 
-/// `s` percent-decoded (`%XX` as a byte, `+` as a space), as UTF-8.
+/// `s` percent-decoded (`%XX` as a byte, `+` as a space, so a plus sign is
+/// written `%2B`), as UTF-8.
 fn decode(s: &str) -> Result<String, String> {
     let bytes = s.as_bytes();
     let mut out = Vec::with_capacity(bytes.len());
@@ -67,7 +71,10 @@ fn decode(s: &str) -> Result<String, String> {
         match bytes[i] {
             b'+' => out.push(b' '),
             b'%' => {
-                let hex = s.get(i + 1..i + 3).and_then(|h| u8::from_str_radix(h, 16).ok());
+                let hex = s
+                    .get(i + 1..i + 3)
+                    .filter(|h| h.bytes().all(|b| b.is_ascii_hexdigit()))
+                    .and_then(|h| u8::from_str_radix(h, 16).ok());
                 let Some(b) = hex else {
                     return Err(format!("page address: {s}: a % is followed by two hex digits (%3D is =)"));
                 };
@@ -99,9 +106,11 @@ mod tests {
         assert_eq!(l.source, Source::builtin("jointed_bars").expect("built in"));
         assert_eq!(l.overrides, ["mesh.k=2", "time.end_time=1e-3"]);
         assert!(l.paused);
-        let named = Launch::from_query("scenario=tension_bar.toml&set=crack.enabled+%3D+false").expect("ok");
+        let named =
+            Launch::from_query("scenario=tension_bar.toml&set=crack.enabled+%3D+false&set=time.end_time=1e%2B0")
+                .expect("ok");
         assert_eq!(named.source.origin, "built-in tension_bar");
-        assert_eq!(named.overrides, ["crack.enabled = false"]);
+        assert_eq!(named.overrides, ["crack.enabled = false", "time.end_time=1e+0"]);
         assert!(!named.paused);
     }
 
@@ -116,6 +125,9 @@ mod tests {
             ("?speed=2", "speed=2: unknown parameter (allowed: scenario=NAME, set=KEY=VALUE, paused)"),
             ("?set=mesh.k%3", "mesh.k%3: a % is followed by two hex digits"),
             ("?set=a%FF=1", "a%FF=1: not UTF-8"),
+            ("?set=a%+F=1", "a%+F=1: a % is followed by two hex digits"),
+            ("?set=a%é=1", "a%é=1: a % is followed by two hex digits"),
+            ("?scenario", "scenario takes a name"),
         ];
         for (q, said) in cases {
             let e = Launch::from_query(q).expect_err(q);

@@ -62,7 +62,9 @@ pub fn start() {
                 }
             }
             // A scenario or override the solver refuses arrives as a JS string.
-            Err(e) => show_error(&format!("spgcrack could not start: {}", e.as_string().unwrap_or(format!("{e:?}")))),
+            Err(e) => {
+                show_error(&format!("spgcrack could not start: {}", e.as_string().unwrap_or_else(|| format!("{e:?}"))))
+            }
         }
     });
 }
