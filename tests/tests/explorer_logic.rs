@@ -232,14 +232,22 @@ fn the_solver_thread_publishes_frames_and_obeys_commands() {
     drop(thread); // joins
 }
 
+/// The explorer on the tension bar in a 1000 x 700 window, `steps` solver
+/// steps a UI frame, its session running when `run`, started paused (as
+/// `--paused`) when `paused_start`.
+fn bar_explorer(run: bool, steps: u32, paused_start: bool) -> egui_kittest::Harness<'static, Explorer> {
+    let mut session = Session::new(&bar(), &[], Some(1)).expect("builds");
+    if run {
+        session.apply(Command::Run);
+    }
+    let driver = Driver::Inline { session: Box::new(session), budget: Budget::Steps(steps) };
+    let explorer = Explorer::new(driver, bar(), None).expect("explorer").started_paused(paused_start);
+    harness_builder().with_size([1000.0, 700.0]).build_ui_state(|ui, app: &mut Explorer| app.ui(ui), explorer)
+}
+
 #[test]
 fn the_explorer_takes_frames_and_restarts_with_the_panel_parameters() {
-    let mut session = Session::new(&bar(), &[], Some(1)).expect("builds");
-    session.apply(Command::Run);
-    let driver = Driver::Inline { session: Box::new(session), budget: Budget::Steps(3) };
-    let explorer = Explorer::new(driver, bar(), None).expect("explorer");
-    let mut harness =
-        harness_builder().with_size([1000.0, 700.0]).build_ui_state(|ui, app: &mut Explorer| app.ui(ui), explorer);
+    let mut harness = bar_explorer(true, 3, false);
     for _ in 0..4 {
         harness.step();
     }
@@ -299,11 +307,7 @@ fn opening_a_file_restarts_on_it_and_a_wrong_file_says_why() {
 fn a_paused_start_steps_by_the_period_key_runs_by_space_and_holds_over_a_restart() {
     // `explore --paused` (the page's `?paused`): the session starts paused and
     // so does a restart, until the user runs it.
-    let session = Session::new(&bar(), &[], Some(1)).expect("builds");
-    let driver = Driver::Inline { session: Box::new(session), budget: Budget::Steps(1) };
-    let explorer = Explorer::new(driver, bar(), None).expect("explorer").started_paused(true);
-    let mut harness =
-        harness_builder().with_size([1000.0, 700.0]).build_ui_state(|ui, app: &mut Explorer| app.ui(ui), explorer);
+    let mut harness = bar_explorer(false, 1, true);
     let step = |h: &egui_kittest::Harness<Explorer>| h.state().frame().expect("a frame").step;
     let frames = |h: &mut egui_kittest::Harness<Explorer>, n: usize| (0..n).for_each(|_| h.step());
     frames(&mut harness, 3);
@@ -357,12 +361,7 @@ fn a_paused_start_steps_by_the_period_key_runs_by_space_and_holds_over_a_restart
 fn a_step_of_a_run_started_running_holds_over_a_restart() {
     // Without a paused start: run, Space, `.`, then Restart stays paused
     // (before, the button ran any run that had not finished).
-    let mut session = Session::new(&bar(), &[], Some(1)).expect("builds");
-    session.apply(Command::Run);
-    let driver = Driver::Inline { session: Box::new(session), budget: Budget::Steps(1) };
-    let explorer = Explorer::new(driver, bar(), None).expect("explorer");
-    let mut harness =
-        harness_builder().with_size([1000.0, 700.0]).build_ui_state(|ui, app: &mut Explorer| app.ui(ui), explorer);
+    let mut harness = bar_explorer(true, 1, false);
     (0..3).for_each(|_| harness.step());
     assert!(harness.state().status().expect("status").running);
     harness.get_by_label("Pause").click();
