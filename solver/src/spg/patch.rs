@@ -322,7 +322,6 @@ impl Patch {
         let mut grad = vec![[0.0; 8]; groups * nn * 3];
         self.basis.shepard_points = 0;
         self.basis.cell_volume.clear();
-        self.basis.mass.iter_mut().for_each(|m| *m = 0.0);
         let cells = self.particle_cells(n, prior, params.mass)?;
         // The shape functions the masses integrate, in the layout of `psi`.
         let mut mass_psi = vec![[0.0; 8]; groups * nn];
@@ -340,12 +339,12 @@ impl Patch {
                 for j in 0..3 {
                     grad[(g * nn + k) * 3 + j][q] = gk[j];
                 }
-                self.basis.mass[k] += density * cell.mass_psi[k] * volume;
             }
         }
         for p in 0..self.particle_count() {
             self.dv0[p / 8][p % 8] = self.basis.cell_volume[p];
         }
+        self.lump_masses(density, &mass_psi);
         self.prune_weak_nodes(density, &mut psi, &mut grad, &mut mass_psi);
         let uncut = self.cracks.is_empty();
         self.basis.symmetry = uncut.then(|| Symmetry::find(n, &self.x0, &psi, &grad)).flatten().map(Arc::new);
@@ -610,6 +609,15 @@ impl Patch {
                 }
             }
         }
+        self.lump_masses(density, mass_psi);
+        self.basis.weak_nodes += weak.len();
+    }
+
+    /// The patch's lumped masses `M_I = sum_N rho V_N mass_psi_I(N)` (kg) from
+    /// each particle's mass-rule shape functions (`mass_psi`, laid out as
+    /// `psi`) and its cell's volume.
+    fn lump_masses(&mut self, density: f64, mass_psi: &[Lanes]) {
+        let nn = self.nodes.len();
         self.basis.mass.iter_mut().for_each(|m| *m = 0.0);
         for p in 0..self.particle_count() {
             let (g, q) = (p / 8, p % 8);
@@ -617,12 +625,11 @@ impl Patch {
                 self.basis.mass[k] += density * mass_psi[g * nn + k][q] * self.basis.cell_volume[p];
             }
         }
-        self.basis.weak_nodes += weak.len();
     }
 
     /// The critical step `2 / sqrt(max eig(M^-1 K))` of the patch on its own: its
     /// linear-elastic stiffness (smoothed gradients, Lame constants `lambda`, `mu`)
-    /// plus the stabilization, against its own Eq. 22 masses (a lower bound on the
+    /// plus the stabilization, against its own lumped masses (a lower bound on the
     /// masses its nodes have in the body, so the estimate errs safe). 60 power
     /// iterations from a fixed start vector, so the result is reproducible.
     /// Recomputed whenever the shape functions change (cracks move masses around).
